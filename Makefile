@@ -1,0 +1,67 @@
+# trn -- `make help` lists the targets. Everything runs inside .venv, created on first use.
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+OUTPUT_DIR ?= $(or $(TRN_OUTPUT_DIR),$(CURDIR)/outputs)
+UI_PORT ?= 5000
+UI_STORE ?= sqlite:///$(OUTPUT_DIR)/mlflow.db
+
+# torch first, at versions that exist as local wheels on the reference machines (x86_64: a CUDA
+# build that also runs on CPU; aarch64: a CPU build). Override for your cluster, e.g.
+#   make install TORCH_SPEC="torch==2.14.1 torchvision==0.29.1 --index-url https://download.pytorch.org/whl/cu126"
+ifeq ($(shell uname -m),aarch64)
+TORCH_SPEC ?= torch==2.9.1 torchvision==0.24.1
+else
+TORCH_SPEC ?= torch==2.14.1 torchvision==0.29.1
+endif
+EXTRAS ?= dev
+
+.PHONY: help install test test-full lint format bench ui info clean clean-all
+
+help: ## list the targets
+	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
+		{ echo "trn needs Python >= 3.11; set PYTHON=python3.11"; exit 1; }
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install $(TORCH_SPEC)
+	$(PY) -m pip install -e '.[$(EXTRAS)]'
+	touch $(STAMP)
+
+install: $(STAMP) ## create .venv and install trn editable with the dev tools (EXTRAS=dev,slurm for SLURM)
+
+test: $(STAMP) ## run the fast test suite (installs first if needed)
+	$(PY) -m pytest
+
+test-full: $(STAMP) ## run every test, the slow ones too
+	$(PY) -m pytest -m ""
+
+lint: $(STAMP) ## ruff: lint and format check
+	$(PY) -m ruff check trn tests
+	$(PY) -m ruff format --check trn tests
+
+format: $(STAMP) ## ruff: fix what can be fixed and format
+	$(PY) -m ruff check --fix trn tests
+	$(PY) -m ruff format trn tests
+
+bench: $(STAMP) ## speed/memory benchmarks, each printed as a ratio to its baseline measured in the same run
+	$(PY) -m trn.bench
+
+info: $(STAMP) ## print the composed config and library versions (python -m trn.run task=info)
+	$(PY) -m trn.run task=info
+
+ui: $(STAMP) ## MLflow UI on the project store at http://127.0.0.1:5000 (UI_PORT=... to change)
+	@mkdir -p $(OUTPUT_DIR)
+	$(VENV)/bin/mlflow server --backend-store-uri $(UI_STORE) --host 127.0.0.1 --port $(UI_PORT) --workers 1
+
+clean: ## remove run folders and caches of tools (keeps the MLflow store and outputs/cache)
+	rm -rf $(OUTPUT_DIR)/runs $(OUTPUT_DIR)/multiruns .pytest_cache .ruff_cache
+	find . -name __pycache__ -type d -not -path './$(VENV)/*' -prune -exec rm -rf {} +
+
+clean-all: clean ## also remove the MLflow store, its artifacts and outputs/cache (keeps .venv)
+	rm -rf $(OUTPUT_DIR)/mlflow.db $(OUTPUT_DIR)/mlflow.db.lock $(OUTPUT_DIR)/mlartifacts $(OUTPUT_DIR)/cache

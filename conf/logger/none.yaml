@@ -1,0 +1,2 @@
+# No tracking: metrics are printed and returned, nothing is written to MLflow.
+_target_: trn.tracking.NoTracking

@@ -1,0 +1,19 @@
+# Primary config of `python -m trn.run`. Pick a task (`task=info`) or a whole paper experiment
+# (`+experiment=mc_5km`; experiment files hold only deltas). Nothing here names `experiment`:
+# listing `experiment: null` would break `+experiment=NAME`.
+defaults:
+  - _self_
+  - paths: default
+  - hydra: default
+  - logger: mlflow
+  - task: info
+
+# Label of this job: the MLflow experiment and the run folders are named after it.
+# Experiment configs set their own; by default it is the task's name.
+name: ${trn.choice:task}
+
+# Metric the job returns to Hydra (what an Optuna/Nevergrad sweeper optimises); null returns nothing.
+objective: null
+
+# Free-form MLflow tags for this job, e.g. `+tags.note=baseline`.
+tags: {}

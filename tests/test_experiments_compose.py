@@ -1,0 +1,57 @@
+"""Every experiment in conf/experiment/ composes with `+experiment=NAME` and its objects build."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.core.hydra_config import HydraConfig
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from trn.config import register_resolvers
+
+CONF = Path(__file__).resolve().parent.parent / "conf"
+EXPERIMENTS = sorted(p.stem for p in (CONF / "experiment").glob("*.yaml"))
+
+register_resolvers()
+
+
+def target_nodes(node, path: str = ""):
+    """(dotted path, node) for every mapping with a `_target_`, outermost first."""
+    if isinstance(node, DictConfig):
+        if "_target_" in node:
+            yield path, node
+            return  # instantiate builds nested targets with their parent
+        for key in node:
+            yield from target_nodes(node[key], f"{path}.{key}" if path else str(key))
+
+
+def compose_experiment(name: str, tmp_path: Path) -> DictConfig:
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(
+            "run", overrides=[f"+experiment={name}", f"paths.output_dir={tmp_path}"], return_hydra_config=True
+        )
+    HydraConfig.instance().set_config(cfg)
+    return cfg
+
+
+def test_there_are_experiments():
+    assert EXPERIMENTS, "conf/experiment/ is empty"
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_experiment_composes_and_instantiates(name: str, tmp_path: Path):
+    cfg = compose_experiment(name, tmp_path)
+    assert cfg.hydra.runtime.choices.experiment == name
+    assert str(cfg.hydra.run.dir).startswith(str(tmp_path))
+    job_cfg = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
+    OmegaConf.resolve(job_cfg)  # every interpolation resolves
+    nodes = list(target_nodes(job_cfg))
+    assert any(path == "task" for path, _ in nodes), "an experiment must pick a task"
+    for path, node in nodes:
+        obj = instantiate(node)
+        assert obj is not None, f"{name}: {path} built nothing"
+        if path == "task":
+            assert callable(obj)

@@ -1,0 +1,61 @@
+"""Multiruns: one parent MLflow run, one nested child per job, jobs in one sweep folder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from tests.conftest import all_runs, run_trn
+
+
+def test_joblib_multirun_makes_parent_and_two_children(outdir: Path, client):
+    proc = run_trn(
+        "-m", "task=info", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "+seed=1,2", output_dir=outdir
+    )
+    assert proc.returncode == 0, proc.stderr
+
+    runs = all_runs(client())
+    parents = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
+    children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
+    assert len(parents) == 1 and len(children) == 2
+    (parent,) = parents
+    assert parent.info.status == "FINISHED" and parent.data.metrics["n_jobs"] == 2
+    assert {c.data.tags["mlflow.parentRunId"] for c in children} == {parent.info.run_id}
+    assert sorted(c.data.params["seed"] for c in children) == ["1", "2"]
+    assert all(c.info.status == "FINISHED" for c in children)
+
+    # Both jobs share the sweep folder the parent recorded, one numbered subfolder each.
+    sweep_dir = Path(parent.data.tags["trn.sweep_dir"])
+    assert sweep_dir.is_relative_to(outdir / "multiruns")
+    assert sorted(Path(c.data.tags["trn.output_dir"]) for c in children) == [sweep_dir / "0", sweep_dir / "1"]
+
+
+def test_sweep_with_a_failing_job_marks_parent_failed(outdir: Path, client):
+    proc = run_trn("-m", "task=info", "task.require=[json],[no_such_module_xyz]", output_dir=outdir)
+    assert proc.returncode != 0
+    assert "no_such_module_xyz" in proc.stderr
+
+    runs = all_runs(client())
+    by_status = sorted(
+        (("parent" if "mlflow.parentRunId" not in r.data.tags else "child"), r.info.status) for r in runs
+    )
+    assert by_status == [("child", "FAILED"), ("child", "FINISHED"), ("parent", "FAILED")]
+
+
+def test_runs_started_in_the_same_second_get_their_own_folders(outdir: Path):
+    import subprocess
+    import sys
+
+    from tests.conftest import REPO, trn_env
+
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-m", "trn.run", "task=info", "logger=none"],
+            cwd=REPO,
+            env=trn_env(outdir),
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+        )
+        for _ in range(3)
+    ]
+    assert all(p.wait(timeout=300) == 0 for p in procs)
+    assert len(list(outdir.glob("runs/*/*/metrics.json"))) == 3

@@ -1,0 +1,58 @@
+"""The store helpers: race-free first creation, env precedence, config flattening, resolvers."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from trn.config import register_resolvers
+from trn.tracking import store
+
+
+def _create_experiment(uri: str, barrier) -> str:
+    barrier.wait()  # all processes hit the brand-new database at once
+    client = store.client_for(uri)
+    return store.experiment_id(client, uri, "race", None)
+
+
+def test_parallel_first_contact_with_new_sqlite_store(tmp_path: Path):
+    uri = f"sqlite:///{tmp_path / 'new' / 'mlflow.db'}"
+    ctx = mp.get_context("spawn")
+    with ctx.Manager() as manager:
+        barrier = manager.Barrier(4)
+        with ctx.Pool(4) as pool:
+            ids = pool.starmap(_create_experiment, [(uri, barrier)] * 4)
+    assert len(set(ids)) == 1
+
+
+def test_env_uri_wins(monkeypatch):
+    monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
+    assert store.resolve_uri("sqlite:///a.db") == "sqlite:///a.db"
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", "http://127.0.0.1:5000")
+    assert store.resolve_uri("sqlite:///a.db") == "http://127.0.0.1:5000"
+
+
+def test_flatten_keeps_empty_groups_and_truncates_long_values():
+    flat = dict(store.flatten({"a": {"b": 1, "c": {}}, "d": [1, 2]}))
+    assert flat == {"a.b": 1, "a.c": {}, "d": [1, 2]}
+    long = store.param_value("x" * 10_000)
+    assert len(long) == store.MAX_PARAM_VALUE and long.endswith("...")
+    assert store.param_value(None) == "null"
+
+
+def test_uid_is_stable_within_a_config_and_differs_between_configs():
+    register_resolvers()
+    a = OmegaConf.create({"x": "${trn.uid:}", "y": "${trn.uid:}"})
+    b = OmegaConf.create({"x": "${trn.uid:}"})
+    assert a.x == a.y == a.x
+    assert a.x != b.x
+
+
+def test_choice_resolver_reads_the_config_hydra_node():
+    register_resolvers()
+    cfg = OmegaConf.create(
+        {"hydra": {"runtime": {"choices": {"task": "info"}}}, "name": "${trn.choice:task}"}
+    )
+    assert cfg.name == "info"

@@ -1,0 +1,39 @@
+"""OmegaConf resolvers used by the configs; registered once, on import of ``trn.run``."""
+
+from __future__ import annotations
+
+import secrets
+
+from omegaconf import OmegaConf
+
+from trn import REPO_ROOT
+
+
+def _unique_stamp() -> str:
+    # Six random hex digits keep run/sweep dirs apart when jobs start in the same second. Cached
+    # (use_cache=True), so every read within one composed config -- and, through Hydra's copy of
+    # the resolver cache, every job of one sweep -- sees the same value.
+    return secrets.token_hex(3)
+
+
+def _choice(group: str, *, _root_) -> str | None:
+    # Which option of a config group was picked. Read from the config's own hydra node when it has
+    # one (the launching process of a multirun, before HydraConfig is set), else from HydraConfig
+    # (inside a job, where the hydra node has been removed from the task's config).
+    choice = OmegaConf.select(_root_, f"hydra.runtime.choices.{group}", default=None)
+    if choice is None:
+        from hydra.core.hydra_config import HydraConfig
+
+        if HydraConfig.initialized():
+            choice = HydraConfig.get().runtime.choices.get(group)
+    return None if choice is None else str(choice)
+
+
+def register_resolvers() -> None:
+    """Idempotent: a joblib worker re-imports trn.run and must not fail on re-registration."""
+    if not OmegaConf.has_resolver("trn.root"):
+        OmegaConf.register_new_resolver("trn.root", lambda: str(REPO_ROOT))
+    if not OmegaConf.has_resolver("trn.uid"):
+        OmegaConf.register_new_resolver("trn.uid", _unique_stamp, use_cache=True)
+    if not OmegaConf.has_resolver("trn.choice"):
+        OmegaConf.register_new_resolver("trn.choice", _choice)
