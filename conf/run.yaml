@@ -6,6 +6,10 @@ defaults:
   - paths: default
   - hydra: default
   - logger: mlflow
+  - camera: ortho
+  - map: lroc_color
+  - catalog: lroc_head
+  - data: paper
   - task: info
 
 # Label of this job: the MLflow experiment and the run folders are named after it.

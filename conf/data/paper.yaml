@@ -1,0 +1,30 @@
+# The paper's three datasets (Section II-D). Each is cached under outputs/cache/datasets by a hash of
+# its config (with camera, map, catalog, labels and normalisation); changing any of them rebuilds it.
+datasets:
+  train:  # random places within a latitude band, uniform in area
+    _target_: trn.data.samplers.uniform_sphere
+    n: 2000
+    lat_range_deg: [-60.0, 60.0]
+    altitude_km: 100.0
+    seed: 1
+  trajectory:  # sequential ground track at 100 km, constant time step; its metadata drives the EKF
+    _target_: trn.data.samplers.circular_orbit
+    n: 500
+    dt_s: 1.0
+    altitude_km: 100.0
+    inclination_deg: 85.0
+    raan_deg: 20.0
+    arg_lat0_deg: 0.0
+  characterization:  # the global sensor sweep: uniform over the whole sphere, no clustering at the poles
+    _target_: trn.data.samplers.uniform_sphere
+    n: 6500
+    lat_range_deg: [-90.0, 90.0]
+    altitude_km: 100.0
+    seed: 2
+labels:
+  min_diameter_km: 1.5
+  rim_width_px: 2
+  center_radius_px: 2.0
+normalize:  # percentile contrast normalisation of each patch
+  low: 1.0
+  high: 99.0

@@ -1,0 +1,99 @@
+"""Samplers, labels, and the dataset folders built by `+experiment=make_datasets`, with their cache."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pandas as pd
+import pytest
+
+from tests.conftest import run_trn
+from trn.data.catalog import CraterIndex
+from trn.data.labels import CENTER, RIM, crater_labels
+from trn.data.samplers import circular_orbit, uniform_sphere
+from trn.geo.cameras import OrthoCamera, PinholeCamera, nadir_pose
+from trn.geo.constants import GM_MOON, R_MOON
+from trn.geo.frames import latlonalt_to_xyz
+
+
+def test_uniform_sphere_does_not_cluster_at_the_poles():
+    frames = uniform_sphere(40_000, (-90, 90), seed=0)
+    polar = (frames["lat"].abs() > 60).mean()
+    assert polar == pytest.approx(1 - np.sin(np.radians(60)), abs=0.01)  # area fraction, not 1/3
+    band = uniform_sphere(1000, (-30, 10), seed=1)
+    assert band["lat"].between(-30, 10).all() and np.allclose(band["alt_km"], 100.0)
+
+
+def test_circular_orbit_keeps_altitude_and_speed():
+    frames = circular_orbit(200, dt_s=2.0, altitude_km=100.0, moon_rotation=False)
+    assert np.allclose(frames["alt_km"], 100.0) and np.allclose(np.diff(frames["t"]), 2.0)
+    speed = np.linalg.norm(frames[["vx", "vy", "vz"]].to_numpy(), axis=1)
+    assert np.allclose(speed, np.sqrt(GM_MOON / (R_MOON + 1e5)))
+    # Velocity is the derivative of position (central difference).
+    r = frames[["x", "y", "z"]].to_numpy()
+    v_fd = (r[2:] - r[:-2]) / 4.0
+    np.testing.assert_allclose(v_fd, frames[["vx", "vy", "vz"]].to_numpy()[1:-1], rtol=1e-4)
+    rot = circular_orbit(200, dt_s=2.0, moon_rotation=True)
+    r = rot[["x", "y", "z"]].to_numpy()
+    np.testing.assert_allclose((r[2:] - r[:-2]) / 4.0, rot[["vx", "vy", "vz"]].to_numpy()[1:-1], rtol=1e-4)
+
+
+@pytest.mark.parametrize("camera", [OrthoCamera(), PinholeCamera()], ids=["ortho", "pinhole"])
+def test_labels_put_center_and_rim_where_the_camera_projects_the_crater(camera):
+    lat0, lon0 = 5.0, 179.95
+    cat = pd.DataFrame(
+        {"id": ["A", "B"], "lat": [lat0, lat0 + 0.3], "lon": [lon0, -179.7], "diameter_km": [20.0, 8.0]}
+    )
+    index = CraterIndex(cat)
+    pose = nadir_pose(latlonalt_to_xyz(np.radians(lat0), np.radians(lon0), 100e3))
+    target, table = crater_labels(index, camera, pose, min_diameter_km=1.0)
+    assert list(table["crater_id"]) == ["A", "B"]
+    a = table.iloc[0]
+    # The center disk is centred on the projected center (intensity centroid, sub-pixel).
+    v, u = np.mgrid[0:256, 0:256]
+    win = (np.abs(u - a.x) < 5) & (np.abs(v - a.y) < 5)
+    w = target[..., CENTER] * win
+    assert np.hypot((w * u).sum() / w.sum() - a.x, (w * v).sum() / w.sum() - a.y) < 0.1
+    # The rim ring passes at the crater's radius: 10 km over the pixel size.
+    gsd = camera.gsd if isinstance(camera, OrthoCamera) else 100e3 / camera.f  # pinhole: at 100 km
+    expected_r = 10e3 / gsd
+    assert a.a == pytest.approx(expected_r, rel=0.03) and a.b == pytest.approx(expected_r, rel=0.03)
+    ring = target[..., RIM] > 128
+    radii = np.hypot(u[ring] - a.x, v[ring] - a.y)
+    assert np.median(radii[radii < expected_r * 1.5]) == pytest.approx(expected_r, abs=1.0)
+
+
+def test_make_datasets_builds_caches_and_rebuilds_on_change(outdir: Path):
+    sizes = ["data.datasets.train.n=6", "data.datasets.trajectory.n=4", "data.datasets.characterization.n=5"]
+    args = ["+experiment=make_datasets", "logger=none", *sizes]
+    first = run_trn(*args, output_dir=outdir)
+    assert first.returncode == 0, first.stderr
+    folders = sorted((outdir / "cache" / "datasets").iterdir())
+    assert [f.name.split("-")[0] for f in folders] == ["characterization", "train", "trajectory"]
+    train = next(f for f in folders if f.name.startswith("train"))
+    frames = pd.read_parquet(train / "frames.parquet")
+    craters = pd.read_parquet(train / "craters.parquet")
+    assert len(frames) == 6 and len(list((train / "images").glob("*.png"))) == 6
+    assert {"lat", "lon", "alt_km", "x", "y", "z", "t", "image", "mask", "n_craters"} <= set(frames.columns)
+    assert {"frame", "crater_id", "diameter_km", "x", "y", "a", "b", "theta_deg"} <= set(craters.columns)
+    assert len(craters) == frames["n_craters"].sum() > 0
+    mask = cv2.imread(str(train / frames["mask"].iloc[0]))
+    image = cv2.imread(str(train / frames["image"].iloc[0]), cv2.IMREAD_UNCHANGED)
+    assert mask.shape == (256, 256, 3) and image.shape == (256, 256) and image.dtype == np.uint8
+    trajectory = pd.read_parquet(
+        next(f for f in folders if f.name.startswith("trajectory")) / "frames.parquet"
+    )
+    assert np.allclose(np.diff(trajectory["t"]), 1.0)
+
+    again = run_trn(*args, output_dir=outdir)
+    assert again.returncode == 0 and again.stdout.count("[cached]") == 3
+    changed = run_trn(*args, "data.labels.rim_width_px=3", "task.splits=[train]", output_dir=outdir)
+    assert changed.returncode == 0 and "[built" in changed.stdout
+    assert len(list((outdir / "cache" / "datasets").glob("train-*"))) == 2
+
+
+def test_unknown_split_is_named(outdir: Path):
+    proc = run_trn("+experiment=make_datasets", "logger=none", "task.splits=[tran]", output_dir=outdir)
+    assert proc.returncode != 0 and "task.splits names ['tran']" in proc.stderr

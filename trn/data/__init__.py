@@ -1,0 +1,1 @@
+"""Inputs and training data: crater catalogs, lunar map sources, labels, and the dataset folders."""

@@ -1,0 +1,41 @@
+"""Content-addressed cache under outputs/cache/: a thing built from a config lives in a folder named by
+the hash of that config, is built into a temporary folder and renamed into place only when complete,
+so an interrupted build never looks like a result and a changed config never reuses a stale one."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+#: Bump when the on-disk format or the generating code changes meaningfully.
+CACHE_VERSION = 1
+
+
+def config_hash(tree: Any, length: int = 12) -> str:
+    if isinstance(tree, DictConfig):
+        tree = OmegaConf.to_container(tree, resolve=True)
+    blob = json.dumps({"v": CACHE_VERSION, "cfg": tree}, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:length]
+
+
+def cached_folder(root: str | Path, name: str, tree: Any, build: Callable[[Path], None]) -> tuple[Path, bool]:
+    """The folder for (name, config); built by `build(tmp_folder)` if absent. Returns (folder, was_cached)."""
+    final = Path(root) / f"{name}-{config_hash(tree)}"
+    if (final / ".complete").is_file():
+        return final, True
+    tmp = final.with_name(final.name + ".partial")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    build(tmp)
+    plain = OmegaConf.to_container(tree, resolve=True) if isinstance(tree, DictConfig) else tree
+    (tmp / "config.json").write_text(json.dumps(plain, indent=2, default=str))
+    (tmp / ".complete").write_text(config_hash(tree) + "\n")
+    shutil.rmtree(final, ignore_errors=True)
+    tmp.rename(final)
+    return final, False

@@ -1,0 +1,74 @@
+"""Where the frames of a dataset are taken: random places on the sphere, or along an orbit.
+
+Each sampler returns one row per frame: frame, t (s), lat/lon (deg), alt_km, and the Moon-fixed
+position x, y, z (m) and velocity vx, vy, vz (m/s).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from trn.geo.constants import GM_MOON, OMEGA_MOON, R_MOON
+from trn.geo.frames import latlonalt_to_xyz, xyz_to_latlonalt
+
+
+def _frames(t, r, v) -> pd.DataFrame:
+    lat, lon, alt = xyz_to_latlonalt(r)
+    return pd.DataFrame(
+        {
+            "frame": np.arange(len(r)),
+            "t": t,
+            "lat": np.degrees(lat),
+            "lon": np.degrees(lon),
+            "alt_km": alt / 1e3,
+            "x": r[:, 0], "y": r[:, 1], "z": r[:, 2],
+            "vx": v[:, 0], "vy": v[:, 1], "vz": v[:, 2],
+        }
+    )  # fmt: skip
+
+
+def uniform_sphere(
+    n: int, lat_range_deg: tuple[float, float] = (-90.0, 90.0), altitude_km: float = 100.0, seed: int = 0
+) -> pd.DataFrame:
+    """n places uniform in area (not in lat/lon, so no clustering at the poles) within a latitude band."""
+    lo, hi = np.radians(sorted(lat_range_deg))
+    rng = np.random.default_rng(seed)
+    lat = np.arcsin(rng.uniform(np.sin(lo), np.sin(hi), n))
+    lon = rng.uniform(-np.pi, np.pi, n)
+    r = latlonalt_to_xyz(lat, lon, altitude_km * 1e3)
+    return _frames(np.zeros(n), r, np.zeros_like(r))
+
+
+def circular_orbit(
+    n: int,
+    dt_s: float = 1.0,
+    altitude_km: float = 100.0,
+    inclination_deg: float = 90.0,
+    raan_deg: float = 0.0,
+    arg_lat0_deg: float = 0.0,
+    moon_rotation: bool = True,
+) -> pd.DataFrame:
+    """A circular Keplerian orbit sampled every dt_s, expressed in the rotating Moon-fixed frame
+    (the Moon turns under the orbit unless moon_rotation=false). The paper's test sequence: 100 km
+    altitude, constant time step."""
+    a = R_MOON + altitude_km * 1e3
+    n_mean = np.sqrt(GM_MOON / a**3)
+    t = np.arange(n) * dt_s
+    u = np.radians(arg_lat0_deg) + n_mean * t
+    inc, raan = np.radians(inclination_deg), np.radians(raan_deg)
+    # Perifocal -> inertial for a circular orbit: argument of latitude u measured from the node.
+    node = np.array([np.cos(raan), np.sin(raan), 0.0])
+    normal = np.array([np.sin(raan) * np.sin(inc), -np.cos(raan) * np.sin(inc), np.cos(inc)])
+    in_plane = np.cross(normal, node)
+    r_i = a * (np.cos(u)[:, None] * node + np.sin(u)[:, None] * in_plane)
+    v_i = a * n_mean * (-np.sin(u)[:, None] * node + np.cos(u)[:, None] * in_plane)
+    if not moon_rotation:
+        return _frames(t, r_i, v_i)
+    th = -OMEGA_MOON * t  # inertial -> Moon-fixed: rotate by -omega t about z
+    c, s = np.cos(th), np.sin(th)
+    rot = lambda w: np.stack([c * w[:, 0] - s * w[:, 1], s * w[:, 0] + c * w[:, 1], w[:, 2]], axis=1)  # noqa: E731
+    r_f = rot(r_i)
+    omega = np.array([0.0, 0.0, OMEGA_MOON])
+    v_f = rot(v_i) - np.cross(omega, r_f)  # velocity seen in the rotating frame
+    return _frames(t, r_f, v_f)

@@ -1,0 +1,159 @@
+"""Camera models. Each one both *projects* Moon-fixed points into pixels for a pose (the EKF's
+measurement function) and gives the *surface point seen by each pixel* (what the renderer samples),
+so rendered images and measurements agree by construction.
+
+Pixel convention: pixel (col i, row j) has its center at (u, v) = (i, j); the image spans
+[-0.5, W-0.5] x [-0.5, H-0.5]. u grows to the right, v downwards. A pose's attitude C has rows
+x (image right), y (image down), z (boresight) in the Moon-fixed frame.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from trn.geo.constants import R_MOON
+from trn.geo.frames import angular_distance, enu_basis, unit_to_latlon
+
+
+@dataclass(frozen=True)
+class Pose:
+    r: np.ndarray  # (3,) position, Moon-fixed, m
+    C: np.ndarray  # (3, 3) rows: camera x, y, z axes in the Moon-fixed frame
+
+
+def nadir_pose(r) -> Pose:
+    """Boresight to the Moon's center, image up = north (the paper's north-up nadir patches)."""
+    r = np.asarray(r, dtype=float)
+    lat, lon = unit_to_latlon(r)
+    east, north, up = enu_basis(lat, lon)
+    return Pose(r=r, C=np.stack([east, -north, -up]))
+
+
+class Camera(ABC):
+    width: int
+    height: int
+    radius: float = R_MOON
+
+    @property
+    def center(self) -> tuple[float, float]:
+        return (self.width - 1) / 2.0, (self.height - 1) / 2.0
+
+    def in_frame(self, uv: np.ndarray) -> np.ndarray:
+        u, v = uv[..., 0], uv[..., 1]
+        return (u >= -0.5) & (u <= self.width - 0.5) & (v >= -0.5) & (v <= self.height - 0.5)
+
+    @abstractmethod
+    def project(self, pose: Pose, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pixels (N, 2) of Moon-fixed points (N, 3) and whether each is seen (in front, in frame)."""
+
+    @abstractmethod
+    def rays_to_surface(self, pose: Pose, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Surface points (..., 3) seen at pixels uv (..., 2), and which pixels see the surface."""
+
+    def pixel_grid(self) -> np.ndarray:
+        v, u = np.mgrid[0 : self.height, 0 : self.width].astype(float)
+        return np.stack([u, v], axis=-1)
+
+    def surface_points(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+        """The surface point of every pixel (H, W, 3) and the mask of pixels that see the surface."""
+        return self.rays_to_surface(pose, self.pixel_grid())
+
+    def footprint_radius(self, pose: Pose) -> tuple[np.ndarray, float]:
+        """Direction of the image center on the surface and the angle (rad) around it that holds the
+        whole frame: the cone a catalog query must search."""
+        h, w = self.height, self.width
+        border = np.array(
+            [[-0.5, -0.5], [w - 0.5, -0.5], [-0.5, h - 0.5], [w - 0.5, h - 0.5], [(w - 1) / 2, -0.5],
+             [(w - 1) / 2, h - 0.5], [-0.5, (h - 1) / 2], [w - 0.5, (h - 1) / 2]]
+        )  # fmt: skip
+        center_pt, center_ok = self.rays_to_surface(pose, np.array(self.center))
+        pts, ok = self.rays_to_surface(pose, border)
+        center = center_pt / np.linalg.norm(center_pt) if center_ok else -pose.C[2]
+        if not ok.all():  # the frame sees past the limb: everything up to the horizon
+            horizon = np.arccos(min(1.0, self.radius / np.linalg.norm(pose.r)))
+            sub = pose.r / np.linalg.norm(pose.r)
+            return sub, float(horizon)
+        return center, float(
+            angular_distance(center, pts / np.linalg.norm(pts, axis=-1, keepdims=True)).max()
+        )
+
+
+class OrthoCamera(Camera):
+    """The paper's patch: an orthographic view of the sphere onto the plane normal to the boresight,
+    `footprint_km` wide, centered where the boresight meets the surface. Pixel positions depend only on
+    the direction of r (and the attitude), never on the altitude."""
+
+    def __init__(
+        self, width: int = 256, height: int = 256, footprint_km: float = 100.0, radius: float = R_MOON
+    ):
+        self.width, self.height, self.radius = int(width), int(height), float(radius)
+        self.gsd = footprint_km * 1e3 / self.width  # m per pixel
+
+    def project(self, pose: Pose, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        points = np.asarray(points, dtype=float)
+        local = points @ pose.C.T  # (N, 3): along x, y, boresight
+        cx, cy = self.center
+        uv = np.stack([cx + local[..., 0] / self.gsd, cy + local[..., 1] / self.gsd], axis=-1)
+        front = local[..., 2] < 0  # on the hemisphere that faces the camera
+        return uv, front & self.in_frame(uv)
+
+    def rays_to_surface(self, pose: Pose, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        uv = np.asarray(uv, dtype=float)
+        cx, cy = self.center
+        x, y = (uv[..., 0] - cx) * self.gsd, (uv[..., 1] - cy) * self.gsd
+        h2 = self.radius**2 - x**2 - y**2
+        ok = h2 >= 0
+        depth = np.sqrt(np.where(ok, h2, 0.0))
+        pts = x[..., None] * pose.C[0] + y[..., None] * pose.C[1] - depth[..., None] * pose.C[2]
+        return pts, ok
+
+
+class PinholeCamera(Camera):
+    """A perspective camera: apparent scale carries altitude. Intrinsics from the field of view (deg,
+    across the width) or a focal length in pixels; the default sees 100 km at 100 km altitude."""
+
+    def __init__(
+        self,
+        width: int = 256,
+        height: int = 256,
+        fov_deg: float | None = None,
+        focal_px: float | None = None,
+        radius: float = R_MOON,
+    ):
+        self.width, self.height, self.radius = int(width), int(height), float(radius)
+        if focal_px is None:
+            fov = np.radians(fov_deg) if fov_deg is not None else 2 * np.arctan(50.0 / 100.0)
+            focal_px = (self.width / 2.0) / np.tan(fov / 2.0)
+        self.f = float(focal_px)
+
+    def project(self, pose: Pose, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        points = np.asarray(points, dtype=float)
+        rel = points - pose.r
+        pc = rel @ pose.C.T
+        z = pc[..., 2]
+        zs = np.where(z > 0, z, np.nan)
+        cx, cy = self.center
+        uv = np.stack([cx + self.f * pc[..., 0] / zs, cy + self.f * pc[..., 1] / zs], axis=-1)
+        # In front of the camera, and on the side of the sphere that faces it (not behind the limb).
+        facing = np.sum(rel * points, axis=-1) < 0
+        seen = (z > 0) & facing
+        return uv, seen & self.in_frame(np.nan_to_num(uv, nan=-1e9))
+
+    def rays_to_surface(self, pose: Pose, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        uv = np.asarray(uv, dtype=float)
+        cx, cy = self.center
+        d_cam = np.stack(
+            [(uv[..., 0] - cx) / self.f, (uv[..., 1] - cy) / self.f, np.ones(uv.shape[:-1])], axis=-1
+        )
+        d = d_cam @ pose.C  # camera -> Moon-fixed
+        a = np.sum(d * d, axis=-1)
+        b = d @ pose.r
+        c = pose.r @ pose.r - self.radius**2
+        disc = b * b - a * c
+        ok = disc >= 0
+        t = (-b - np.sqrt(np.where(ok, disc, 0.0))) / a
+        ok &= t > 0
+        return pose.r + t[..., None] * d, ok

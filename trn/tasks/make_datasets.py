@@ -1,0 +1,101 @@
+"""``+experiment=make_datasets``: render and label the paper's datasets, cached by config hash."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from hydra.utils import instantiate  # noqa: E402
+from omegaconf import DictConfig, OmegaConf  # noqa: E402
+
+from trn.data.cache import cached_folder  # noqa: E402
+from trn.data.catalog.index import CraterIndex  # noqa: E402
+from trn.data.dataset_folder import read_dataset, write_dataset  # noqa: E402
+
+log = logging.getLogger(__name__)
+
+
+def dataset_key(cfg: DictConfig, split: str) -> dict:
+    """Everything that decides a dataset's content; its hash names the cache folder."""
+    pick = lambda node: OmegaConf.to_container(node, resolve=True)  # noqa: E731
+    return {
+        "split": split,
+        "frames": pick(cfg.data.datasets[split]),
+        "camera": pick(cfg.camera),
+        "map": pick(cfg.map),
+        "catalog": pick(cfg.catalog),
+        "labels": pick(cfg.data.labels),
+        "normalize": pick(cfg.data.normalize),
+    }
+
+
+def preview(folder: Path, n: int = 4):
+    """Images with their rim (red) and center (green) targets, for the MLflow run."""
+    import cv2
+
+    frames, _ = read_dataset(folder)
+    picks = frames.sort_values("n_craters", ascending=False).head(n)
+    fig, axes = plt.subplots(2, len(picks), figsize=(3 * len(picks), 6), squeeze=False)
+    for k, row in enumerate(picks.itertuples()):
+        img = cv2.imread(str(folder / row.image), cv2.IMREAD_GRAYSCALE)
+        mask = cv2.cvtColor(cv2.imread(str(folder / row.mask)), cv2.COLOR_BGR2RGB)
+        axes[0, k].imshow(img, cmap="gray")
+        axes[0, k].set_title(f"lat {row.lat:.1f} lon {row.lon:.1f}", fontsize=8)
+        overlay = np.stack([img] * 3, -1).astype(float) / 255 * 0.6
+        overlay[..., 0] = np.maximum(overlay[..., 0], mask[..., 0] / 255)
+        overlay[..., 1] = np.maximum(overlay[..., 1], mask[..., 1] / 255)
+        axes[1, k].imshow(overlay)
+        axes[1, k].set_title(f"{int(row.n_craters)} craters", fontsize=8)
+    for ax in axes.ravel():
+        ax.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+def run(
+    cfg: DictConfig, tracker, splits: Sequence[str] = ("train", "trajectory", "characterization")
+) -> dict:
+    unknown = [s for s in splits if s not in cfg.data.datasets]
+    if unknown:
+        raise KeyError(f"task.splits names {unknown}, not in data.datasets: {list(cfg.data.datasets)}")
+    camera = instantiate(cfg.camera)
+    world_map = instantiate(cfg.map)
+    index = CraterIndex(instantiate(cfg.catalog))
+    root = Path(cfg.paths.cache_dir) / "datasets"
+    metrics: dict[str, float] = {"catalog_craters": float(len(index))}
+    for split in splits:
+        start = time.perf_counter()
+        counts: dict[str, float] = {}
+
+        def build(tmp: Path, split=split, counts=counts) -> None:
+            frames = instantiate(cfg.data.datasets[split])
+            counts.update(write_dataset(tmp, frames, world_map, index, camera, dict(cfg.data.labels),
+                                        dict(cfg.data.normalize), desc=split))  # fmt: skip
+
+        folder, cached = cached_folder(root, split, dataset_key(cfg, split), build)
+        frames, craters = read_dataset(folder)
+        seconds = time.perf_counter() - start
+        log.info("%s: %d images, %d craters in %s (%s, %.1f s)", split, len(frames), len(craters), folder,
+                 "cached" if cached else "built", seconds)  # fmt: skip
+        print(f"{split:>16}: {len(frames):6d} images {len(craters):8d} craters  {folder}"
+              f"  [{'cached' if cached else f'built in {seconds:.0f} s'}]")  # fmt: skip
+        tracker.set_tags({f"dataset.{split}": str(folder)})
+        metrics[f"{split}_images"] = float(len(frames))
+        metrics[f"{split}_craters"] = float(len(craters))
+        metrics[f"{split}_craters_per_image"] = float(len(craters) / max(1, len(frames)))
+        metrics[f"{split}_cached"] = float(cached)
+        if not cached:
+            metrics[f"{split}_images_per_s"] = float(len(frames) / max(seconds, 1e-9))
+        if len(frames):
+            fig = preview(folder)
+            tracker.log_figure(fig, f"preview_{split}.png")
+            plt.close(fig)
+    world_map.close()
+    return metrics
