@@ -6,9 +6,9 @@ import argparse
 import os
 import platform
 
-from trn.bench import tracking
+from trn.bench import maps, tracking
 
-SECTIONS = {"tracking": tracking.run}
+SECTIONS = {"tracking": tracking.run, "maps": maps.run}
 
 
 def main() -> None:

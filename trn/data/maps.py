@@ -19,7 +19,6 @@ from scipy.ndimage import map_coordinates
 
 from trn.geo.cameras import Camera, Pose
 from trn.geo.constants import R_MOON
-from trn.geo.frames import unit_to_latlon
 
 log = logging.getLogger(__name__)
 
@@ -135,9 +134,9 @@ class GeoTiffMap:
         out = np.full(cols.shape, np.nan, np.float32)
         rows = np.clip(rows, 0.0, H - 1.0)  # half a pixel beyond the first/last row: edge value
         if self.is_global:
-            # Unwrap around the points' circular mean so a patch across the seam is one contiguous window.
-            ang = cols * (2 * np.pi / W)
-            ref = np.arctan2(np.sin(ang).mean(), np.cos(ang).mean()) * W / (2 * np.pi)
+            # Unwrap around one of the points so a patch across the seam is one contiguous window (a
+            # patch spans far less than half the globe; one over a pole reads full rows either way).
+            ref = cols[0]
             cols = ref + np.mod(cols - ref + W / 2.0, W) - W / 2.0
             inside = np.ones(cols.shape, bool)
         else:
@@ -157,7 +156,9 @@ class GeoTiffMap:
     def render(self, camera: Camera, pose: Pose) -> np.ndarray:
         """The raw map values seen by every pixel (H, W) float32; NaN where the camera sees no surface."""
         pts, ok = camera.surface_points(pose)
-        lat, lon = unit_to_latlon(pts)
-        image = self.sample(np.degrees(lat), np.degrees(lon))
+        # Points on the sphere: latitude from z alone is cheaper than the general unit_to_latlon.
+        lat = np.degrees(np.arcsin(np.clip(pts[..., 2] / np.linalg.norm(pts, axis=-1), -1.0, 1.0)))
+        lon = np.degrees(np.arctan2(pts[..., 1], pts[..., 0]))
+        image = self.sample(lat, lon)
         image[~ok] = np.nan
         return image

@@ -100,15 +100,26 @@ class OrthoCamera(Camera):
         front = local[..., 2] < 0  # on the hemisphere that faces the camera
         return uv, front & self.in_frame(uv)
 
-    def rays_to_surface(self, pose: Pose, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        uv = np.asarray(uv, dtype=float)
+    def _plane(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Per-pixel offsets along x, y and the depth to the sphere: independent of the pose."""
         cx, cy = self.center
         x, y = (uv[..., 0] - cx) * self.gsd, (uv[..., 1] - cy) * self.gsd
         h2 = self.radius**2 - x**2 - y**2
         ok = h2 >= 0
-        depth = np.sqrt(np.where(ok, h2, 0.0))
+        return x, y, np.sqrt(np.where(ok, h2, 0.0)), ok
+
+    def rays_to_surface(self, pose: Pose, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._to_world(pose, *self._plane(np.asarray(uv, dtype=float)))
+
+    @staticmethod
+    def _to_world(pose: Pose, x, y, depth, ok) -> tuple[np.ndarray, np.ndarray]:
         pts = x[..., None] * pose.C[0] + y[..., None] * pose.C[1] - depth[..., None] * pose.C[2]
         return pts, ok
+
+    def surface_points(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+        if getattr(self, "_grid", None) is None:  # every frame uses the same pixel grid: compute it once
+            self._grid = self._plane(self.pixel_grid())
+        return self._to_world(pose, *self._grid)
 
 
 class PinholeCamera(Camera):
