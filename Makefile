@@ -20,7 +20,7 @@ TORCH_SPEC ?= torch==2.14.1 torchvision==0.29.1
 endif
 EXTRAS ?= dev
 
-.PHONY: help install test test-full lint format bench ui info data clean clean-all
+.PHONY: help install test test-full lint format bench ui info world data clean clean-all
 
 help: ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -54,6 +54,9 @@ bench: $(STAMP) ## speed/memory benchmarks, each printed as a ratio to its basel
 
 info: $(STAMP) ## print the composed config and library versions (python -m trn.run task=info)
 	$(PY) -m trn.run task=info
+
+world: $(STAMP) ## build the synthetic Moon (all tiles; cached) and its figure in experiments/world/
+	$(PY) -m trn.run +experiment=build_world
 
 data: $(STAMP) ## render the paper's train / trajectory / characterization datasets (cached by config hash)
 	$(PY) -m trn.run +experiment=make_datasets

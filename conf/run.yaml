@@ -9,6 +9,7 @@ defaults:
   - camera: ortho
   - map: lroc_color
   - catalog: lroc_head
+  - world: synthetic
   - data: paper
   - task: info
 

@@ -29,15 +29,9 @@ def blob_image(width: int, height: int, west_deg: float, blobs, sigma_km: float 
     return img
 
 
-def write_global(
-    path: Path, img: np.ndarray, west_deg: float = -180.0, crs: str | None = GEOGRAPHIC, dtype=None
-):
+def write_global(path: Path, img: np.ndarray, west_deg: float = -180.0, crs: str | None = GEOGRAPHIC, dtype=None):
     height, width = img.shape
-    scale = (
-        1.0
-        if crs in (GEOGRAPHIC, None) or "longlat" in str(crs) or "4326" in str(crs)
-        else np.pi * R_MOON / 180
-    )
+    scale = 1.0 if crs in (GEOGRAPHIC, None) or "longlat" in str(crs) or "4326" in str(crs) else np.pi * R_MOON / 180
     transform = from_origin(west_deg * scale, 90.0 * scale, 360.0 / width * scale, 180.0 / height * scale)
     profile = dict(driver="GTiff", width=width, height=height, count=1, dtype=dtype or img.dtype)
     profile.update(transform=transform, tiled=True, blockxsize=256, blockysize=256, compress="deflate")

@@ -34,9 +34,7 @@ def robbins_csv(path: Path, n: int = 200, seed: int = 0, blank_ellipse_rows=(3, 
     df["LAT_CIRC_IMG"] = rng.uniform(-90, 90, n)
     df["LON_CIRC_IMG"] = rng.uniform(0, 360, n)
     df["DIAM_CIRC_IMG"] = rng.uniform(1, 50, n)
-    df = df.astype(
-        {"DIAM_ELLI_MAJOR_IMG": object, "DIAM_ELLI_MINOR_IMG": object, "DIAM_ELLI_ANGLE_IMG": object}
-    )
+    df = df.astype({"DIAM_ELLI_MAJOR_IMG": object, "DIAM_ELLI_MINOR_IMG": object, "DIAM_ELLI_ANGLE_IMG": object})
     for i in blank_ellipse_rows:
         df.loc[i, ["DIAM_ELLI_MAJOR_IMG", "DIAM_ELLI_MINOR_IMG", "DIAM_ELLI_ANGLE_IMG"]] = ""
     df.to_csv(path, index=False)

@@ -43,9 +43,7 @@ def test_circular_orbit_keeps_altitude_and_speed():
 @pytest.mark.parametrize("camera", [OrthoCamera(), PinholeCamera()], ids=["ortho", "pinhole"])
 def test_labels_put_center_and_rim_where_the_camera_projects_the_crater(camera):
     lat0, lon0 = 5.0, 179.95
-    cat = pd.DataFrame(
-        {"id": ["A", "B"], "lat": [lat0, lat0 + 0.3], "lon": [lon0, -179.7], "diameter_km": [20.0, 8.0]}
-    )
+    cat = pd.DataFrame({"id": ["A", "B"], "lat": [lat0, lat0 + 0.3], "lon": [lon0, -179.7], "diameter_km": [20.0, 8.0]})
     index = CraterIndex(cat)
     pose = nadir_pose(latlonalt_to_xyz(np.radians(lat0), np.radians(lon0), 100e3))
     target, table = crater_labels(index, camera, pose, min_diameter_km=1.0)
@@ -67,7 +65,7 @@ def test_labels_put_center_and_rim_where_the_camera_projects_the_crater(camera):
 
 def test_make_datasets_builds_caches_and_rebuilds_on_change(outdir: Path):
     sizes = ["data.datasets.train.n=6", "data.datasets.trajectory.n=4", "data.datasets.characterization.n=5"]
-    args = ["+experiment=make_datasets", "logger=none", *sizes]
+    args = ["+experiment=make_datasets", "world=synthetic_tiny", "logger=none", *sizes]
     first = run_trn(*args, output_dir=outdir)
     assert first.returncode == 0, first.stderr
     folders = sorted((outdir / "cache" / "datasets").iterdir())
@@ -82,9 +80,7 @@ def test_make_datasets_builds_caches_and_rebuilds_on_change(outdir: Path):
     mask = cv2.imread(str(train / frames["mask"].iloc[0]))
     image = cv2.imread(str(train / frames["image"].iloc[0]), cv2.IMREAD_UNCHANGED)
     assert mask.shape == (256, 256, 3) and image.shape == (256, 256) and image.dtype == np.uint8
-    trajectory = pd.read_parquet(
-        next(f for f in folders if f.name.startswith("trajectory")) / "frames.parquet"
-    )
+    trajectory = pd.read_parquet(next(f for f in folders if f.name.startswith("trajectory")) / "frames.parquet")
     assert np.allclose(np.diff(trajectory["t"]), 1.0)
 
     again = run_trn(*args, output_dir=outdir)
@@ -95,5 +91,6 @@ def test_make_datasets_builds_caches_and_rebuilds_on_change(outdir: Path):
 
 
 def test_unknown_split_is_named(outdir: Path):
-    proc = run_trn("+experiment=make_datasets", "logger=none", "task.splits=[tran]", output_dir=outdir)
+    proc = run_trn("+experiment=make_datasets", "world=synthetic_tiny", "logger=none", "task.splits=[tran]",
+                   output_dir=outdir)  # fmt: skip
     assert proc.returncode != 0 and "task.splits names ['tran']" in proc.stderr

@@ -94,8 +94,6 @@ def test_missing_launcher_plugin_gets_an_install_hint(monkeypatch):
 
     assert missing_launcher(["task=info", "hydra/launcher=joblib"]) is None  # installed with trn
     real = importlib.util.find_spec
-    monkeypatch.setattr(
-        importlib.util, "find_spec", lambda name, *a: None if "ray" in name else real(name, *a)
-    )
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if "ray" in name else real(name, *a))
     msg = missing_launcher(["hydra/launcher=ray"])
     assert msg is not None and "pip install -e '.[ray]'" in msg

@@ -52,7 +52,5 @@ def test_uid_is_stable_within_a_config_and_differs_between_configs():
 
 def test_choice_resolver_reads_the_config_hydra_node():
     register_resolvers()
-    cfg = OmegaConf.create(
-        {"hydra": {"runtime": {"choices": {"task": "info"}}}, "name": "${trn.choice:task}"}
-    )
+    cfg = OmegaConf.create({"hydra": {"runtime": {"choices": {"task": "info"}}}, "name": "${trn.choice:task}"})
     assert cfg.name == "info"

@@ -42,9 +42,7 @@ def main(cfg: DictConfig) -> float | None:
         task = instantiate(cfg.task)
         metrics = task(cfg=cfg, tracker=tracker)
         if not isinstance(metrics, Mapping):
-            raise TypeError(
-                f"task {cfg.task._target_} returned {type(metrics).__name__}, not a dict of metrics"
-            )
+            raise TypeError(f"task {cfg.task._target_} returned {type(metrics).__name__}, not a dict of metrics")
         write_metrics(metrics, Path(output_dir))
         tracker.log_metrics(metrics)
         return objective_value(metrics, cfg.get("objective"))

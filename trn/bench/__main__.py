@@ -6,9 +6,9 @@ import argparse
 import os
 import platform
 
-from trn.bench import maps, tracking
+from trn.bench import maps, tracking, world
 
-SECTIONS = {"tracking": tracking.run, "maps": maps.run}
+SECTIONS = {"tracking": tracking.run, "maps": maps.run, "world": world.run}
 
 
 def main() -> None:

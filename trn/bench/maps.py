@@ -85,8 +85,7 @@ def _run_trn(path: str, pts) -> dict:
         m.render(camera, nadir_pose(latlonalt_to_xyz(0.0, 0.0, 1e5)))  # warm-up
         start = time.perf_counter()
         patches = [
-            m.render(camera, nadir_pose(latlonalt_to_xyz(np.radians(la), np.radians(lo), 1e5)))
-            for la, lo in pts
+            m.render(camera, nadir_pose(latlonalt_to_xyz(np.radians(la), np.radians(lo), 1e5))) for la, lo in pts
         ]
         seconds = time.perf_counter() - start
     return {
@@ -203,9 +202,7 @@ def run() -> dict[str, float]:
             f"  {label:<25} {rate:7.1f} patches/s  peak RSS {r['peak_mb']:6.0f} MB "
             f"(+{r['extra_mb']:.0f} MB over the process before opening the map)"
         )
-    lines.append(
-        f"  ratio {rate_ours / rate_gdal:.2f}x; mean |difference| between the two patches {diff:.2f} DN"
-    )
+    lines.append(f"  ratio {rate_ours / rate_gdal:.2f}x; mean |difference| between the two patches {diff:.2f} DN")
     cat = _catalog_numbers()
     lines += [
         f"catalog: Robbins-format CSV, {cat['rows']:,} rows",

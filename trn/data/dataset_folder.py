@@ -28,6 +28,8 @@ def write_dataset(
     desc: str = "dataset",
 ) -> dict[str, float]:
     """Render and label every frame into `folder`; returns counts."""
+    if hasattr(world_map, "prefetch"):  # a world built on demand: make its tiles in one parallel batch
+        world_map.prefetch(camera, [nadir_pose(np.array([r.x, r.y, r.z])) for r in frames.itertuples(index=False)])
     (folder / "images").mkdir(parents=True, exist_ok=True)
     (folder / "masks").mkdir(parents=True, exist_ok=True)
     tables, names = [], []
@@ -44,9 +46,7 @@ def write_dataset(
         names.append(name)
     frames = frames.assign(image=[f"images/{n}" for n in names], mask=[f"masks/{n}" for n in names])
     craters = pd.concat(tables, ignore_index=True) if tables else table.iloc[:0]
-    frames = frames.assign(
-        n_craters=craters.groupby("frame").size().reindex(frames["frame"]).fillna(0).to_numpy()
-    )
+    frames = frames.assign(n_craters=craters.groupby("frame").size().reindex(frames["frame"]).fillna(0).to_numpy())
     frames.to_parquet(folder / "frames.parquet", index=False)
     craters.to_parquet(folder / "craters.parquet", index=False)
     return {"images": float(len(frames)), "craters": float(len(craters))}

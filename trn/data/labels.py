@@ -34,9 +34,7 @@ def crater_labels(
     idx, uv = index.in_view(camera, pose, min_diameter_km)
     rows = []
     if len(idx):
-        rims = (
-            small_circle(index.unit[idx], index.diameter_m[idx] / 2 / index.radius, rim_points) * index.radius
-        )
+        rims = small_circle(index.unit[idx], index.diameter_m[idx] / 2 / index.radius, rim_points) * index.radius
         rim_uv, _ = camera.project(pose, rims.reshape(-1, 3))
         rim_uv = rim_uv.reshape(len(idx), rim_points, 2)
         rim, center = np.zeros(target.shape[:2], np.uint8), np.zeros(target.shape[:2], np.uint8)
@@ -45,9 +43,7 @@ def crater_labels(
             ring = rim_uv[k]
             if not np.isfinite(ring).all():  # part of the rim behind the limb (pinhole at the horizon)
                 continue
-            cv2.polylines(
-                rim, [np.rint(ring * scale).astype(np.int32)], True, 255, rim_width_px, cv2.LINE_AA, SHIFT
-            )
+            cv2.polylines(rim, [np.rint(ring * scale).astype(np.int32)], True, 255, rim_width_px, cv2.LINE_AA, SHIFT)
             c = np.rint(uv[k] * scale).astype(int)
             cv2.circle(
                 center,

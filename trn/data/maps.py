@@ -108,9 +108,13 @@ class GeoTiffMap:
             x = self.left + np.mod(x - self.left, self.period)
         return (x - self.left) / self.xres - 0.5, (y - self.top) / self.yres - 0.5
 
+    def _ensure(self, row0: int, row1: int, col0: int, col1: int) -> None:
+        """Hook before a read: maps built on demand (the synthetic world) make the window exist."""
+
     def _read(self, row0: int, row1: int, col0: int, col1: int) -> np.ndarray:
         """Rows row0..row1 and columns col0..col1 (inclusive; columns may run past either edge of a
         global map and wrap) as float32 with NaN for nodata."""
+        self._ensure(row0, row1, col0, col1)
         W = self.ds.width
         pieces, c = [], col0
         while c <= col1:
@@ -121,7 +125,7 @@ class GeoTiffMap:
             c += n
         block = pieces[0] if len(pieces) == 1 else np.concatenate(pieces, axis=1)
         self.bytes_read += block.size * np.dtype(self.ds.dtypes[self.band - 1]).itemsize
-        if self.nodata is not None:
+        if self.nodata is not None and not np.isnan(self.nodata):
             block[block == self.nodata] = np.nan
         return block
 

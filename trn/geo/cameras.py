@@ -76,9 +76,7 @@ class Camera(ABC):
             horizon = np.arccos(min(1.0, self.radius / np.linalg.norm(pose.r)))
             sub = pose.r / np.linalg.norm(pose.r)
             return sub, float(horizon)
-        return center, float(
-            angular_distance(center, pts / np.linalg.norm(pts, axis=-1, keepdims=True)).max()
-        )
+        return center, float(angular_distance(center, pts / np.linalg.norm(pts, axis=-1, keepdims=True)).max())
 
 
 class OrthoCamera(Camera):
@@ -86,9 +84,7 @@ class OrthoCamera(Camera):
     `footprint_km` wide, centered where the boresight meets the surface. Pixel positions depend only on
     the direction of r (and the attitude), never on the altitude."""
 
-    def __init__(
-        self, width: int = 256, height: int = 256, footprint_km: float = 100.0, radius: float = R_MOON
-    ):
+    def __init__(self, width: int = 256, height: int = 256, footprint_km: float = 100.0, radius: float = R_MOON):
         self.width, self.height, self.radius = int(width), int(height), float(radius)
         self.gsd = footprint_km * 1e3 / self.width  # m per pixel
 
@@ -156,9 +152,7 @@ class PinholeCamera(Camera):
     def rays_to_surface(self, pose: Pose, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         uv = np.asarray(uv, dtype=float)
         cx, cy = self.center
-        d_cam = np.stack(
-            [(uv[..., 0] - cx) / self.f, (uv[..., 1] - cy) / self.f, np.ones(uv.shape[:-1])], axis=-1
-        )
+        d_cam = np.stack([(uv[..., 0] - cx) / self.f, (uv[..., 1] - cy) / self.f, np.ones(uv.shape[:-1])], axis=-1)
         d = d_cam @ pose.C  # camera -> Moon-fixed
         a = np.sum(d * d, axis=-1)
         b = d @ pose.r

@@ -80,9 +80,7 @@ def config_summary(cfg: DictConfig) -> dict[str, Any]:
     return summary
 
 
-def run(
-    cfg: DictConfig, tracker, require: Sequence[str] = (), require_cuda: bool = False
-) -> dict[str, float]:
+def run(cfg: DictConfig, tracker, require: Sequence[str] = (), require_cuda: bool = False) -> dict[str, float]:
     summary = config_summary(cfg)
     vers = versions()
     import_seconds = check_imports(list(require))

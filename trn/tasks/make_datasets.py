@@ -59,9 +59,7 @@ def preview(folder: Path, n: int = 4):
     return fig
 
 
-def run(
-    cfg: DictConfig, tracker, splits: Sequence[str] = ("train", "trajectory", "characterization")
-) -> dict:
+def run(cfg: DictConfig, tracker, splits: Sequence[str] = ("train", "trajectory", "characterization")) -> dict:
     unknown = [s for s in splits if s not in cfg.data.datasets]
     if unknown:
         raise KeyError(f"task.splits names {unknown}, not in data.datasets: {list(cfg.data.datasets)}")

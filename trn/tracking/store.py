@@ -115,9 +115,7 @@ def chunks(items: list, size: int) -> Iterator[list]:
 def git_tags() -> dict[str, str]:
     """Commit and dirty flag of the repo, so a run says which code made it."""
     try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True, text=True, timeout=5
-        )
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True, text=True, timeout=5)
         if commit.returncode != 0:
             return {}
         dirty = subprocess.run(

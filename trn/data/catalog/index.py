@@ -36,9 +36,7 @@ class CraterIndex:
         chord = 2.0 * np.sin(min(angle, np.pi) / 2.0)
         return np.sort(np.asarray(self.tree.query_ball_point(direction, chord), dtype=np.int64))
 
-    def in_view(
-        self, camera: Camera, pose: Pose, min_diameter_km: float = 0.0
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def in_view(self, camera: Camera, pose: Pose, min_diameter_km: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Indices of the craters >= min_diameter_km whose centers the camera sees, and those centers'
         pixel coordinates (N, 2)."""
         center, angle = camera.footprint_radius(pose)

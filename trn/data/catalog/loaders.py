@@ -41,9 +41,7 @@ def read_head(path: str | Path) -> pd.DataFrame:
     df = _read_csv(path)
     require_columns(df, ["Lon", "Lat", "Diam_km"], path)
     ids = [f"H{i:05d}" for i in range(len(df))]
-    return validate(
-        pd.DataFrame({"id": ids, "lat": df["Lat"], "lon": df["Lon"], "diameter_km": df["Diam_km"]}), path
-    )
+    return validate(pd.DataFrame({"id": ids, "lat": df["Lat"], "lon": df["Lon"], "diameter_km": df["Diam_km"]}), path)
 
 
 def read_lroc(path: str | Path) -> pd.DataFrame:
@@ -55,9 +53,7 @@ def read_lroc(path: str | Path) -> pd.DataFrame:
     return validate(cat, path)
 
 
-def read_lroc_head(
-    lroc_path: str | Path, head_path: str | Path, min_diameter_km: float = 0.0
-) -> pd.DataFrame:
+def read_lroc_head(lroc_path: str | Path, head_path: str | Path, min_diameter_km: float = 0.0) -> pd.DataFrame:
     """The real catalogs shipped in data/catalogs: LROC 5-20 km and Head >= 20 km (disjoint in size)."""
     cat = pd.concat([read_lroc(lroc_path), read_head(head_path)], ignore_index=True)
     cat = cat[cat["diameter_km"] >= min_diameter_km].reset_index(drop=True)
@@ -65,9 +61,7 @@ def read_lroc_head(
     return cat
 
 
-def read_robbins(
-    path: str | Path, cache_dir: str | Path | None = None, min_diameter_km: float = 0.0
-) -> pd.DataFrame:
+def read_robbins(path: str | Path, cache_dir: str | Path | None = None, min_diameter_km: float = 0.0) -> pd.DataFrame:
     """Robbins (2018) lunar crater database (1.3 M rows, 21 columns, longitudes 0-360 E).
 
     The parsed catalog is cached as parquet beside ``cache_dir`` keyed by the file's size and
@@ -80,9 +74,7 @@ def read_robbins(
     cached = None
     if cache_dir is not None:
         stat = path.stat()
-        key = hashlib.sha256(f"{path.resolve()}|{stat.st_size}|{stat.st_mtime_ns}|v1".encode()).hexdigest()[
-            :16
-        ]
+        key = hashlib.sha256(f"{path.resolve()}|{stat.st_size}|{stat.st_mtime_ns}|v1".encode()).hexdigest()[:16]
         cached = Path(cache_dir) / "catalogs" / f"robbins2018_{key}.parquet"
         if cached.is_file():
             cat = pd.read_parquet(cached)

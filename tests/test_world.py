@@ -1,0 +1,201 @@
+"""The synthetic Moon: its crater statistics, real craters in place, seamless deterministic tiles,
+illumination, and lazy building."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import rasterio
+
+from trn.data.catalog import CraterIndex
+from trn.data.dem_sun import DemSunMap
+from trn.data.maps import GeoTiffMap
+from trn.geo.cameras import OrthoCamera, nadir_pose
+from trn.geo.constants import R_MOON
+from trn.geo.frames import latlon_to_unit, latlonalt_to_xyz, unit_to_latlon
+from trn.world import World, WorldMap, world_catalog
+from trn.world.production import cumulative_density, cumulative_slope, sample_diameters
+from trn.world.shading import cast_shadows
+from trn.world.tiles import _highlandness, build_tile
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory) -> World:
+    """The default world's configuration, in a cache of this test module."""
+    w = World(cache_dir=tmp_path_factory.mktemp("worlds"), n_jobs=2)
+    w.prepare()
+    return w
+
+
+def pose_at(lat, lon):
+    return nadir_pose(latlonalt_to_xyz(np.radians(lat), np.radians(lon), 100e3))
+
+
+def test_production_function_sampler_follows_its_slope():
+    rng = np.random.default_rng(0)
+    d = sample_diameters(200_000, 2.0, 5.0, rng)
+    grid = np.geomspace(2.0, 4.0, 8)
+    counts = np.array([(d >= g).sum() for g in grid])
+    expected = (cumulative_density(grid, 1) - cumulative_density(5.0, 1)) / (
+        cumulative_density(2.0, 1) - cumulative_density(5.0, 1)
+    )
+    np.testing.assert_allclose(counts / len(d), expected, rtol=0.03)
+    assert cumulative_slope(2.0, 5.0) == pytest.approx(-2.22, abs=0.01)
+
+
+def test_catalog_follows_the_production_function_on_a_region(world):
+    """Acceptance: fitted cumulative slope over 2-5 km and density per km^2 within 10% of the model."""
+    craters = world.craters()
+    box = dict(lat=(-40.0, 40.0), lon=(90.0, 180.0))  # mostly far-side highlands
+    sel = craters[craters["lat"].between(*box["lat"]) & craters["lon"].between(*box["lon"])]
+    d = sel.loc[sel["source"] == "npf", "diameter_km"].to_numpy()
+    # Slope: least squares of log N(>= D) over 2-5 km (N counted below 5 km only, as drawn).
+    grid = np.geomspace(2.0, 4.5, 10)
+    n_ge = np.array([(d >= g).sum() for g in grid]) + 0.0
+    model = cumulative_density(grid, 1.0) - cumulative_density(5.0, 1.0)
+    fit = np.polyfit(np.log10(grid), np.log10(n_ge), 1)[0]
+    expected_slope = np.polyfit(np.log10(grid), np.log10(model), 1)[0]
+    assert fit == pytest.approx(expected_slope, rel=0.10)
+    # Density: the count against the terrain-weighted model integrated over the box.
+    lat = np.linspace(*box["lat"], 161)[:-1] + 0.25
+    lon = np.linspace(*box["lon"], 181)[:-1] + 0.25
+    la, lo = np.meshgrid(lat, lon, indexing="ij")
+    with GeoTiffMap(world.prepare().base_albedo) as albedo:
+        h = _highlandness(albedo.sample(la, lo))
+    cell_km2 = (np.radians(0.5) * R_MOON / 1e3) ** 2 * np.cos(np.radians(la))
+    n1 = world.small["n1_mare"] + (world.small["n1_highland"] - world.small["n1_mare"]) * h
+    expected_n = float((cell_km2 * n1).sum() * (cumulative_density(2.0, 1) - cumulative_density(5.0, 1)))
+    assert len(d) == pytest.approx(expected_n, rel=0.10)
+
+
+def test_patches_hold_the_crater_density_of_their_terrain(world):
+    """Acceptance: catalog craters >= 3 km per 100 km patch, on average, as the densities imply for the
+    patch's terrain (maria vs highlands): production-function craters of 3-5 km at the configured
+    N(>= 1 km), plus the real LROC/Head craters >= 5 km at their density on that terrain, measured here
+    from the real catalogs alone. Terrain is averaged over each patch's footprint."""
+    cat = world_catalog(world)
+    index, camera = CraterIndex(cat), OrthoCamera()
+    rng = np.random.default_rng(5)
+    lat = np.degrees(np.arcsin(rng.uniform(-np.sin(np.radians(55)), np.sin(np.radians(55)), 400)))
+    lon = rng.uniform(-180, 180, 400)
+    v, u = np.mgrid[0:256:9j, 0:256:9j]
+    grid = np.stack([u.ravel(), v.ravel()], axis=-1)
+    with GeoTiffMap(world.prepare().base_albedo) as albedo:
+
+        def terrain(lat_deg, lon_deg):
+            return _highlandness(albedo.sample(lat_deg, lon_deg))
+
+        h_patch = []
+        for a, b in zip(lat, lon, strict=True):
+            pts, _ = camera.rays_to_surface(pose_at(a, b), grid)
+            h_patch.append(terrain(*[np.degrees(x) for x in unit_to_latlon(pts)]).mean())
+        h_patch = np.array(h_patch)
+        real = world.craters().query("source in ['lroc', 'head'] and abs(lat) < 60")
+        h_real = terrain(real["lat"].to_numpy(), real["lon"].to_numpy())
+        g_la, g_lo = np.meshgrid(np.arange(-59.75, 60, 0.5), np.arange(-179.75, 180, 0.5), indexing="ij")
+        h_grid = terrain(g_la, g_lo)
+    cell = (np.radians(0.5) * R_MOON / 1e3) ** 2 * np.cos(np.radians(g_la))
+    rho = {k: (h_real[m_r].size / cell[m_g].sum()) for k, m_r, m_g in
+           (("mare", h_real < 0.2, h_grid < 0.2), ("highland", h_real > 0.8, h_grid > 0.8))}  # fmt: skip
+    rho_real = rho["mare"] + (rho["highland"] - rho["mare"]) * h_patch  # real craters >= 5 km per km^2
+    n1 = world.small["n1_mare"] + (world.small["n1_highland"] - world.small["n1_mare"]) * h_patch
+    expected = (n1 * (cumulative_density(3.0, 1.0) - cumulative_density(5.0, 1.0)) + rho_real) * 100.0 * 100.0
+    counts = np.array(
+        [len(index.in_view(camera, pose_at(a, b), min_diameter_km=3.0)[0]) for a, b in zip(lat, lon, strict=True)]
+    )
+    for name, sel in (("mare", h_patch < 0.25), ("highland", h_patch > 0.75)):
+        assert sel.sum() > 20, name
+        assert counts[sel].mean() == pytest.approx(expected[sel].mean(), rel=0.15), name
+
+
+def test_copernicus_is_where_the_real_catalog_puts_it(world):
+    """A named real crater (Copernicus, 93 km, 9.62 N 20.08 W) is a deep bowl in the rendered patch."""
+    cat = world.craters()
+    cop = cat.iloc[int(np.argmin(np.hypot(cat["lat"] - 9.62, cat["lon"] + 20.08) + (cat["diameter_km"] < 80) * 99))]
+    assert cop["diameter_km"] == pytest.approx(93, abs=5)
+    camera = OrthoCamera()
+    pose = pose_at(cop["lat"], cop["lon"])
+    with WorldMap(world, "dem") as dem:
+        z = dem.render(camera, pose)
+    v, u = np.mgrid[0:256, 0:256]
+    r = np.hypot(u - 127.5, v - 127.5) * camera.gsd / (cop["diameter_km"] * 500)  # in rim radii
+    floor, rim = np.nanmean(z[r < 0.3]), np.nanmean(z[(r > 0.95) & (r < 1.05)])
+    assert rim - floor > 1000.0  # km-deep, as a 93 km complex crater is (less when degraded)
+    with WorldMap(world, "shaded") as shaded:
+        img = shaded.render(camera, pose)
+    # Sun from the east: the inner west wall faces it (bright), the inner east wall is in shade.
+    west, east = (r > 0.6) & (r < 0.9) & (u < 100), (r > 0.6) & (r < 0.9) & (u > 155)
+    assert np.nanmean(img[west]) > 1.3 * np.nanmean(img[east])
+
+
+def test_tiles_are_deterministic_and_meet_without_seams(world, tmp_path):
+    spec = world.prepare()
+    other = World(cache_dir=tmp_path, n_jobs=1)
+    other_spec = other.prepare()
+    build_tile(spec, 8, 17)
+    build_tile(spec, 8, 18)
+    build_tile(other_spec, 8, 18)
+
+    def read(s, layer, tc):
+        with rasterio.open(s.tile_path(layer, 8, tc)) as ds:
+            return ds.read(1).astype(float)
+
+    np.testing.assert_array_equal(read(spec, "dem", 18), read(other_spec, "dem", 18))
+    left, right = read(spec, "dem", 17), read(spec, "dem", 18)
+    across = np.abs(right[:, 0] - left[:, -1])
+    inside = np.abs(np.diff(right[:, :40], axis=1)).ravel()
+    assert np.median(across) < 2.0 * np.median(inside) + 1.0
+
+
+def test_rendering_builds_only_the_tiles_it_needs(world):
+    before = sum(world.built(*t) for t in world.all_tiles())
+    with WorldMap(world, "shaded") as m:
+        img = m.render(OrthoCamera(), pose_at(-35.0, 123.0))
+    after = sum(world.built(*t) for t in world.all_tiles())
+    assert np.isfinite(img).all()
+    assert 1 <= after - before <= 4 and after < 20
+
+
+def test_cast_shadow_length_is_height_over_tan_elevation():
+    dem = np.zeros((5, 400))
+    dem[:, 200] = 1000.0  # a 1 km wall; sun due east, 1 px = 100 m
+    for el in (10.0, 30.0):
+        shadow = cast_shadows(dem, (1.0, 0.0), 100.0, el, max_steps=300, radius=1e12)
+        length = shadow[2, :200].sum() * 100.0
+        assert length == pytest.approx(1000.0 / np.tan(np.radians(el)), abs=150.0)
+        assert not shadow[2, 201:].any()
+
+
+def test_dem_sun_lower_sun_casts_more_shadow(world):
+    with WorldMap(world, "dem") as dem, WorldMap(world, "albedo") as albedo:
+        frac = []
+        for el in (5.0, 40.0):
+            img = DemSunMap(dem, albedo, sun_azimuth_deg=45.0, sun_elevation_deg=el).render(
+                OrthoCamera(), pose_at(-35.0, 123.0)
+            )
+            frac.append(float((img < 0.05).mean()))
+    assert frac[0] > frac[1] + 0.02
+
+
+def test_world_catalog_is_in_robbins_format(world):
+    raw = pd.read_csv(world.catalog_csv, nrows=1000)
+    assert list(raw.columns[:3]) == ["CRATER_ID", "LAT_CIRC_IMG", "LON_CIRC_IMG"]
+    assert raw["LON_CIRC_IMG"].between(0, 360).all()
+    cat = world_catalog(world)
+    assert cat["diameter_km"].min() >= world.small["min_diameter_km"] - 1e-6 or cat["id"].str[0].ne("S").all()
+    assert len(cat) == len(world.craters())
+    sub = cat[cat["id"].str.startswith("L")]
+    assert len(sub) > 19_000  # the real LROC craters are in it, at their real places
+    u = latlon_to_unit(np.radians(sub["lat"].to_numpy()[:5]), np.radians(sub["lon"].to_numpy()[:5]))
+    assert np.allclose(np.linalg.norm(u, axis=1), 1.0)
+
+
+def test_bad_world_configs_are_refused(tmp_path):
+    with pytest.raises(ValueError, match="tile_deg"):
+        World(tile_deg=7, cache_dir=tmp_path)
+    with pytest.raises(ValueError, match="azimuth_deg must be 90"):
+        World(sun={"azimuth_deg": 45.0}, cache_dir=tmp_path)
+    assert Path(tmp_path).exists()

@@ -1,0 +1,67 @@
+"""``dem+sun``: a map source that shades a DEM on the fly for any sun direction, in the camera's own
+pixel grid (uniform ground sampling, so slopes and cast shadows are right at every latitude)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trn.data.maps import GeoTiffMap
+from trn.geo.cameras import Camera, OrthoCamera, PinholeCamera, Pose
+from trn.world.shading import cast_shadows, lunar_lambert, sun_vector
+
+
+def with_margin(camera: Camera, margin: int) -> Camera:
+    """The same camera seeing `margin` more pixels on every side (shadows come from outside the frame)."""
+    if isinstance(camera, OrthoCamera):
+        w = camera.width + 2 * margin
+        return OrthoCamera(w, camera.height + 2 * margin, camera.gsd * w / 1e3, camera.radius)
+    if isinstance(camera, PinholeCamera):
+        return PinholeCamera(
+            camera.width + 2 * margin, camera.height + 2 * margin, focal_px=camera.f, radius=camera.radius
+        )
+    raise TypeError(f"dem+sun cannot widen a {type(camera).__name__}")
+
+
+class DemSunMap:
+    def __init__(
+        self,
+        dem: GeoTiffMap,
+        albedo: GeoTiffMap | None = None,
+        sun_azimuth_deg: float = 90.0,
+        sun_elevation_deg: float = 20.0,
+        lunar_lambert_L: float = 0.7,
+        margin_px: int = 64,
+    ):
+        self.dem, self.albedo = dem, albedo
+        self.sun_azimuth_deg, self.sun_elevation_deg = float(sun_azimuth_deg), float(sun_elevation_deg)
+        self.L, self.margin = float(lunar_lambert_L), int(margin_px)
+
+    def close(self) -> None:
+        self.dem.close()
+        if self.albedo is not None:
+            self.albedo.close()
+
+    def prefetch(self, camera: Camera, poses) -> None:
+        """Let maps built on demand make what these poses (with the shading margin) will read."""
+        big = with_margin(camera, self.margin)
+        for layer in (self.dem, self.albedo):
+            if layer is not None and hasattr(layer, "prefetch"):
+                layer.prefetch(big, poses)
+
+    def render(self, camera: Camera, pose: Pose) -> np.ndarray:
+        m = self.margin
+        big = with_margin(camera, m)
+        z = self.dem.render(big, pose).astype(float)
+        a = self.albedo.render(big, pose).astype(float) if self.albedo is not None else 1.0
+        gsd = camera.gsd if isinstance(camera, OrthoCamera) else (np.linalg.norm(pose.r) - camera.radius) / camera.f
+        # Image x is east, image y is south for the nadir north-up poses trn renders.
+        dz_de = np.gradient(z, axis=1) / gsd
+        dz_dn = -np.gradient(z, axis=0) / gsd
+        sun = sun_vector(self.sun_azimuth_deg, self.sun_elevation_deg)
+        radiance = lunar_lambert(dz_de, dz_dn, sun, a, self.L)
+        toward = np.array([sun[0], -sun[1]])
+        toward = toward / max(np.abs(toward).max(), 1e-12)  # one pixel per step along the major axis
+        step_m = gsd * float(np.hypot(*toward))
+        shadow = cast_shadows(z, (toward[0], toward[1]), step_m, self.sun_elevation_deg, max_steps=m * 4)
+        radiance = np.where(shadow | (radiance <= 0), 0.03 * np.asarray(a) * np.ones_like(radiance), radiance)
+        return radiance[m:-m, m:-m].astype(np.float32)

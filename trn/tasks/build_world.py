@@ -1,0 +1,100 @@
+"""``make world`` (``+experiment=build_world``): build the world's tiles (all by default), report the
+build, and draw the figure of patches at several latitudes and sun elevations beside their labels."""
+
+from __future__ import annotations
+
+import logging
+import resource
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from hydra.utils import instantiate  # noqa: E402
+from omegaconf import DictConfig  # noqa: E402
+
+from trn.data.catalog import CraterIndex  # noqa: E402
+from trn.data.dem_sun import DemSunMap  # noqa: E402
+from trn.data.labels import CENTER, RIM, crater_labels  # noqa: E402
+from trn.data.maps import normalize_percentile  # noqa: E402
+from trn.geo.cameras import nadir_pose  # noqa: E402
+from trn.geo.frames import latlonalt_to_xyz  # noqa: E402
+from trn.world import World, WorldMap, world_catalog  # noqa: E402
+
+log = logging.getLogger(__name__)
+
+
+def patches_figure(world: World, camera, places, elevations, labels: dict, catalog=None):
+    """Rows: places; columns: the WAC-like mosaic, dem+sun at each elevation, and the labels."""
+    shaded = WorldMap(world, "shaded")
+    dem, albedo = WorldMap(world, "dem"), WorldMap(world, "albedo")
+    index = CraterIndex(catalog if catalog is not None else world_catalog(world))
+    ncol = 2 + len(elevations)
+    fig, axes = plt.subplots(len(places), ncol, figsize=(2.6 * ncol, 2.6 * len(places)), squeeze=False)
+    for i, (lat, lon, title) in enumerate(places):
+        pose = nadir_pose(latlonalt_to_xyz(np.radians(lat), np.radians(lon), 100e3))
+        mosaic = normalize_percentile(shaded.render(camera, pose))
+        panels = [(mosaic, f"{title}\nmosaic, sun E 20°")]
+        for el in elevations:
+            sun = DemSunMap(dem, albedo, sun_azimuth_deg=90.0, sun_elevation_deg=el)
+            panels.append((normalize_percentile(sun.render(camera, pose)), f"dem+sun, E {el:g}°"))
+        target, table = crater_labels(index, camera, pose, **labels)
+        overlay = np.stack([mosaic] * 3, -1).astype(float) / 255 * 0.55
+        overlay[..., 0] = np.maximum(overlay[..., 0], target[..., RIM] / 255)
+        overlay[..., 1] = np.maximum(overlay[..., 1], target[..., CENTER] / 255)
+        panels.append((overlay, f"labels: {len(table)} craters"))
+        for j, (img, name) in enumerate(panels):
+            ax = axes[i, j]
+            ax.imshow(img, cmap="gray" if img.ndim == 2 else None, vmin=0, vmax=255 if img.ndim == 2 else None)
+            ax.set_title(name, fontsize=7)
+            ax.set_xticks([])
+            ax.set_yticks([])
+    fig.suptitle("trn synthetic Moon: 100 km orthographic patches (256 px, 390 m/px)", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def run(cfg: DictConfig, tracker, tiles: str = "all", figure: str | None = None, places=(), elevations=()) -> dict:
+    world: World = instantiate(cfg.world)
+    start = time.perf_counter()
+    world.prepare()
+    prepare_s = time.perf_counter() - start
+    report = world.build(None if tiles == "all" else [])
+    peak_mb = (
+        max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+        / 1024
+    )
+    craters = world.craters()
+    info = world.describe()
+    print(
+        f"world {world.name}: {info['width']}x{info['height']} px ({info['equator_m_per_px']:.0f} m/px at the"
+        f" equator), {info['tiles_built']}/{info['tiles']} tiles in {world.folder}"
+    )
+    print(
+        f"  built {int(report['tiles_built'])} tiles in {report['seconds']:.0f} s (+{prepare_s:.0f} s inputs and "
+        f"catalog); peak memory of one process {peak_mb:.0f} MB"
+    )
+    counts = craters["source"].value_counts().to_dict()
+    print("  craters: " + ", ".join(f"{k} {v:,}" for k, v in counts.items()))
+    metrics = {
+        "tiles_built": report["tiles_built"],
+        "build_seconds": report["seconds"],
+        "prepare_seconds": prepare_s,
+        "peak_process_mb": peak_mb,
+        "craters": float(len(craters)),
+        "tiles_total": float(info["tiles"]),
+    }
+    metrics.update({f"craters_{k}": float(v) for k, v in counts.items()})
+    if figure:
+        camera = instantiate(cfg.camera)
+        fig = patches_figure(world, camera, [tuple(p) for p in places], list(elevations), dict(cfg.data.labels))
+        out = Path(figure)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(out, dpi=110)
+        tracker.log_figure(fig, out.name)
+        plt.close(fig)
+        print(f"  figure: {out}")
+    return metrics

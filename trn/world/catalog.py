@@ -1,0 +1,124 @@
+"""The synthetic Moon's crater list: the real LROC (5-20 km, +-60 deg) and Head (>= 20 km) craters at
+their real places, plus craters drawn from the production function where the real catalogs are
+incomplete -- from the minimum diameter up to 5 km everywhere, and 5-20 km beyond +-60 deg -- with a
+density that follows the terrain (highlands denser than maria). Written in the Robbins 2018 columns."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from trn.data.catalog import read_head, read_lroc
+from trn.data.catalog.loaders import ROBBINS_COLUMNS
+from trn.geo.constants import R_MOON
+from trn.geo.frames import unit_to_latlon
+from trn.world.production import cumulative_density, sample_diameters
+
+MOON_AREA_KM2 = 4 * np.pi * (R_MOON / 1e3) ** 2
+
+
+def _uniform_points(n: int, rng: np.random.Generator, lat_min_abs: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """n points uniform in area with |lat| >= lat_min_abs (degrees)."""
+    z = rng.uniform(np.sin(np.radians(lat_min_abs)), 1.0, n) * rng.choice([-1.0, 1.0], n)
+    phi = rng.uniform(-np.pi, np.pi, n)
+    s = np.sqrt(1 - z**2)
+    lat, lon = unit_to_latlon(np.stack([s * np.cos(phi), s * np.sin(phi), z], axis=-1))
+    return np.degrees(lat), np.degrees(lon)
+
+
+def draw_craters(
+    d_min: float,
+    d_max: float,
+    n1_highland: float,
+    n1_mare: float,
+    highlandness,
+    rng: np.random.Generator,
+    lat_min_abs: float = 0.0,
+) -> pd.DataFrame:
+    """Craters with D in [d_min, d_max): positions by rejection sampling against the terrain's density
+    N(>= 1 km) = n1_mare + (n1_highland - n1_mare) * highlandness(lat, lon)."""
+    n1_max = max(n1_highland, n1_mare)
+    if d_min >= d_max:
+        return pd.DataFrame({"lat": [], "lon": [], "diameter_km": []})
+    area = MOON_AREA_KM2 * (1.0 - np.sin(np.radians(lat_min_abs)))
+    per_km2 = cumulative_density(d_min, n1_max) - cumulative_density(d_max, n1_max)
+    n = rng.poisson(per_km2 * area)
+    lat, lon = _uniform_points(n, rng, lat_min_abs)
+    density = n1_mare + (n1_highland - n1_mare) * highlandness(lat, lon)
+    keep = rng.uniform(0.0, n1_max, n) < density
+    return pd.DataFrame(
+        {"lat": lat[keep], "lon": lon[keep], "diameter_km": sample_diameters(int(keep.sum()), d_min, d_max, rng)}
+    )
+
+
+def world_craters(
+    lroc_path: str | Path,
+    head_path: str | Path,
+    highlandness,
+    seed: int,
+    min_diameter_km: float = 2.0,
+    n1_highland: float = 0.035,
+    n1_mare: float = 0.008,
+    lroc_lat_limit: float = 60.0,
+) -> pd.DataFrame:
+    """All craters of the world, oldest first, with id, lat, lon, diameter_km, degradation, source."""
+    rng = np.random.default_rng(seed)
+    real = pd.concat([read_lroc(lroc_path).assign(source="lroc"), read_head(head_path).assign(source="head")])
+    small = draw_craters(min_diameter_km, 5.0, n1_highland, n1_mare, highlandness, rng).assign(source="npf")
+    polar = draw_craters(
+        max(5.0, min_diameter_km), 20.0, n1_highland, n1_mare, highlandness, rng, lat_min_abs=lroc_lat_limit
+    )
+    synthetic = pd.concat([small, polar.assign(source="npf_polar")], ignore_index=True)
+    synthetic["id"] = [f"S{i:07d}" for i in range(len(synthetic))]
+    craters = pd.concat([real[["id", "lat", "lon", "diameter_km", "source"]], synthetic], ignore_index=True)
+    # Age: uniform, big basins tend to be old. Degradation follows age, with scatter.
+    age = rng.uniform(0.0, 1.0, len(craters)) * np.where(craters["diameter_km"] > 50, 0.6, 1.0)
+    craters["degradation"] = np.clip((1.0 - age) * 0.9 + rng.normal(0, 0.08, len(craters)), 0.0, 1.0)
+    craters["age_rank"] = np.argsort(np.argsort(age))  # 0 = oldest, drawn first
+    return craters.sort_values("age_rank").reset_index(drop=True)
+
+
+def reference_offsets(craters: pd.DataFrame, transition_km: float = 15.0, max_draw_km: float = 300.0) -> np.ndarray:
+    """For each crater, the height (m), relative to the base terrain, that older craters at least twice
+    its size had already given the ground at its center: a small crater on a big crater's floor forms at
+    the floor's level, not at the region's pre-impact level. Applied with the tiles' own rule, oldest
+    first; global and deterministic, so every tile agrees on it."""
+    from scipy.spatial import cKDTree
+
+    from trn.geo.frames import latlon_to_unit
+    from trn.world.morphology import EJECTA_EXTENT, erase_weight, profile
+
+    unit = latlon_to_unit(np.radians(craters["lat"].to_numpy()), np.radians(craters["lon"].to_numpy()))
+    d = craters["diameter_km"].to_numpy()
+    age = craters["age_rank"].to_numpy()
+    k = craters["degradation"].to_numpy()
+    tree = cKDTree(unit)
+    offsets = np.zeros(len(craters))
+    r_moon_km = R_MOON / 1e3
+    order = np.argsort(age, kind="stable")
+    for j in order[(d[order] >= 2 * d.min()) & (d[order] <= max_draw_km)]:
+        reach = EJECTA_EXTENT * d[j] / 2 / r_moon_km
+        near = np.asarray(tree.query_ball_point(unit[j], 2 * np.sin(reach / 2)), dtype=np.int64)
+        near = near[(d[near] * 2 <= d[j]) & (age[near] > age[j])]
+        if len(near):
+            x = np.linalg.norm(unit[near] - unit[j], axis=1) * r_moon_km / (d[j] / 2)
+            z = offsets[near]
+            offsets[near] = z + erase_weight(x) * (offsets[j] - z) + profile(x, d[j], k[j], transition_km)
+    return offsets
+
+
+def write_robbins_csv(craters: pd.DataFrame, path: str | Path) -> Path:
+    """The world's catalog in the Robbins 2018 layout (longitudes 0-360 E; no ellipse fits)."""
+    out = pd.DataFrame({c: pd.Series(np.nan, index=craters.index) for c in ROBBINS_COLUMNS})
+    out["CRATER_ID"] = craters["id"].to_numpy()
+    out["LAT_CIRC_IMG"] = craters["lat"].round(6).to_numpy()
+    out["LON_CIRC_IMG"] = (craters["lon"] % 360.0).round(6).to_numpy()
+    out["DIAM_CIRC_IMG"] = craters["diameter_km"].round(5).to_numpy()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    out.to_csv(tmp, index=False)
+    tmp.replace(path)
+    return path

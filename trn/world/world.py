@@ -1,0 +1,314 @@
+"""The synthetic Moon as a world trn can use like the real one: a global equirectangular GeoTIFF mosaic
+(a VRT over tiled, compressed GeoTIFF tiles; layers `shaded` uint8 WAC-like, `dem` float32 m, `albedo`)
+and a crater catalog in the Robbins 2018 columns. Tiles are built on first use -- only those a camera
+looks at -- or all at once by `make world`, in parallel, and cached by a hash of the world's config."""
+
+from __future__ import annotations
+
+import json
+import logging
+import multiprocessing
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import pandas as pd
+import rasterio
+from rasterio.transform import from_origin
+from scipy.ndimage import gaussian_filter
+from tqdm import tqdm
+
+from trn import REPO_ROOT
+from trn.data.cache import config_hash
+from trn.data.maps import GeoTiffMap, MapError
+from trn.world.catalog import reference_offsets, world_craters, write_robbins_csv
+from trn.world.tiles import LAYERS, MOON_GEOGRAPHIC, TileSpec, _highlandness, build_tile
+
+log = logging.getLogger(__name__)
+
+
+class World:
+    def __init__(
+        self,
+        name: str = "synthetic",
+        seed: int = 0,
+        pixels_per_degree: int = 78,
+        tile_deg: int = 10,
+        inputs: dict | None = None,
+        small_craters: dict | None = None,
+        morphology: dict | None = None,
+        roughness: dict | None = None,
+        sun: dict | None = None,
+        photometry: dict | None = None,
+        cache_dir: str | Path | None = None,
+        n_jobs: int = -1,
+    ):
+        if 180 % tile_deg or 360 % tile_deg:
+            raise ValueError(f"world.tile_deg={tile_deg} must divide 180")
+        data = REPO_ROOT / "data"
+        self.inputs = {
+            "dem": str(data / "dem/lola_moon_dem_1024x512.tif"),
+            "dem_scale": 0.5,
+            "albedo": str(data / "albedo/moon-lroc-4k.jpg"),
+            "lroc": str(data / "catalogs/LROCCraters.csv"),
+            "head": str(data / "catalogs/HeadCraters.csv"),
+            **(inputs or {}),
+        }
+        self.small = {"min_diameter_km": 2.0, "n1_highland": 0.035, "n1_mare": 0.008, **(small_craters or {})}
+        self.morphology = {"transition_km": 15.0, "max_draw_diameter_km": 300.0, **(morphology or {})}
+        self.roughness = {
+            "relief_amplitude_m": 400.0,
+            "amplitude_m": 120.0,
+            "hurst": 0.8,
+            "shortest_km": 0.8,
+            **(roughness or {}),
+        }
+        self.sun = {"azimuth_deg": 90.0, "elevation_deg": 20.0, **(sun or {})}
+        if abs(np.sin(np.radians(self.sun["azimuth_deg"]))) < 0.999:
+            raise ValueError(
+                "world.sun.azimuth_deg must be 90 (east) or 270 (west) for the mosaic; "
+                "sweep other directions with map=world_dem_sun"
+            )
+        self.photometry = {"lunar_lambert_L": 0.7, "fresh_ejecta_brightening": 0.35, **(photometry or {})}
+        self.name, self.seed, self.ppd, self.tile_deg = name, int(seed), int(pixels_per_degree), int(tile_deg)
+        self.n_jobs = (os.cpu_count() or 1) if n_jobs in (-1, None) else int(n_jobs)
+        # Inputs enter the key by name and size, not path, so clones elsewhere share the same key.
+        inputs_key = {
+            k: (Path(v).name, Path(v).stat().st_size) if isinstance(v, str) and Path(v).is_file() else v
+            for k, v in self.inputs.items()
+        }
+        key = {
+            "seed": self.seed,
+            "ppd": self.ppd,
+            "tile_deg": self.tile_deg,
+            "inputs": inputs_key,
+            "small": self.small,
+            "morphology": self.morphology,
+            "roughness": self.roughness,
+            "sun": self.sun,
+            "photometry": self.photometry,
+            "v": 2,
+        }
+        root = Path(cache_dir) if cache_dir else REPO_ROOT / "outputs" / "cache" / "worlds"
+        self.folder = root / f"{name}-{config_hash(key)}"
+        self.spec: TileSpec | None = None
+
+    # -- inputs and catalog (cheap, global) ----------------------------------------------------------
+    def prepare(self) -> TileSpec:
+        if self.spec is not None:
+            return self.spec
+        prep = self.folder / "inputs"
+        prep.mkdir(parents=True, exist_ok=True)
+        dem, albedo = prep / "base_dem.tif", prep / "albedo.tif"
+        if not dem.is_file():
+            with rasterio.open(self.inputs["dem"]) as ds:
+                z = ds.read(1).astype(np.float64)
+                nodata = ds.nodata
+            if nodata is not None and (z == nodata).any():
+                z[z == nodata] = np.nan
+                z = np.where(np.isnan(z), np.nanmean(z), z)
+            z = gaussian_filter(z * float(self.inputs["dem_scale"]), sigma=1.5, mode=["nearest", "wrap"])
+            _write_global(dem, z.astype(np.float32))
+        if not albedo.is_file():
+            grey = cv2.imread(self.inputs["albedo"], cv2.IMREAD_GRAYSCALE)
+            if grey is None:
+                raise MapError(f"{self.inputs['albedo']}: not a readable image")
+            a = gaussian_filter(grey.astype(np.float64), sigma=2.0, mode=["nearest", "wrap"])
+            _write_global(albedo, np.clip(a / np.median(a), 0.3, 2.0).astype(np.float32))
+        craters = self.folder / "craters.parquet"
+        if not craters.is_file():
+            with GeoTiffMap(albedo) as amap:
+                table = world_craters(
+                    self.inputs["lroc"],
+                    self.inputs["head"],
+                    lambda lat, lon: _highlandness(amap.sample(lat, lon)),
+                    self.seed,
+                    min_diameter_km=self.small["min_diameter_km"],
+                    n1_highland=self.small["n1_highland"],
+                    n1_mare=self.small["n1_mare"],
+                )
+            table["ref_offset_m"] = reference_offsets(
+                table, self.morphology["transition_km"], self.morphology["max_draw_diameter_km"]
+            )
+            write_robbins_csv(table, self.folder / "catalog_robbins2018.csv")
+            table.to_parquet(craters.with_suffix(".tmp"), index=False)
+            craters.with_suffix(".tmp").replace(craters)
+        self.spec = TileSpec(
+            folder=str(self.folder),
+            seed=self.seed,
+            ppd=self.ppd,
+            tile_deg=self.tile_deg,
+            base_dem=str(dem),
+            base_albedo=str(albedo),
+            craters=str(craters),
+            transition_km=self.morphology["transition_km"],
+            max_draw_diameter_km=self.morphology["max_draw_diameter_km"],
+            relief_amplitude_m=self.roughness["relief_amplitude_m"],
+            roughness_amplitude_m=self.roughness["amplitude_m"],
+            hurst=self.roughness["hurst"],
+            roughness_shortest_km=self.roughness["shortest_km"],
+            sun_azimuth_deg=self.sun["azimuth_deg"],
+            sun_elevation_deg=self.sun["elevation_deg"],
+            lunar_lambert_L=self.photometry["lunar_lambert_L"],
+            fresh_ejecta_brightening=self.photometry["fresh_ejecta_brightening"],
+        )
+        return self.spec
+
+    @property
+    def catalog_csv(self) -> Path:
+        self.prepare()
+        return self.folder / "catalog_robbins2018.csv"
+
+    def craters(self) -> pd.DataFrame:
+        return pd.read_parquet(self.prepare().craters)
+
+    # -- tiles ---------------------------------------------------------------------------------------
+    def all_tiles(self) -> list[tuple[int, int]]:
+        nr, nc = self.prepare().n_tiles
+        return [(r, c) for r in range(nr) for c in range(nc)]
+
+    def built(self, tr: int, tc: int) -> bool:
+        return all(self.prepare().tile_path(layer, tr, tc).is_file() for layer in LAYERS)
+
+    def tiles_for_window(self, row0: int, row1: int, col0: int, col1: int) -> list[tuple[int, int]]:
+        tp = self.prepare().tile_px
+        nr, nc = self.spec.n_tiles
+        rows = range(max(row0, 0) // tp, min(row1, self.spec.height - 1) // tp + 1)
+        cols = sorted({(c // tp) % nc for c in range(col0, col1 + 1, max(1, tp // 2))} | {(col1 // tp) % nc})
+        return [(r, c) for r in rows if r < nr for c in cols]
+
+    def build(self, tiles: list[tuple[int, int]] | None = None, n_jobs: int | None = None) -> dict[str, float]:
+        """Build the missing tiles among `tiles` (all by default), in parallel, then refresh the VRTs."""
+        spec = self.prepare()
+        todo = [t for t in (tiles if tiles is not None else self.all_tiles()) if not self.built(*t)]
+        start = time.perf_counter()
+        n_jobs = max(1, min(n_jobs or self.n_jobs, len(todo)))
+        if todo:
+            desc = f"world {self.name} tiles"
+            if n_jobs == 1:
+                for t in tqdm(todo, desc=desc, unit="tile", disable=len(todo) < 3, mininterval=5):
+                    build_tile(spec, *t)
+            else:
+                # spawn, not fork: a forked worker would share the parent's open GDAL file handles.
+                with ProcessPoolExecutor(n_jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+                    futures = [pool.submit(build_tile, spec, *t) for t in todo]
+                    for f in tqdm(as_completed(futures), total=len(futures), desc=desc, unit="tile", mininterval=5):
+                        f.result()
+            self.write_vrts()
+        return {"tiles_built": float(len(todo)), "seconds": time.perf_counter() - start}
+
+    def write_vrts(self) -> None:
+        spec = self.prepare()
+        for layer, dtype in LAYERS.items():
+            _write_vrt(
+                self.folder / f"{layer}.vrt",
+                spec,
+                layer,
+                dtype,
+                [t for t in self.all_tiles() if spec.tile_path(layer, *t).is_file()],
+            )
+
+    def layer_path(self, layer: str) -> Path:
+        path = self.folder / f"{layer}.vrt"
+        if not path.is_file():
+            self.write_vrts()
+        return path
+
+    def describe(self) -> dict[str, Any]:
+        spec = self.prepare()
+        return {
+            "folder": str(self.folder),
+            "width": spec.width,
+            "height": spec.height,
+            "equator_m_per_px": np.pi * 1737.4e3 / 180 / spec.ppd,
+            "tiles": len(self.all_tiles()),
+            "tiles_built": sum(self.built(*t) for t in self.all_tiles()),
+        }
+
+
+class WorldMap(GeoTiffMap):
+    """A layer of a world that builds, before any read, the tiles the read needs."""
+
+    def __init__(self, world: World, layer: str = "shaded"):
+        if layer not in LAYERS:
+            raise ValueError(f"world layer must be one of {list(LAYERS)}, not {layer!r}")
+        self.world, self.layer = world, layer
+        super().__init__(world.layer_path(layer))
+
+    def prefetch(self, camera, poses) -> dict[str, float]:
+        """Build, in one parallel batch, every tile these camera poses will read (a dataset's frames)."""
+        spec = self.world.prepare()
+        v, u = np.mgrid[0 : camera.height : 8j, 0 : camera.width : 8j]
+        grid = np.stack([u.ravel(), v.ravel()], axis=-1)
+        tiles = set()
+        for pose in poses:
+            pts, ok = camera.rays_to_surface(pose, grid)
+            lat = np.degrees(np.arcsin(np.clip(pts[ok, 2] / np.linalg.norm(pts[ok], axis=1), -1, 1)))
+            lon = np.degrees(np.arctan2(pts[ok, 1], pts[ok, 0]))
+            rows = np.clip(((90.0 - lat) // spec.tile_deg).astype(int), 0, spec.n_tiles[0] - 1)
+            cols = (((lon + 180.0) // spec.tile_deg).astype(int)) % spec.n_tiles[1]
+            tiles.update(zip(rows.tolist(), cols.tolist(), strict=True))
+        report = self.world.build(sorted(tiles))
+        if report["tiles_built"]:
+            self.ds.close()
+            self.ds = rasterio.open(self.path)
+        return report
+
+    def _ensure(self, row0: int, row1: int, col0: int, col1: int) -> None:
+        missing = [t for t in self.world.tiles_for_window(row0, row1, col0, col1) if not self.world.built(*t)]
+        if missing:
+            self.world.build(missing)
+            self.ds.close()
+            self.ds = rasterio.open(self.path)
+
+
+def _write_global(path: Path, data: np.ndarray) -> None:
+    h, w = data.shape
+    tmp = path.with_suffix(".tmp.tif")
+    with rasterio.open(
+        tmp,
+        "w",
+        driver="GTiff",
+        width=w,
+        height=h,
+        count=1,
+        dtype=data.dtype.name,
+        crs=MOON_GEOGRAPHIC,
+        transform=from_origin(-180, 90, 360 / w, 180 / h),
+        compress="deflate",
+    ) as ds:
+        ds.write(data, 1)
+    tmp.replace(path)
+
+
+def _write_vrt(path: Path, spec: TileSpec, layer: str, dtype: str, tiles: list[tuple[int, int]]) -> None:
+    """A GDAL VRT mosaicking the built tiles of a layer into one global raster (missing tiles = nodata)."""
+    gdal_type = {"float32": "Float32", "uint8": "Byte"}[dtype]
+    nodata = "nan" if dtype == "float32" else "0"
+    wkt = rasterio.crs.CRS.from_string(MOON_GEOGRAPHIC).to_wkt()
+    tp = spec.tile_px
+    sources = "".join(
+        f'<SimpleSource><SourceFilename relativeToVRT="1">tiles/{layer}_{r:02d}_{c:02d}.tif</SourceFilename>'
+        f'<SourceBand>1</SourceBand><SrcRect xOff="0" yOff="0" xSize="{tp}" ySize="{tp}"/>'
+        f'<DstRect xOff="{c * tp}" yOff="{r * tp}" xSize="{tp}" ySize="{tp}"/></SimpleSource>'
+        for r, c in tiles
+    )
+    res = 1.0 / spec.ppd
+    xml = (
+        f'<VRTDataset rasterXSize="{spec.width}" rasterYSize="{spec.height}"><SRS>{_xml(wkt)}</SRS>'
+        f"<GeoTransform>-180.0, {res!r}, 0.0, 90.0, 0.0, {-res!r}</GeoTransform>"
+        f'<VRTRasterBand dataType="{gdal_type}" band="1"><NoDataValue>{nodata}</NoDataValue>{sources}'
+        "</VRTRasterBand></VRTDataset>"
+    )
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(xml)
+    tmp.replace(path)
+    (path.parent / "world.json").write_text(json.dumps({"tiles": len(tiles), "ppd": spec.ppd}))
+
+
+def _xml(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")
