@@ -5,11 +5,11 @@ and extrapolates to all tiles. `make world` prints the full build's own numbers.
 
 from __future__ import annotations
 
-import resource
 import tempfile
 import time
 
 from trn.world import World
+from trn.world.tiles import peak_rss_mb
 
 TARGET_S, TARGET_MB = 600.0, 8192.0
 
@@ -23,8 +23,8 @@ def run(columns: tuple[int, ...] = (3, 21)) -> dict[str, float]:
         nr, nc = world.prepare().n_tiles
         sample = [(r, c) for r in range(nr) for c in columns]
         report = world.build(sample)
-        parent_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        child_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        parent_mb = peak_rss_mb()  # includes what earlier bench sections held
+        child_mb = report["worker_peak_mb"]
     full_s = prepare_s + report["seconds"] * (nr * nc) / len(sample)
     total_mb = parent_mb + world.n_jobs * child_mb
     print(

@@ -4,7 +4,6 @@ build, and draw the figure of patches at several latitudes and sun elevations be
 from __future__ import annotations
 
 import logging
-import resource
 import time
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from trn.data.maps import normalize_percentile  # noqa: E402
 from trn.geo.cameras import nadir_pose  # noqa: E402
 from trn.geo.frames import latlonalt_to_xyz  # noqa: E402
 from trn.world import World, WorldMap, world_catalog  # noqa: E402
+from trn.world.tiles import peak_rss_mb  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -63,10 +63,7 @@ def run(cfg: DictConfig, tracker, tiles: str = "all", figure: str | None = None,
     world.prepare()
     prepare_s = time.perf_counter() - start
     report = world.build(None if tiles == "all" else [])
-    peak_mb = (
-        max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
-        / 1024
-    )
+    peak_mb = max(peak_rss_mb(), report["worker_peak_mb"])  # the largest of this process and the workers
     craters = world.craters()
     info = world.describe()
     print(
@@ -75,7 +72,7 @@ def run(cfg: DictConfig, tracker, tiles: str = "all", figure: str | None = None,
     )
     print(
         f"  built {int(report['tiles_built'])} tiles in {report['seconds']:.0f} s (+{prepare_s:.0f} s inputs and "
-        f"catalog); peak memory of one process {peak_mb:.0f} MB"
+        f"catalog); peak memory of one process {peak_mb:.0f} MB (x{int(report['workers'])} workers)"
     )
     counts = craters["source"].value_counts().to_dict()
     print("  craters: " + ", ".join(f"{k} {v:,}" for k, v in counts.items()))

@@ -103,7 +103,20 @@ def _highlandness(albedo: np.ndarray) -> np.ndarray:
     return smoothstep(0.75, 1.05, np.nan_to_num(albedo, nan=1.0))
 
 
-def build_tile(spec: TileSpec, tr: int, tc: int) -> None:
+def peak_rss_mb() -> float:
+    """This process's peak resident memory (VmHWM: per process, unlike ru_maxrss, which a spawned
+    child inherits from its parent on Linux)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return float(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return float("nan")
+
+
+def build_tile(spec: TileSpec, tr: int, tc: int) -> float:
+    """Build one tile's layers; returns the peak memory (MB) of the process that built it."""
     tp, ppd = spec.tile_px, spec.ppd
     dem_in, albedo_in, table, index = _inputs(spec.base_dem, spec.base_albedo, spec.craters)
     lat_top = 90.0 - tr * spec.tile_deg
@@ -201,6 +214,7 @@ def build_tile(spec: TileSpec, tr: int, tc: int) -> None:
         ("shaded", shaded[crop]),
     ):
         _write_tile(spec.tile_path(layer, tr, tc), data, transform)
+    return peak_rss_mb()
 
 
 def _ring_references(spec: TileSpec, centers: np.ndarray, radii_m: np.ndarray) -> np.ndarray:

@@ -187,19 +187,25 @@ class World:
         todo = [t for t in (tiles if tiles is not None else self.all_tiles()) if not self.built(*t)]
         start = time.perf_counter()
         n_jobs = max(1, min(n_jobs or self.n_jobs, len(todo)))
+        peaks = [0.0]
         if todo:
             desc = f"world {self.name} tiles"
             if n_jobs == 1:
                 for t in tqdm(todo, desc=desc, unit="tile", disable=len(todo) < 3, mininterval=5):
-                    build_tile(spec, *t)
+                    peaks.append(build_tile(spec, *t))
             else:
                 # spawn, not fork: a forked worker would share the parent's open GDAL file handles.
                 with ProcessPoolExecutor(n_jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
                     futures = [pool.submit(build_tile, spec, *t) for t in todo]
                     for f in tqdm(as_completed(futures), total=len(futures), desc=desc, unit="tile", mininterval=5):
-                        f.result()
+                        peaks.append(f.result())
             self.write_vrts()
-        return {"tiles_built": float(len(todo)), "seconds": time.perf_counter() - start}
+        return {
+            "tiles_built": float(len(todo)),
+            "seconds": time.perf_counter() - start,
+            "workers": float(n_jobs if todo else 0),
+            "worker_peak_mb": float(max(peaks)),
+        }
 
     def write_vrts(self) -> None:
         spec = self.prepare()
