@@ -3,8 +3,6 @@ illumination, and lazy building."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -198,4 +196,5 @@ def test_bad_world_configs_are_refused(tmp_path):
         World(tile_deg=7, cache_dir=tmp_path)
     with pytest.raises(ValueError, match="azimuth_deg must be 90"):
         World(sun={"azimuth_deg": 45.0}, cache_dir=tmp_path)
-    assert Path(tmp_path).exists()
+    with pytest.raises(FileNotFoundError, match=r"world.inputs.dem: no such file .*nowhere.tif"):
+        World(inputs={"dem": str(tmp_path / "nowhere.tif")}, cache_dir=tmp_path).prepare()

@@ -101,6 +101,9 @@ class World:
     def prepare(self) -> TileSpec:
         if self.spec is not None:
             return self.spec
+        for key in ("dem", "albedo", "lroc", "head"):
+            if not Path(self.inputs[key]).is_file():
+                raise FileNotFoundError(f"world.inputs.{key}: no such file {self.inputs[key]}")
         prep = self.folder / "inputs"
         prep.mkdir(parents=True, exist_ok=True)
         dem, albedo = prep / "base_dem.tif", prep / "albedo.tif"
