@@ -64,12 +64,17 @@ def test_labels_put_center_and_rim_where_the_camera_projects_the_crater(camera):
 
 
 def test_make_datasets_builds_caches_and_rebuilds_on_change(outdir: Path):
-    sizes = ["data.datasets.train.n=6", "data.datasets.trajectory.n=4", "data.datasets.characterization.n=5"]
+    sizes = [
+        "data.datasets.train.n=6",
+        "data.datasets.test.n=3",
+        "data.datasets.trajectory.n=4",
+        "data.datasets.characterization.n=5",
+    ]
     args = ["+experiment=make_datasets", "world=synthetic_tiny", "logger=none", *sizes]
     first = run_trn(*args, output_dir=outdir)
     assert first.returncode == 0, first.stderr
     folders = sorted((outdir / "cache" / "datasets").iterdir())
-    assert [f.name.split("-")[0] for f in folders] == ["characterization", "train", "trajectory"]
+    assert [f.name.split("-")[0] for f in folders] == ["characterization", "test", "train", "trajectory"]
     train = next(f for f in folders if f.name.startswith("train"))
     frames = pd.read_parquet(train / "frames.parquet")
     craters = pd.read_parquet(train / "craters.parquet")
@@ -84,7 +89,7 @@ def test_make_datasets_builds_caches_and_rebuilds_on_change(outdir: Path):
     assert np.allclose(np.diff(trajectory["t"]), 1.0)
 
     again = run_trn(*args, output_dir=outdir)
-    assert again.returncode == 0 and again.stdout.count("[cached]") == 3
+    assert again.returncode == 0 and again.stdout.count("[cached]") == 4
     changed = run_trn(*args, "data.labels.rim_width_px=3", "task.splits=[train]", output_dir=outdir)
     assert changed.returncode == 0 and "[built" in changed.stdout
     assert len(list((outdir / "cache" / "datasets").glob("train-*"))) == 2

@@ -1,12 +1,20 @@
 # The paper's three datasets (Section II-D). Each is cached under outputs/cache/datasets by a hash of
 # its config (with camera, map, catalog, labels and normalisation); changing any of them rebuilds it.
 datasets:
-  train:  # random places within a latitude band, uniform in area
+  train:  # random places within a latitude band, uniform in area; one longitude band held out
     _target_: trn.data.samplers.uniform_sphere
     n: 2000
     lat_range_deg: [-60.0, 60.0]
     altitude_km: 100.0
     seed: 1
+    exclude_lon_deg: [150.0, 180.0]
+  test:  # the detector's held-out test set: terrain never seen in training
+    _target_: trn.data.samplers.uniform_sphere
+    n: 300
+    lat_range_deg: [-60.0, 60.0]
+    altitude_km: 100.0
+    seed: 3
+    lon_range_deg: [150.0, 180.0]
   trajectory:  # sequential ground track at 100 km, constant time step; its metadata drives the EKF
     _target_: trn.data.samplers.circular_orbit
     n: 500

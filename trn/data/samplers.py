@@ -29,13 +29,30 @@ def _frames(t, r, v) -> pd.DataFrame:
 
 
 def uniform_sphere(
-    n: int, lat_range_deg: tuple[float, float] = (-90.0, 90.0), altitude_km: float = 100.0, seed: int = 0
+    n: int,
+    lat_range_deg: tuple[float, float] = (-90.0, 90.0),
+    altitude_km: float = 100.0,
+    seed: int = 0,
+    lon_range_deg: tuple[float, float] = (-180.0, 180.0),
+    exclude_lon_deg: tuple[float, float] | None = None,
 ) -> pd.DataFrame:
-    """n places uniform in area (not in lat/lon, so no clustering at the poles) within a latitude band."""
+    """n places uniform in area (not in lat/lon, so no clustering at the poles) within a latitude band
+    and a longitude range, optionally outside a longitude band (terrain held out for testing)."""
     lo, hi = np.radians(sorted(lat_range_deg))
+    w, e = sorted(lon_range_deg)
+    if exclude_lon_deg is not None:
+        x0, x1 = sorted(exclude_lon_deg)
+        if x0 <= w and x1 >= e:
+            raise ValueError(f"exclude_lon_deg={list(exclude_lon_deg)} leaves nothing of lon_range_deg={[w, e]}")
     rng = np.random.default_rng(seed)
     lat = np.arcsin(rng.uniform(np.sin(lo), np.sin(hi), n))
-    lon = rng.uniform(-np.pi, np.pi, n)
+    lon_deg = rng.uniform(w, e, n)
+    if exclude_lon_deg is not None:  # redraw the longitudes that fall in the held-out band
+        bad = (lon_deg >= x0) & (lon_deg <= x1)
+        while bad.any():
+            lon_deg[bad] = rng.uniform(w, e, int(bad.sum()))
+            bad = (lon_deg >= x0) & (lon_deg <= x1)
+    lon = np.radians(lon_deg)
     r = latlonalt_to_xyz(lat, lon, altitude_km * 1e3)
     return _frames(np.zeros(n), r, np.zeros_like(r))
 

@@ -59,25 +59,33 @@ def preview(folder: Path, n: int = 4):
     return fig
 
 
-def run(cfg: DictConfig, tracker, splits: Sequence[str] = ("train", "trajectory", "characterization")) -> dict:
+def dataset_folder(cfg: DictConfig, split: str, world_map=None, index=None, camera=None) -> tuple[Path, bool]:
+    """The cached folder of a dataset split, built first if absent (the maps and catalog are opened only
+    then, unless given). Returns (folder, was_cached)."""
+    if split not in cfg.data.datasets:
+        raise KeyError(f"dataset split {split!r} is not in data.datasets: {list(cfg.data.datasets)}")
+
+    def build(tmp: Path) -> None:
+        m = world_map if world_map is not None else instantiate(cfg.map)
+        idx = index if index is not None else CraterIndex(instantiate(cfg.catalog))
+        cam = camera if camera is not None else instantiate(cfg.camera)
+        frames = instantiate(cfg.data.datasets[split])
+        write_dataset(tmp, frames, m, idx, cam, dict(cfg.data.labels), dict(cfg.data.normalize), desc=split)
+
+    return cached_folder(Path(cfg.paths.cache_dir) / "datasets", split, dataset_key(cfg, split), build)
+
+
+def run(cfg: DictConfig, tracker, splits: Sequence[str] = ("train", "test", "trajectory", "characterization")) -> dict:
     unknown = [s for s in splits if s not in cfg.data.datasets]
     if unknown:
         raise KeyError(f"task.splits names {unknown}, not in data.datasets: {list(cfg.data.datasets)}")
     camera = instantiate(cfg.camera)
     world_map = instantiate(cfg.map)
     index = CraterIndex(instantiate(cfg.catalog))
-    root = Path(cfg.paths.cache_dir) / "datasets"
     metrics: dict[str, float] = {"catalog_craters": float(len(index))}
     for split in splits:
         start = time.perf_counter()
-        counts: dict[str, float] = {}
-
-        def build(tmp: Path, split=split, counts=counts) -> None:
-            frames = instantiate(cfg.data.datasets[split])
-            counts.update(write_dataset(tmp, frames, world_map, index, camera, dict(cfg.data.labels),
-                                        dict(cfg.data.normalize), desc=split))  # fmt: skip
-
-        folder, cached = cached_folder(root, split, dataset_key(cfg, split), build)
+        folder, cached = dataset_folder(cfg, split, world_map, index, camera)
         frames, craters = read_dataset(folder)
         seconds = time.perf_counter() - start
         log.info("%s: %d images, %d craters in %s (%s, %.1f s)", split, len(frames), len(craters), folder,

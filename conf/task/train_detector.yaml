@@ -1,0 +1,8 @@
+# Train `model` with `trainer` on the `train` dataset of `data` (built first if absent).
+_target_: trn.tasks.train_detector.run
+_partial_: true
+batch_size: 8
+crop: null  # e.g. 128 for faster early epochs; full 256 images see whole large craters
+val_fraction: 0.1
+num_workers: 0
+threads: null

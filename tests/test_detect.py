@@ -1,0 +1,150 @@
+"""The detector: ellipse extraction, metrics, a tiny training run and its checkpoint, safe loading."""
+
+from __future__ import annotations
+
+import pickle
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import pytorch_lightning as pl
+import torch
+
+from tests.maps_helpers import blob_image, write_global
+from trn.data.catalog import CraterIndex
+from trn.data.dataset_folder import write_dataset
+from trn.data.labels import crater_labels
+from trn.data.maps import GeoTiffMap
+from trn.detect.datamodule import CraterDataModule
+from trn.detect.extract import extract_craters
+from trn.detect.model import CraterDetector, export_detector, load_detector
+from trn.detect.network import EncoderWeightsUnavailable, build_unetpp
+from trn.eval.metrics import score_images
+from trn.geo.cameras import OrthoCamera, nadir_pose
+from trn.geo.frames import latlonalt_to_xyz
+
+CAMERA = OrthoCamera()
+POSE = nadir_pose(latlonalt_to_xyz(0.0, 0.0, 100e3))
+
+
+def scene(n=30, seed=0) -> tuple[np.ndarray, pd.DataFrame, pd.DataFrame]:
+    rng = np.random.default_rng(seed)
+    cat = pd.DataFrame({"id": [str(i) for i in range(n)], "lat": rng.uniform(-1.5, 1.5, n),
+                        "lon": rng.uniform(-1.5, 1.5, n), "diameter_km": rng.uniform(3, 15, n)})  # fmt: skip
+    target, table = crater_labels(CraterIndex(cat), CAMERA, POSE, min_diameter_km=1.0)
+    return target, table, cat
+
+
+def test_extraction_recovers_labelled_craters_sub_pixel():
+    target, table, _ = scene()
+    det = extract_craters(target[..., 0] / 255.0, target[..., 1] / 255.0)
+    metrics, _ = score_images({0: det}, table.assign(frame=0), tau_px=2.0, min_diameter_px=0.0)
+    assert metrics["recall"] >= 0.9 and metrics["precision"] >= 0.9
+    assert metrics["radial_mean_px"] < 0.1
+    from scipy.spatial import cKDTree
+
+    _, j = cKDTree(table[["x", "y"]].to_numpy()).query(det[["x", "y"]].to_numpy())
+    err = np.abs(det["a"].to_numpy() - table["a"].to_numpy()[j])
+    sized = np.isfinite(err)
+    assert sized.mean() >= 0.6 and np.median(err[sized]) < 0.7
+
+
+def test_metrics_recover_injected_noise_and_count_false_alarms():
+    rng = np.random.default_rng(1)
+    truth = pd.DataFrame({"frame": np.repeat(np.arange(50), 40), "x": rng.uniform(10, 240, 2000),
+                          "y": rng.uniform(10, 240, 2000), "a": rng.uniform(6, 30, 2000)})  # fmt: skip
+    perfect = {f: g[["x", "y"]] for f, g in truth.groupby("frame")}
+    m, _ = score_images(perfect, truth)
+    assert m["recall"] == 1.0 and m["precision"] == 1.0 and m["radial_mean_px"] == 0.0
+    sigma = 0.4
+    noisy = {f: g[["x", "y"]] + rng.normal(0, sigma, (len(g), 2)) for f, g in truth.groupby("frame")}
+    m, _ = score_images(noisy, truth, tau_px=3.0)
+    assert m["dx_std_px"] == pytest.approx(sigma, rel=0.08) and m["dy_std_px"] == pytest.approx(sigma, rel=0.08)
+    assert m["radial_mean_px"] == pytest.approx(sigma * np.sqrt(np.pi / 2), rel=0.08)  # Rayleigh mean
+    extra = {f: pd.concat([d, pd.DataFrame({"x": [1.0], "y": [1.0]})]) for f, d in perfect.items()}
+    m, _ = score_images(extra, truth)
+    assert m["false_alarms"] == 50 and m["precision"] == pytest.approx(2000 / 2050)
+
+
+@pytest.fixture(scope="module")
+def tiny_dataset(tmp_path_factory) -> Path:
+    """Six rendered, labelled frames from a GeoTIFF the test writes (bumps at the crater places)."""
+    root = tmp_path_factory.mktemp("detect")
+    rng = np.random.default_rng(2)
+    cat = pd.DataFrame({"id": [str(i) for i in range(40)], "lat": rng.uniform(-2, 2, 40),
+                        "lon": rng.uniform(-2, 2, 40), "diameter_km": rng.uniform(6, 15, 40)})  # fmt: skip
+    img = blob_image(3600, 1800, -180.0, list(zip(cat["lat"], cat["lon"], strict=True)), sigma_km=3.0)
+    tif = write_global(root / "map.tif", img.astype(np.float32))
+    places = [(0, 0), (0.5, 0.5), (-0.5, 0.3), (1, -1), (-1, 1), (0, 1)]
+    frames = pd.DataFrame([{"frame": k, "t": 0.0, "lat": la, "lon": lo, "alt_km": 100.0}
+                           for k, (la, lo) in enumerate(places)])  # fmt: skip
+    xyz = latlonalt_to_xyz(np.radians(frames["lat"]), np.radians(frames["lon"]), 100e3)
+    frames[["x", "y", "z"]] = xyz
+    frames[["vx", "vy", "vz"]] = 0.0
+    with GeoTiffMap(tif) as m:
+        write_dataset(root / "ds", frames, m, CraterIndex(cat), CAMERA, {"min_diameter_km": 1.0}, {})
+    return root / "ds"
+
+
+def test_tiny_training_lowers_the_loss_and_the_checkpoint_loads_back(tiny_dataset, tmp_path):
+    pl.seed_everything(0)
+    data = CraterDataModule(tiny_dataset, val_fraction=0.2, batch_size=4, crop=96)
+    model = CraterDetector(lr=3e-3, cosine=False)
+    data.setup()
+    batch = next(iter(data.train_dataloader()))
+    with torch.no_grad():
+        before = float(model.loss(model(batch["image"]), batch["mask"]))
+    trainer = pl.Trainer(max_steps=30, logger=False, enable_checkpointing=False, enable_progress_bar=False,
+                         accelerator="cpu", num_sanity_val_steps=0, limit_val_batches=1)  # fmt: skip
+    trainer.fit(model, data)
+    model.eval()
+    with torch.no_grad():
+        after = float(model.loss(model(batch["image"]), batch["mask"]))
+    assert after < 0.8 * before
+    path = export_detector(model, tmp_path / "detector.ckpt")
+    loaded = load_detector(path)
+    image = np.zeros((256, 256), np.uint8)
+    with torch.no_grad():
+        np.testing.assert_allclose(
+            loaded(torch.zeros(1, 3, 64, 64)).numpy(), model(torch.zeros(1, 3, 64, 64)).numpy(), atol=1e-5
+        )
+    (det,) = loaded.detect([image])
+    assert list(det.columns) == ["x", "y", "a", "b", "theta_deg", "score"]
+
+
+def test_bad_checkpoints_are_refused_by_name(tmp_path):
+    with pytest.raises(FileNotFoundError, match="absent.ckpt"):
+        load_detector(tmp_path / "absent.ckpt")
+    (tmp_path / "garbage.ckpt").write_bytes(b"not a checkpoint at all")
+    with pytest.raises(ValueError, match="garbage.ckpt: not a readable weights-only checkpoint"):
+        load_detector(tmp_path / "garbage.ckpt")
+
+    class Payload:  # a pickle that would run code when loaded without weights_only
+        def __reduce__(self):
+            return (print, ("pwned",))
+
+    with open(tmp_path / "evil.ckpt", "wb") as fh:
+        pickle.dump({"state_dict": Payload(), "hyper_parameters": {}}, fh)
+    with pytest.raises(ValueError, match="evil.ckpt: not a readable weights-only checkpoint"):
+        load_detector(tmp_path / "evil.ckpt")
+    other = CraterDetector(encoder="tu-mobilenetv3_small_100", decoder_channels=(32, 16, 8, 8, 8))
+    ckpt = {
+        "state_dict": other.state_dict(),
+        "hyper_parameters": {**dict(other.hparams), "decoder_channels": [64, 32, 16, 8, 8]},
+    }
+    torch.save(ckpt, tmp_path / "wrong.ckpt")
+    with pytest.raises(ValueError, match="wrong.ckpt: weights do not fit"):
+        load_detector(tmp_path / "wrong.ckpt")
+
+
+def test_imagenet_weights_offline_fail_fast_and_say_why():
+    start = time.perf_counter()
+    try:
+        build_unetpp("resnet18", (16, 16, 16, 16, 16), "imagenet")
+    except EncoderWeightsUnavailable as exc:
+        assert "model.encoder_weights='imagenet'" in str(exc) and "encoder_weights=null" in str(exc)
+    else:
+        pytest.skip("ImageNet weights for resnet18 are in the local cache here")
+    assert time.perf_counter() - start < 60

@@ -1,0 +1,35 @@
+"""The LightningDataModule over a dataset folder: a seeded 10% hold-out for validation (the paper's),
+augmentation on the training part only."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytorch_lightning as pl
+from torch.utils.data import DataLoader
+
+from trn.detect.datasets import CraterSegmentationDataset, train_augmentations
+
+
+class CraterDataModule(pl.LightningDataModule):
+    def __init__(self, folder: str | Path, val_fraction: float = 0.1, batch_size: int = 8, crop: int | None = None,
+                 num_workers: int = 0, seed: int = 0):  # fmt: skip
+        super().__init__()
+        self.folder, self.val_fraction, self.batch_size = Path(folder), val_fraction, batch_size
+        self.crop, self.num_workers, self.seed = crop, num_workers, seed
+
+    def setup(self, stage: str | None = None) -> None:
+        n = len(pd.read_parquet(self.folder / "frames.parquet"))
+        order = np.random.default_rng(self.seed).permutation(n)
+        n_val = max(1, int(round(self.val_fraction * n)))
+        self.train_set = CraterSegmentationDataset(self.folder, order[n_val:], train_augmentations(self.crop))
+        self.val_set = CraterSegmentationDataset(self.folder, order[:n_val])
+
+    def train_dataloader(self) -> DataLoader:
+        return DataLoader(self.train_set, batch_size=self.batch_size, shuffle=True, num_workers=self.num_workers,
+                          drop_last=len(self.train_set) > self.batch_size)  # fmt: skip
+
+    def val_dataloader(self) -> DataLoader:
+        return DataLoader(self.val_set, batch_size=self.batch_size, num_workers=self.num_workers)

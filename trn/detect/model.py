@@ -1,0 +1,120 @@
+"""The LightningModule: U-Net++ rim/center segmentation trained with BCE-with-logits + Dice (equal
+weights, the paper's loss), Adam; and loading a saved detector back for inference."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pytorch_lightning as pl
+import torch
+import torch.nn.functional as F
+
+from trn.detect.datasets import to_tensors
+from trn.detect.extract import extract_craters
+from trn.detect.network import build_unetpp
+
+
+def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = 1.0) -> torch.Tensor:
+    """Soft Dice over each channel of each image, averaged (multilabel, from logits)."""
+    p = torch.sigmoid(logits)
+    inter = (p * target).sum(dim=(2, 3))
+    denom = p.sum(dim=(2, 3)) + target.sum(dim=(2, 3))
+    return (1.0 - (2.0 * inter + eps) / (denom + eps)).mean()
+
+
+class CraterDetector(pl.LightningModule):
+    def __init__(
+        self,
+        encoder: str = "tu-mobilenetv3_small_100",
+        decoder_channels: Sequence[int] = (64, 32, 16, 8, 8),
+        encoder_weights: str | None = None,
+        allow_download: bool = False,
+        lr: float = 1e-3,
+        bce_weight: float = 1.0,
+        dice_weight: float = 1.0,
+        cosine: bool = True,
+    ):
+        super().__init__()
+        # Plain types only (not Hydra's ListConfig), so checkpoints load with torch.load(weights_only=True).
+        decoder_channels = [int(c) for c in decoder_channels]
+        self.save_hyperparameters(
+            {
+                "encoder": str(encoder),
+                "decoder_channels": decoder_channels,
+                "encoder_weights": None if encoder_weights is None else str(encoder_weights),
+                "allow_download": bool(allow_download),
+                "lr": float(lr),
+                "bce_weight": float(bce_weight),
+                "dice_weight": float(dice_weight),
+                "cosine": bool(cosine),
+            }  # fmt: skip
+        )
+        self.net = build_unetpp(encoder, decoder_channels, encoder_weights, allow_download)
+
+    def forward(self, image: torch.Tensor) -> torch.Tensor:
+        return self.net(image)
+
+    def loss(self, logits: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        bce = F.binary_cross_entropy_with_logits(logits, mask)
+        return self.hparams.bce_weight * bce + self.hparams.dice_weight * dice_loss(logits, mask)
+
+    def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+        loss = self.loss(self(batch["image"]), batch["mask"])
+        self.log("train_loss", loss, prog_bar=True, on_step=True, on_epoch=True, batch_size=len(batch["image"]))
+        return loss
+
+    def validation_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+        loss = self.loss(self(batch["image"]), batch["mask"])
+        self.log("val_loss", loss, prog_bar=True, on_epoch=True, batch_size=len(batch["image"]))
+        return loss
+
+    def configure_optimizers(self):
+        opt = torch.optim.Adam(self.parameters(), lr=self.hparams.lr)
+        if not self.hparams.cosine or self.trainer is None or not self.trainer.estimated_stepping_batches:
+            return opt
+        steps = int(self.trainer.estimated_stepping_batches)
+        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, steps))
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
+
+    @torch.no_grad()
+    def detect(self, images: list[np.ndarray], batch_size: int = 8, **thresholds) -> list:
+        """Detections (DataFrames of x, y, a, b, theta_deg, score) for grey uint8 images."""
+        self.eval()
+        out = []
+        for start in range(0, len(images), batch_size):
+            batch = torch.stack([to_tensors(im)["image"] for im in images[start : start + batch_size]])
+            prob = torch.sigmoid(self(batch.to(self.device))).cpu().numpy()
+            out += [extract_craters(p[0], p[1], **thresholds) for p in prob]
+        return out
+
+
+def export_detector(model: CraterDetector, path: str | Path) -> Path:
+    """The weights and hyper-parameters alone (no optimizer state): the file trn ships and loads."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save({"state_dict": model.state_dict(), "hyper_parameters": dict(model.hparams)}, path)
+    return path
+
+
+def load_detector(path: str | Path) -> CraterDetector:
+    """A detector saved by `train_detector` (a Lightning checkpoint), loaded as weights only; a file of
+    another architecture or a damaged one gets an error that names it."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such detector checkpoint")
+    try:
+        ckpt = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:
+        raise ValueError(f"{path}: not a readable weights-only checkpoint ({type(exc).__name__}: {exc})") from exc
+    if not isinstance(ckpt, dict) or "state_dict" not in ckpt or "hyper_parameters" not in ckpt:
+        raise ValueError(f"{path}: not a trn detector checkpoint (no state_dict / hyper_parameters)")
+    hp = dict(ckpt["hyper_parameters"])
+    hp["encoder_weights"] = None  # the checkpoint carries all weights
+    model = CraterDetector(**hp)
+    try:
+        model.load_state_dict(ckpt["state_dict"])
+    except RuntimeError as exc:
+        raise ValueError(f"{path}: weights do not fit a U-Net++ with encoder {hp.get('encoder')!r}: {exc}") from exc
+    return model.eval()

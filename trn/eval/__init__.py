@@ -1,0 +1,1 @@
+"""Evaluation: detection metrics against the catalog (``metrics``)."""

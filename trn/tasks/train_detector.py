@@ -1,0 +1,63 @@
+"""``+experiment=train_detector``: train the U-Net++ on the `train` dataset (built if needed), keep the
+best checkpoint by validation loss, log to the job's MLflow run."""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+
+import torch
+from hydra.core.hydra_config import HydraConfig
+from hydra.utils import instantiate
+from omegaconf import DictConfig
+from pytorch_lightning.callbacks import ModelCheckpoint
+
+from trn.detect.datamodule import CraterDataModule
+from trn.detect.model import export_detector, load_detector
+from trn.tasks.make_datasets import dataset_folder
+
+log = logging.getLogger(__name__)
+
+
+def _logger(tracker):
+    if tracker.run_id is None:
+        return False
+    from pytorch_lightning.loggers import MLFlowLogger
+
+    logger = MLFlowLogger(tracking_uri=tracker.client.tracking_uri, run_id=tracker.run_id)
+    logger._experiment_id = tracker.client.get_run(tracker.run_id).info.experiment_id
+    return logger
+
+
+def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, val_fraction: float = 0.1,
+        num_workers: int = 0, threads: int | None = None) -> dict[str, float]:  # fmt: skip
+    if threads:
+        torch.set_num_threads(int(threads))
+    folder, _ = dataset_folder(cfg, "train")
+    data = CraterDataModule(folder, val_fraction, batch_size, crop, num_workers, seed=0)
+    model = instantiate(cfg.model)
+    out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
+    best = ModelCheckpoint(dirpath=out / "checkpoints", filename="best", monitor="val_loss", mode="min", save_top_k=1)
+    trainer = instantiate(cfg.trainer, callbacks=[best], logger=_logger(tracker), default_root_dir=str(out))
+    start = time.perf_counter()
+    trainer.fit(model, data)
+    seconds = time.perf_counter() - start
+    n_train = len(data.train_set)
+    metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if v.numel() == 1}
+    best_score = float(best.best_model_score) if best.best_model_score is not None else float("nan")
+    metrics.update(
+        {
+            "train_seconds": seconds,
+            "train_images_per_s": trainer.global_step * batch_size / seconds,
+            "epochs": float(trainer.current_epoch),
+            "train_images": float(n_train),
+            "best_val_loss": best_score,
+        }
+    )
+    if best.best_model_path:
+        exported = export_detector(load_detector(best.best_model_path), out / "detector.ckpt")
+        tracker.set_tags({"detector.checkpoint": str(exported)})
+        tracker.log_artifact(exported)
+        print(f"best checkpoint: {best.best_model_path} (val_loss {metrics['best_val_loss']:.4f}) -> {exported}")
+    return metrics
