@@ -20,7 +20,7 @@ TORCH_SPEC ?= torch==2.14.1 torchvision==0.29.1
 endif
 EXTRAS ?= dev
 
-.PHONY: help install test test-full lint format bench ui info world data clean clean-all
+.PHONY: help install test test-full lint format bench ui info world data train clean clean-all
 
 help: ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -60,6 +60,9 @@ world: $(STAMP) ## build the synthetic Moon (all tiles; cached) and its figure i
 
 data: $(STAMP) ## render the paper's train / trajectory / characterization datasets (cached by config hash)
 	$(PY) -m trn.run +experiment=make_datasets
+
+train: $(STAMP) ## train the CPU detector on the train dataset (python -m trn.run +experiment=train_detector)
+	$(PY) -m trn.run +experiment=train_detector
 
 ui: $(STAMP) ## MLflow UI on the project store at http://127.0.0.1:5000 (UI_PORT=... to change)
 	@mkdir -p $(OUTPUT_DIR)

@@ -9,8 +9,8 @@ import pandas as pd
 from trn.detect.extract import COLUMNS
 
 
-def hough_craters(image: np.ndarray, min_radius: int = 3, max_radius: int = 60, param1: float = 80.0,
-                  param2: float = 18.0, min_dist: float = 6.0) -> pd.DataFrame:  # fmt: skip
+def hough_craters(image: np.ndarray, min_radius: int = 3, max_radius: int = 60, param1: float = 120.0,
+                  param2: float = 20.0, min_dist: float = 6.0) -> pd.DataFrame:  # fmt: skip
     """Circles in a grey uint8 image as detections (x, y, a = b = r, theta 0, score = accumulator rank)."""
     blurred = cv2.GaussianBlur(image, (5, 5), 1.2)
     circles = cv2.HoughCircles(blurred, cv2.HOUGH_GRADIENT, dp=1, minDist=min_dist, param1=param1, param2=param2,
