@@ -148,3 +148,21 @@ def test_imagenet_weights_offline_fail_fast_and_say_why():
     else:
         pytest.skip("ImageNet weights for resnet18 are in the local cache here")
     assert time.perf_counter() - start < 60
+
+
+def test_simulated_detector_is_exact_without_noise_and_recovers_its_sigma():
+    from trn.detect.detectors import SimulatedDetector
+
+    rng = np.random.default_rng(4)
+    truths = [pd.DataFrame({"frame": f, "x": rng.uniform(10, 240, 60), "y": rng.uniform(10, 240, 60),
+                            "a": rng.uniform(6, 30, 60), "b": 5.0, "theta_deg": 0.0}) for f in range(40)]  # fmt: skip
+    truth = pd.concat(truths, ignore_index=True)
+    exact = SimulatedDetector(sigma_px=0.0).detect(None, truths)
+    m, _ = score_images(dict(enumerate(exact)), truth)
+    assert m["recall"] == 1.0 and m["precision"] == 1.0 and m["radial_mean_px"] == 0.0
+    noisy = SimulatedDetector(sigma_px=0.5, miss_rate=0.2, false_alarm_rate=0.1, seed=1).detect(None, truths)
+    m, _ = score_images(dict(enumerate(noisy)), truth, tau_px=3.0)
+    assert m["dx_std_px"] == pytest.approx(0.5, rel=0.08) and m["recall"] == pytest.approx(0.8, abs=0.03)
+    assert m["false_alarms"] >= 0.8 * 0.1 * len(truth)
+    with pytest.raises(ValueError, match="needs the true crater table"):
+        SimulatedDetector().detect([np.zeros((4, 4))], None)

@@ -6,9 +6,9 @@ import argparse
 import os
 import platform
 
-from trn.bench import maps, tracking, world
+from trn.bench import detector, maps, tracking, world
 
-SECTIONS = {"tracking": tracking.run, "maps": maps.run, "world": world.run}
+SECTIONS = {"tracking": tracking.run, "maps": maps.run, "world": world.run, "detector": detector.run}
 
 
 def main() -> None:

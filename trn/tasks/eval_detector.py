@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import time
+from pathlib import Path
 
 import cv2
 import matplotlib
@@ -13,10 +14,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from hydra.core.hydra_config import HydraConfig  # noqa: E402
+from hydra.utils import instantiate  # noqa: E402
 from omegaconf import DictConfig  # noqa: E402
 
+from trn.data.catalog import write_nasa_csv  # noqa: E402
 from trn.data.dataset_folder import read_dataset  # noqa: E402
-from trn.detect.model import load_detector  # noqa: E402
 from trn.eval.hough import hough_craters  # noqa: E402
 from trn.eval.metrics import score_images  # noqa: E402
 from trn.tasks.make_datasets import dataset_folder  # noqa: E402
@@ -39,39 +42,42 @@ def overlay(image: np.ndarray, truth: pd.DataFrame, det: pd.DataFrame):
     return fig
 
 
-def run(cfg: DictConfig, tracker, checkpoint: str, split: str = "test", tau_px: float = 2.0,
-        min_diameter_px: float = 10.0, rim_threshold: float = 0.5, center_threshold: float = 0.5,
+def run(cfg: DictConfig, tracker, split: str = "test", tau_px: float = 2.0, min_diameter_px: float = 10.0,
         baseline: bool = True) -> dict[str, float]:  # fmt: skip
     folder, _ = dataset_folder(cfg, split)
     frames, truth = read_dataset(folder)
     images = [cv2.imread(str(folder / p), cv2.IMREAD_GRAYSCALE) for p in frames["image"]]
-    model = load_detector(checkpoint)
+    detector = instantiate(cfg.detector)
+    truths = [truth[truth["frame"] == f] for f in frames["frame"]]
     start = time.perf_counter()
-    dets = model.detect(images, rim_threshold=rim_threshold, center_threshold=center_threshold)
-    cnn_s = time.perf_counter() - start
+    dets = detector.detect(images, truths if detector.needs_truth else None)
+    seconds = time.perf_counter() - start
     by_frame = dict(zip(frames["frame"].astype(int), dets, strict=True))
-    cnn, cnn_bins = score_images(by_frame, truth, tau_px, min_diameter_px)
-    results = {"cnn": cnn}
-    if baseline:
+    ours, bins = score_images(by_frame, truth, tau_px, min_diameter_px)
+    ours["images_per_s"] = len(images) / seconds
+    name = (
+        str(HydraConfig.get().runtime.choices.get("detector", "detector")) if HydraConfig.initialized() else "detector"
+    )
+    results = {name: ours}
+    if baseline and name != "hough":
         start = time.perf_counter()
         hough = {int(f): hough_craters(im) for f, im in zip(frames["frame"], images, strict=True)}
-        hough_s = time.perf_counter() - start
         results["hough"], _ = score_images(hough, truth, tau_px, min_diameter_px)
-        results["hough"]["images_per_s"] = len(images) / hough_s
-    cnn["images_per_s"] = len(images) / cnn_s
+        results["hough"]["images_per_s"] = len(images) / (time.perf_counter() - start)
     table = pd.DataFrame(results).T
     cols = ["recall", "precision", "f1", "radial_mean_px", "radial_std_px", "dx_mean_px", "dy_mean_px", "images_per_s"]
-    print(f"\n{split}: {len(images)} images, {int(cnn['truth'])} catalog craters >= {min_diameter_px:g} px, "
+    print(f"\n{split}: {len(images)} images, {int(ours['truth'])} catalog craters >= {min_diameter_px:g} px, "
           f"match within {tau_px:g} px")  # fmt: skip
     print(table[cols].to_string(float_format=lambda v: f"{v:.4f}"))
     print(f"paper: radial mean {PAPER['radial_mean_px']} px, std {PAPER['radial_std_px']} px; "
           "targets: recall >= 0.90, precision >= 0.90, std <= 0.43 px")  # fmt: skip
-    print("\nrecall by diameter (px):\n" + cnn_bins.to_string(float_format=lambda v: f"{v:.3f}"))
+    print("\nrecall by diameter (px):\n" + bins.to_string(float_format=lambda v: f"{v:.3f}"))
     k = int(np.argmax(frames["n_craters"].to_numpy()))
     fig = overlay(images[k], truth[truth["frame"] == frames["frame"].iloc[k]], dets[k])
     tracker.log_figure(fig, "overlay.png")
     plt.close(fig)
-    metrics = {f"cnn_{k}": v for k, v in cnn.items()}
-    if baseline:
-        metrics.update({f"hough_{k}": v for k, v in results["hough"].items()})
+    out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
+    named = [d.assign(image=n) for d, n in zip(dets, frames["image"], strict=True)]
+    tracker.log_artifact(write_nasa_csv(pd.concat(named, ignore_index=True), out / "detections.csv"))
+    metrics = {f"{who}_{k}": v for who, res in results.items() for k, v in res.items()}
     return metrics

@@ -1,0 +1,61 @@
+"""Detector speed on this machine, side by side in one run: inference and training images/s of the CPU
+default (`unetpp_cpu`) and of the paper's ResNet50 U-Net++ (`unetpp_r50_paper`, random weights: speed
+does not depend on them), and the Hough baseline's images/s, all on 256x256 images."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch
+
+from trn.detect.model import CraterDetector
+from trn.eval.hough import hough_craters
+
+MODELS = {
+    "unetpp_cpu": {"encoder": "tu-mobilenetv3_small_100", "decoder_channels": (64, 32, 16, 8, 8)},
+    "unetpp_r50_paper": {"encoder": "resnet50", "decoder_channels": (256, 128, 64, 32, 16)},
+}
+
+
+def _rate(fn, n_images: int, repeats: int) -> float:
+    fn()  # warm-up
+    start = time.perf_counter()
+    for _ in range(repeats):
+        fn()
+    return n_images * repeats / (time.perf_counter() - start)
+
+
+def run(batch: int = 8) -> dict[str, float]:
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    images = [(rng.random((256, 256)) * 255).astype(np.uint8) for _ in range(16)]
+    x = torch.randn(batch, 3, 256, 256)
+    y = (torch.rand(batch, 2, 256, 256) > 0.9).float()
+    out: dict[str, float] = {}
+    print(f"detector: 256x256 images, batch {batch}, {torch.get_num_threads()} torch threads")
+    for name, arch in MODELS.items():
+        model = CraterDetector(**arch, encoder_weights=None)
+        model.eval()
+        with torch.no_grad():
+            infer = _rate(lambda m=model: m(x), batch, 2 if name == "unetpp_cpu" else 1)
+        model.train()
+        opt = torch.optim.Adam(model.parameters(), 1e-3)
+
+        def step(m=model, o=opt):
+            loss = m.loss(m(x), y)
+            o.zero_grad()
+            loss.backward()
+            o.step()
+
+        train = _rate(step, batch, 2 if name == "unetpp_cpu" else 1)
+        params = sum(p.numel() for p in model.parameters()) / 1e6
+        print(f"  {name:<17} {params:5.2f} M params   inference {infer:7.2f} img/s   training {train:6.2f} img/s")
+        out[f"{name}_infer_img_s"], out[f"{name}_train_img_s"] = infer, train
+    hough = _rate(lambda: [hough_craters(im) for im in images], len(images), 3)
+    print(f"  hough baseline                     {hough:7.1f} img/s")
+    train_ratio = out["unetpp_cpu_train_img_s"] / out["unetpp_r50_paper_train_img_s"]
+    infer_ratio = out["unetpp_cpu_infer_img_s"] / out["unetpp_r50_paper_infer_img_s"]
+    print(f"  ratios: unetpp_cpu trains {train_ratio:.1f}x and infers {infer_ratio:.1f}x as fast as the paper's model")
+    out["hough_img_s"] = hough
+    return out
