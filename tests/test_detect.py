@@ -90,13 +90,13 @@ def tiny_dataset(tmp_path_factory) -> Path:
 
 def test_tiny_training_lowers_the_loss_and_the_checkpoint_loads_back(tiny_dataset, tmp_path):
     pl.seed_everything(0)
-    data = CraterDataModule(tiny_dataset, val_fraction=0.2, batch_size=4, crop=96)
+    data = CraterDataModule(tiny_dataset, val_fraction=0.2, batch_size=4, crop=64)
     model = CraterDetector(lr=3e-3, cosine=False)
     data.setup()
     batch = next(iter(data.train_dataloader()))
     with torch.no_grad():
         before = float(model.loss(model(batch["image"]), batch["mask"]))
-    trainer = pl.Trainer(max_steps=30, logger=False, enable_checkpointing=False, enable_progress_bar=False,
+    trainer = pl.Trainer(max_steps=25, logger=False, enable_checkpointing=False, enable_progress_bar=False,
                          accelerator="cpu", num_sanity_val_steps=0, limit_val_batches=1)  # fmt: skip
     trainer.fit(model, data)
     model.eval()

@@ -6,3 +6,4 @@ crop: null  # e.g. 128 for faster early epochs; full 256 images see whole large 
 val_fraction: 0.1
 num_workers: 0
 threads: null
+init_from: null  # a detector checkpoint to fine-tune from (same encoder)
