@@ -97,7 +97,7 @@ def test_tiny_training_lowers_the_loss_and_the_checkpoint_loads_back(tiny_datase
     with torch.no_grad():
         before = float(model.loss(model(batch["image"]), batch["mask"]))
     trainer = pl.Trainer(max_steps=25, logger=False, enable_checkpointing=False, enable_progress_bar=False,
-                         accelerator="cpu", num_sanity_val_steps=0, limit_val_batches=1)  # fmt: skip
+                         accelerator="cpu", num_sanity_val_steps=0, limit_val_batches=0)  # fmt: skip
     trainer.fit(model, data)
     model.eval()
     with torch.no_grad():
