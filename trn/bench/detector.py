@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import time
 
+import cv2
 import numpy as np
 import torch
 
@@ -29,7 +30,14 @@ def _rate(fn, n_images: int, repeats: int) -> float:
 def run(batch: int = 8) -> dict[str, float]:
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
-    images = [(rng.random((256, 256)) * 255).astype(np.uint8) for _ in range(16)]
+    images = []  # crater-like scenes for Hough: shaded discs on a mildly noisy background
+    for _ in range(16):
+        im = np.full((256, 256), 120, np.uint8)
+        for _ in range(40):
+            c, r = rng.integers(0, 256, 2), int(rng.integers(3, 30))
+            cv2.circle(im, (int(c[0]), int(c[1])), r, 60, -1)
+            cv2.circle(im, (int(c[0] + r // 3), int(c[1])), max(1, r * 2 // 3), 170, -1)
+        images.append(np.clip(im + rng.normal(0, 6, im.shape), 0, 255).astype(np.uint8))
     x = torch.randn(batch, 3, 256, 256)
     y = (torch.rand(batch, 2, 256, 256) > 0.9).float()
     out: dict[str, float] = {}
