@@ -74,6 +74,15 @@ def _rss_mb() -> float:
     return _status_mb("VmHWM")
 
 
+def _timed(render, pts, base_mb: float) -> dict:
+    """Warm up, then time `render(lat_deg, lon_deg)` over the places; memory relative to base_mb."""
+    render(0.0, 0.0)
+    start = time.perf_counter()
+    patches = [render(la, lo) for la, lo in pts]
+    seconds = time.perf_counter() - start
+    return {"seconds": seconds, "peak_mb": _rss_mb(), "extra_mb": _rss_mb() - base_mb, "patches": np.stack(patches)}
+
+
 def _run_trn(path: str, pts) -> dict:
     from trn.data.maps import GeoTiffMap
     from trn.geo.cameras import OrthoCamera, nadir_pose
@@ -82,18 +91,11 @@ def _run_trn(path: str, pts) -> dict:
     camera = OrthoCamera()
     base = _reset_peak()  # the process with its libraries, before the map is opened
     with GeoTiffMap(path) as m:
-        m.render(camera, nadir_pose(latlonalt_to_xyz(0.0, 0.0, 1e5)))  # warm-up
-        start = time.perf_counter()
-        patches = [
-            m.render(camera, nadir_pose(latlonalt_to_xyz(np.radians(la), np.radians(lo), 1e5))) for la, lo in pts
-        ]
-        seconds = time.perf_counter() - start
-    return {
-        "seconds": seconds,
-        "peak_mb": _rss_mb(),
-        "extra_mb": _rss_mb() - base,
-        "patches": np.stack(patches),
-    }
+        return _timed(
+            lambda la, lo: m.render(camera, nadir_pose(latlonalt_to_xyz(np.radians(la), np.radians(lo), 1e5))),
+            pts,
+            base,
+        )
 
 
 def _run_reproject(path: str, pts) -> dict:
@@ -103,7 +105,6 @@ def _run_reproject(path: str, pts) -> dict:
 
     gsd = 100e3 / 256
     dst_transform = from_origin(-50e3, 50e3, gsd, gsd)
-    patches = []
     base = _reset_peak()
     with rasterio.open(path) as src:
 
@@ -114,16 +115,7 @@ def _run_reproject(path: str, pts) -> dict:
                       resampling=Resampling.bilinear)  # fmt: skip
             return out
 
-        one(0.0, 0.0)
-        start = time.perf_counter()
-        patches = [one(la, lo) for la, lo in pts]
-        seconds = time.perf_counter() - start
-    return {
-        "seconds": seconds,
-        "peak_mb": _rss_mb(),
-        "extra_mb": _rss_mb() - base,
-        "patches": np.stack(patches),
-    }
+        return _timed(one, pts, base)
 
 
 def _in_fresh_process(fn, *args) -> dict:

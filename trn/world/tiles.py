@@ -118,7 +118,7 @@ def peak_rss_mb() -> float:
 def build_tile(spec: TileSpec, tr: int, tc: int) -> float:
     """Build one tile's layers; returns the peak memory (MB) of the process that built it."""
     tp, ppd = spec.tile_px, spec.ppd
-    dem_in, albedo_in, table, index = _inputs(spec.base_dem, spec.base_albedo, spec.craters)
+    _, albedo_in, table, index = _inputs(spec.base_dem, spec.base_albedo, spec.craters)
     lat_top = 90.0 - tr * spec.tile_deg
     lat_far = max(abs(lat_top), abs(lat_top - spec.tile_deg))
     # Halo: 2 rows for gradients; columns enough for the longest shadow, which is E-W (sun from E or W).
