@@ -11,6 +11,10 @@ defaults:
   - catalog: lroc_head
   - world: synthetic
   - data: paper
+  - detector: cnn
+  - measurement: simulated
+  - matcher: hungarian
+  - filter: ekf
   - task: info
 
 # Label of this job: the MLflow experiment and the run folders are named after it.

@@ -15,14 +15,15 @@ datasets:
     altitude_km: 100.0
     seed: 3
     lon_range_deg: [150.0, 180.0]
-  trajectory:  # sequential ground track at 100 km, constant time step; its metadata drives the EKF
-    _target_: trn.data.samplers.circular_orbit
+  trajectory:  # the navigation truth: 100 km circular orbit over the held-out 150-180 E band, 1 s steps
+    _target_: trn.nav.dynamics.truth_orbit
     n: 500
     dt_s: 1.0
     altitude_km: 100.0
     inclination_deg: 85.0
-    raan_deg: 20.0
+    raan_deg: 165.0
     arg_lat0_deg: 0.0
+    perilune_altitude_km: null  # a number: coast down a descent ellipse from altitude_km toward it
   characterization:  # the global sensor sweep: uniform over the whole sphere, no clustering at the poles
     _target_: trn.data.samplers.uniform_sphere
     n: 6500

@@ -2,7 +2,6 @@
 # `python -m trn.run +experiment=eval_detector` (the shipped detector) or
 # `... detector.checkpoint=PATH`, `detector=hough`, `detector=simulated detector.sigma_px=0.3`.
 defaults:
-  - /detector: cnn
   - override /task: eval_detector
 
 name: eval_detector

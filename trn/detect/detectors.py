@@ -51,35 +51,45 @@ class HoughDetector:
         return [hough_craters(im, **self.params) for im in images]
 
 
+def simulate_detections(truth, rng: np.random.Generator, sigma_px: float = 0.4285, miss_rate: float = 0.0,
+                        false_alarm_rate: float = 0.0, min_diameter_px: float = 0.0,
+                        size: tuple[int, int] = (256, 256), bias_px: tuple[float, float] = (0.0, 0.0),
+                        ) -> dict[str, np.ndarray]:  # fmt: skip
+    """A detector with known statistics: each true crater (columns x, y, a, b, theta_deg of a DataFrame or
+    a dict of arrays) >= the minimum size is seen with probability 1 - miss_rate at its true center + bias
+    + N(0, sigma_px) per axis; Poisson(false_alarm_rate x craters) false alarms fall uniformly over the
+    image. Other columns (e.g. the catalog row) are kept on true detections and are -1 on false alarms.
+    Returns a dict of column arrays (cheap in the filter's loop; `pd.DataFrame(...)` of it for a table)."""
+    cols = {k: np.asarray(v) for k, v in (truth.items() if isinstance(truth, dict) else truth.items())}
+    n = len(cols["x"])
+    keep = (2 * cols["a"] >= min_diameter_px) & (rng.uniform(size=n) >= miss_rate)
+    m = int(keep.sum())
+    det = {k: v[keep] for k, v in cols.items()}
+    det["x"] = det["x"] + bias_px[0] + rng.normal(0, sigma_px, m)
+    det["y"] = det["y"] + bias_px[1] + rng.normal(0, sigma_px, m)
+    det["score"] = np.ones(m)
+    n_fa = rng.poisson(false_alarm_rate * n) if false_alarm_rate > 0 else 0
+    if n_fa:
+        r = rng.uniform(3, 20, n_fa)
+        fa = {"x": rng.uniform(0, size[0] - 1, n_fa), "y": rng.uniform(0, size[1] - 1, n_fa), "a": r, "b": r,
+              "theta_deg": np.zeros(n_fa), "score": np.full(n_fa, 0.5)}  # fmt: skip
+        det = {k: np.concatenate([v, fa[k] if k in fa else np.full(n_fa, -1, v.dtype)]) for k, v in det.items()}
+    return det
+
+
 class SimulatedDetector:
-    """Truth + N(0, sigma_px) per axis; each crater missed with miss_rate; false alarms at
-    false_alarm_rate per true crater, uniform over the image."""
+    """`simulate_detections` behind the detector interface (one generator across images)."""
 
     needs_truth = True
 
     def __init__(self, sigma_px: float = 0.4285, miss_rate: float = 0.0, false_alarm_rate: float = 0.0,
                  min_diameter_px: float = 0.0, seed: int = 0, width: int = 256, height: int = 256):  # fmt: skip
-        self.sigma, self.miss, self.fa = float(sigma_px), float(miss_rate), float(false_alarm_rate)
-        self.min_diameter_px, self.size = float(min_diameter_px), (int(width), int(height))
+        self.params = {"sigma_px": float(sigma_px), "miss_rate": float(miss_rate),
+                       "false_alarm_rate": float(false_alarm_rate), "min_diameter_px": float(min_diameter_px),
+                       "size": (int(width), int(height))}  # fmt: skip
         self.rng = np.random.default_rng(seed)
 
     def detect(self, images: Sequence[np.ndarray] | None, truths: Sequence[pd.DataFrame]) -> list[pd.DataFrame]:
         if truths is None:
             raise ValueError("detector=simulated needs the true crater table of each image")
-        out = []
-        for truth in truths:
-            t = truth[2 * truth["a"] >= self.min_diameter_px]
-            t = t[self.rng.uniform(size=len(t)) >= self.miss]
-            det = pd.DataFrame({"x": t["x"].to_numpy() + self.rng.normal(0, self.sigma, len(t)),
-                                "y": t["y"].to_numpy() + self.rng.normal(0, self.sigma, len(t)),
-                                "a": t["a"].to_numpy(), "b": t["b"].to_numpy(),
-                                "theta_deg": t["theta_deg"].to_numpy(), "score": 1.0})  # fmt: skip
-            n_fa = self.rng.poisson(self.fa * len(truth))
-            if n_fa:
-                r = self.rng.uniform(3, 20, n_fa)
-                fa = pd.DataFrame({"x": self.rng.uniform(0, self.size[0] - 1, n_fa),
-                                   "y": self.rng.uniform(0, self.size[1] - 1, n_fa), "a": r, "b": r,
-                                   "theta_deg": 0.0, "score": 0.5})  # fmt: skip
-                det = pd.concat([det, fa], ignore_index=True)
-            out.append(det[COLUMNS])
-        return out
+        return [pd.DataFrame(simulate_detections(t, self.rng, **self.params))[COLUMNS] for t in truths]

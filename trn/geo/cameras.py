@@ -9,6 +9,7 @@ x (image right), y (image down), z (boresight) in the Moon-fixed frame.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -27,6 +28,16 @@ class Pose:
 def nadir_pose(r) -> Pose:
     """Boresight to the Moon's center, image up = north (the paper's north-up nadir patches)."""
     r = np.asarray(r, dtype=float)
+    x, y, z = float(r[0]), float(r[1]), float(r[2])
+    rho = math.hypot(x, y)
+    n = math.sqrt(rho * rho + z * z)
+    if rho > 0:  # scalar fast path (the filter calls this several times per frame)
+        ce, se = x / rho, y / rho  # cos, sin of longitude
+        cl, sl = rho / n, z / n  # cos, sin of latitude
+        east = (-se, ce, 0.0)
+        north = (-sl * ce, -sl * se, cl)
+        up = (cl * ce, cl * se, sl)
+        return Pose(r=r, C=np.array([east, [-v for v in north], [-v for v in up]]))
     lat, lon = unit_to_latlon(r)
     east, north, up = enu_basis(lat, lon)
     return Pose(r=r, C=np.stack([east, -north, -up]))
@@ -52,6 +63,10 @@ class Camera(ABC):
     @abstractmethod
     def rays_to_surface(self, pose: Pose, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Surface points (..., 3) seen at pixels uv (..., 2), and which pixels see the surface."""
+
+    @abstractmethod
+    def pixels_per_metre(self, pose: Pose, points: np.ndarray) -> np.ndarray:
+        """Image scale (px/m) at each point (N,): a crater of diameter D there looks D * scale px wide."""
 
     def pixel_grid(self) -> np.ndarray:
         v, u = np.mgrid[0 : self.height, 0 : self.width].astype(float)
@@ -95,6 +110,9 @@ class OrthoCamera(Camera):
         uv = np.stack([cx + local[..., 0] / self.gsd, cy + local[..., 1] / self.gsd], axis=-1)
         front = local[..., 2] < 0  # on the hemisphere that faces the camera
         return uv, front & self.in_frame(uv)
+
+    def pixels_per_metre(self, pose: Pose, points: np.ndarray) -> np.ndarray:
+        return np.full(len(points), 1.0 / self.gsd)
 
     def _plane(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Per-pixel offsets along x, y and the depth to the sphere: independent of the pose."""
@@ -148,6 +166,10 @@ class PinholeCamera(Camera):
         facing = np.sum(rel * points, axis=-1) < 0
         seen = (z > 0) & facing
         return uv, seen & self.in_frame(np.nan_to_num(uv, nan=-1e9))
+
+    def pixels_per_metre(self, pose: Pose, points: np.ndarray) -> np.ndarray:
+        depth = (np.asarray(points, dtype=float) - pose.r) @ pose.C[2]
+        return self.f / np.maximum(depth, 1e-9)
 
     def rays_to_surface(self, pose: Pose, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         uv = np.asarray(uv, dtype=float)

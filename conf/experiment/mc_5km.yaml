@@ -1,0 +1,29 @@
+# @package _global_
+# The paper's first navigation experiment (Sec. IV-A/B): 50 trials from a fixed 5 km initial error in a
+# random direction (velocity 10 m/s per axis), orthographic 100 km patches along a 100 km orbit, the
+# shipped CNN detector, linear assignment + consensus (relaxed, then tight), altimeter sigma 1 m.
+#   python -m trn.run +experiment=mc_5km                      (make mc)
+#   python -m trn.run +experiment=mc_5km measurement=simulated matcher=quadrant
+defaults:
+  - override /task: monte_carlo
+  - override /camera: ortho
+  - override /measurement: cnn
+  - override /matcher: hungarian
+
+name: mc_5km
+
+task:
+  n_trials: 50
+  initial_error:
+    mode: fixed
+    position_km: 5.0
+    velocity_sigma_mps: 10.0
+  altimeter_sigma_m: 1.0
+  converged_m: 500.0
+  publish_dir: ${paths.root_dir}/experiments/mc_5km
+  paper:
+    initial_pos_mean_m: 5000
+    final_pos_mean_m: a few hundred m
+
+filter:
+  r_scale: 2.0  # a fixed pixel covariance: twice the characterised sigma

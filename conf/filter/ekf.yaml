@@ -1,0 +1,13 @@
+# The navigation EKF (state [v, r] in the Moon-fixed frame). Built by the Monte Carlo task, which adds
+# the camera, the catalog, the matcher, the time step and the altimeter.
+_target_: trn.nav.navigator.CraterNavigator
+_partial_: true
+sigma_px: ${measurement.sigma_px}  # per-axis pixel sigma of R ...
+r_scale: 1.0                       # ... times this (the paper's mc_1km_500: 2, the 2-sigma bound)
+sigma_acc: 3.0e-3                  # white acceleration noise in Q, m/s^2/sqrt(Hz): covers the kinematic model's error
+attitude: nadir                    # nadir (of the estimate; the orthographic patch) | known (star tracker)
+jacobian: numerical                # numerical (the paper's central differences) | analytic
+gate_probability: 0.9999           # per-crater image-plane gate (chi-square, 2 dof)
+adaptive_r: true                   # scale R by max(1, NIS/m) when innovations exceed their spread
+min_diameter_px: 8.0               # catalog craters smaller than this in the image are not predicted
+frame_rotation: true               # Coriolis + centrifugal terms of the rotating frame (false: the paper's)

@@ -1,0 +1,195 @@
+"""Navigation: dynamics, Jacobians, the EKF's convergence and consistency, the matchers, the Monte Carlo."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tests.conftest import run_trn
+from trn.data.catalog.index import CraterIndex
+from trn.data.samplers import circular_orbit
+from trn.geo.cameras import OrthoCamera, PinholeCamera, nadir_pose
+from trn.geo.constants import R_MOON
+from trn.geo.frames import latlon_to_unit, unit_to_latlon
+from trn.match import HungarianMatcher, QuadrantMatcher
+from trn.nav import dynamics
+from trn.nav.measurements import CraterMeasurement
+from trn.nav.navigator import CraterNavigator
+from trn.sim.montecarlo import InitialError, MonteCarlo, run_trials
+from trn.sim.sources import SimulatedSource
+from trn.sim.summary import nees_band, per_frame
+from trn.tasks.monte_carlo import truth_states
+
+
+def _state(lat=0.3, lon=2.8, alt=100e3, speed=1633.0):
+    r = latlon_to_unit(lat, lon) * (R_MOON + alt)
+    north = nadir_pose(r).C[1] * -1
+    return np.concatenate([north * speed, r])
+
+
+def test_transition_jacobian_matches_finite_differences():
+    x = _state()
+    for omega in (0.0, dynamics.OMEGA_MOON):
+        F = dynamics.transition_jacobian(x, 1.0, omega=omega)
+        num = np.zeros((6, 6))
+        for j in range(6):
+            h = 1.0  # f is linear in v; in r, 1 m is small against 1,800 km
+            d = np.zeros(6)
+            d[j] = h
+            f_plus, f_minus = dynamics.propagate(x + d, 1.0, omega=omega), dynamics.propagate(x - d, 1.0, omega=omega)
+            num[:, j] = (f_plus - f_minus) / (2 * h)
+        np.testing.assert_allclose(F, num, rtol=1e-6, atol=1e-9)
+
+
+def test_truth_orbit_matches_the_analytic_circular_orbit_and_descends_when_asked():
+    kw = dict(n=300, dt_s=1.0, altitude_km=100.0, inclination_deg=85.0, raan_deg=165.0, arg_lat0_deg=10.0)
+    a, b = dynamics.truth_orbit(**kw), circular_orbit(**kw)
+    pos = lambda f: f[["x", "y", "z"]].to_numpy()  # noqa: E731
+    vel = lambda f: f[["vx", "vy", "vz"]].to_numpy()  # noqa: E731
+    assert np.abs(pos(a) - pos(b)).max() < 1e-3  # metres
+    assert np.abs(vel(a) - vel(b)).max() < 1e-6
+    d = dynamics.truth_orbit(**kw, perilune_altitude_km=20.0)
+    assert d["alt_km"].iloc[0] == pytest.approx(100.0, abs=1e-6)
+    assert d["alt_km"].is_monotonic_decreasing and d["alt_km"].iloc[-1] < 99.0
+    with pytest.raises(ValueError, match="perilune_altitude_km"):
+        dynamics.truth_orbit(n=3, perilune_altitude_km=150.0)
+
+
+@pytest.mark.parametrize("camera,attitude", [(OrthoCamera(), "nadir"), (PinholeCamera(fov_deg=53.13), "known")])
+def test_analytic_and_numerical_measurement_jacobians_agree(camera, attitude):
+    x = _state(lat=-0.4, lon=-1.1)
+    pose = nadir_pose(x[3:])
+    uv = np.array([[30.0, 40.0], [128.0, 128.0], [200.0, 90.0], [240.0, 250.0]])
+    pts, ok = camera.rays_to_surface(pose, uv)
+    assert ok.all()
+    model = CraterMeasurement(camera, attitude, jacobian="numerical")
+    C = pose.C if attitude == "known" else None
+    np.testing.assert_allclose(model.h(x, pts, C).reshape(-1, 2), uv, atol=1e-6)  # h is the renderer's camera
+    Hn = model.H_numerical(x, pts, C)
+    Ha = model.H_analytic(x, pts, C)
+    np.testing.assert_allclose(Ha, Hn, rtol=1e-5, atol=1e-10)
+    assert np.abs(Ha[:, 3:]).max() > 0 and not Ha[:, :3].any()  # pixels depend on r, not v
+
+
+def test_orthographic_camera_refuses_a_known_attitude():
+    with pytest.raises(ValueError, match="orthographic"):
+        CraterMeasurement(OrthoCamera(), attitude="known")
+
+
+def _random_catalog(x_track: np.ndarray, per_image: float = 30.0, seed: int = 0) -> CraterIndex:
+    """Craters 4-20 km across (10-50 px in a 100 km patch), about `per_image` in each 100 km frame, in a
+    band 120 km wide around a ground track."""
+    rng = np.random.default_rng(seed)
+    length_km = (
+        np.linalg.norm(np.diff(x_track[:, 3:], axis=0), axis=1).sum() * R_MOON / np.linalg.norm(x_track[0, 3:]) / 1e3
+    )
+    n = int(per_image * (length_km + 120.0) * 120.0 / 1e4)
+    lat0, lon0 = unit_to_latlon(x_track[:, 3:])
+    k = rng.integers(0, len(lat0), n)
+    half = np.degrees(60e3 / R_MOON)
+    lat = np.degrees(lat0[k]) + rng.uniform(-half, half, n)
+    lon = np.degrees(lon0[k]) + rng.uniform(-half, half, n) / np.cos(lat0[k])
+    d = rng.uniform(4.0, 20.0, n)
+    return CraterIndex(pd.DataFrame({"id": [f"T{i}" for i in range(n)], "lat": lat, "lon": lon, "diameter_km": d}))
+
+
+def _model_truth(n: int = 200) -> pd.DataFrame:
+    """A truth that follows the filter's own motion model exactly (no model error)."""
+    frames = dynamics.truth_orbit(n=1, inclination_deg=85.0, raan_deg=165.0)
+    x = np.array([*frames[["vx", "vy", "vz"]].iloc[0], *frames[["x", "y", "z"]].iloc[0]])
+    xs = [x]
+    for _ in range(n - 1):
+        xs.append(dynamics.propagate(xs[-1], 1.0))
+    xs = np.array(xs)
+    return pd.DataFrame({"frame": np.arange(n), "t": np.arange(n, dtype=float), "vx": xs[:, 0], "vy": xs[:, 1],
+                         "vz": xs[:, 2], "x": xs[:, 3], "y": xs[:, 4], "z": xs[:, 5]})  # fmt: skip
+
+
+def _monte_carlo(sigma_px, r_scale=1.0, adaptive=True, sigma_acc=3e-3, n=200, matcher=None, filter_sigma_px=None,
+                 **source):  # fmt: skip
+    camera = OrthoCamera()
+    x_true, t, C = truth_states(_model_truth(n))
+    index = _random_catalog(x_true)
+    src = SimulatedSource(sigma_px=sigma_px, min_diameter_px=10.0, **source)
+    src.prepare(index, camera, x_true[:, 3:])
+    nav = CraterNavigator(camera, index, matcher or HungarianMatcher(), dt=1.0, sigma_px=filter_sigma_px or sigma_px,
+                          r_scale=r_scale, sigma_acc=sigma_acc, adaptive_r=adaptive, altimeter_sigma_m=1.0)  # fmt: skip
+    return MonteCarlo(nav, src, x_true, t, C, InitialError("fixed", 5.0, 10.0), altimeter_sigma_m=1.0, seed=3)
+
+
+def test_ekf_converges_to_the_truth_with_a_perfect_detector():
+    mc = _monte_carlo(sigma_px=0.0, filter_sigma_px=0.05, sigma_acc=1e-4, n=120)
+    run = mc.run_trial(0)
+    assert run["err_pos_prior"].iloc[0] == pytest.approx(5000.0)
+    assert run["healthy"].all() and (run["correct"] == run["used"]).all()
+    assert run["err_pos"].iloc[-1] < 1.0 and run["err_vel"].iloc[-1] < 0.05
+    assert run["err_pos"].iloc[-1] < run["sig3_pos"].iloc[-1]
+
+
+def test_nees_stays_inside_its_95_percent_band(tmp_path):
+    mc = _monte_carlo(sigma_px=0.5, r_scale=1.0, adaptive=False, sigma_acc=1e-4, n=150)
+    table, ran = run_trials(mc, 24, tmp_path / "trials", n_jobs=1, progress=False)
+    stats = per_frame(table)
+    lo, hi = nees_band(24)
+    inside = ((stats["nees"] >= lo) & (stats["nees"] <= hi)).mean()
+    assert inside >= 0.85, f"mean NEES inside its band on {inside:.0%} of frames"
+    assert 4.5 < stats["nees"].iloc[20:].mean() < 7.5
+
+
+def _constructed_frame(seed=0, shift=(12.0, -7.0)):
+    rng = np.random.default_rng(seed)
+    pred = {"catalog_row": np.arange(40), "x": rng.uniform(10, 246, 40), "y": rng.uniform(10, 246, 40),
+            "a": rng.uniform(5, 20, 40)}  # fmt: skip
+    det = {k: v.copy() for k, v in pred.items()}
+    det["x"] = det["x"] + shift[0] + rng.normal(0, 0.3, 40)
+    det["y"] = det["y"] + shift[1] + rng.normal(0, 0.3, 40)
+    return pred, det
+
+
+def test_hungarian_finds_the_right_pairs_under_a_large_shift_and_rejects_a_planted_outlier():
+    pred, det = _constructed_frame()
+    det["x"][5] += 9.0  # planted: one detection 9 px off the common shift
+    m = HungarianMatcher().match(det, pred, k=0)
+    assert 5 not in m.det
+    assert len(m) >= 35 and (m.det == m.cat).all()
+    np.testing.assert_allclose(m.translation, [12.0, -7.0], atol=0.3)
+    tight = HungarianMatcher().match(det, pred, k=100)  # tight phase: a 14 px shift is too far
+    assert len(tight) == 0
+
+
+def test_quadrant_spread_picks_four_spread_fixes_and_rejects_an_outlier():
+    pred, det = _constructed_frame(shift=(1.0, 0.5))
+    m = QuadrantMatcher(tau_px=3.0).match(det, pred)
+    assert len(m) == 4 and (m.det == m.cat).all()
+    chosen = np.column_stack([det["x"][m.det], det["y"][m.det]])
+    assert (chosen[:, 0] < 128).sum() == 2 and (chosen[:, 1] < 128).sum() == 2  # one per quadrant
+    worst = m.det[0]
+    det["x"][worst] += 6.0  # now no catalog crater lies within tau of it
+    m2 = QuadrantMatcher(tau_px=3.0).match(det, pred)
+    assert worst not in m2.det[m2.det == m2.cat]
+
+
+def test_monte_carlo_resumes_only_the_missing_trials(tmp_path):
+    mc = _monte_carlo(sigma_px=0.4, n=40)
+    folder = tmp_path / "trials"
+    full, ran = run_trials(mc, 4, folder, n_jobs=1, progress=False)
+    assert ran == 4
+    (folder / "trial_00002.parquet").unlink()
+    again, ran = run_trials(mc, 4, folder, n_jobs=1, progress=False)
+    assert ran == 1
+    pd.testing.assert_frame_equal(full, again)
+
+
+def test_mc_5km_runs_end_to_end_in_simulated_mode(outdir):
+    proc = run_trn("+experiment=mc_5km", "measurement=simulated", "world=synthetic_tiny", "task.n_trials=3",
+                   "task.frames=40", "task.n_jobs=2", "task.publish_dir=null", output_dir=outdir)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "final 3D position error" in proc.stdout and "a few hundred m" in proc.stdout
+    metrics = json.loads(next(outdir.glob("runs/*/*/metrics.json")).read_text())
+    assert metrics["trials"] == 3 and metrics["frames"] == 40
+    assert metrics["final_pos_mean_m"] < metrics["initial_pos_mean_m"]
+    run_dir = next(outdir.glob("runs/*/*/metrics.json")).parent
+    assert (run_dir / "per_frame.csv").is_file() and (run_dir / "summary.csv").is_file()

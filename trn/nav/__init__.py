@@ -1,0 +1,1 @@
+"""Navigation: the filter's motion and measurement models, the EKF, the Cramer-Rao bound."""

@@ -1,0 +1,134 @@
+"""Motion models in the Moon-fixed (LCLF) frame, state x = [v, r] (m/s, m) as in the paper.
+
+- `propagate` / `transition_jacobian`: the filter's model -- the paper's discrete kinematic step with
+  point-mass gravity evaluated at the current estimate (plus, by default, the rotating frame's Coriolis
+  and centrifugal terms, which a Moon-fixed filter otherwise has to absorb as process noise);
+- `process_noise`: Q of white acceleration noise;
+- `truth_orbit`: the truth, integrated accurately (`solve_ivp`, DOP853, tight tolerances): a circular
+  orbit, or a descent coast from apolune toward a lower perilune. Deliberately a better model than the
+  filter's, as in the paper.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+from scipy.integrate import solve_ivp
+
+from trn.geo.constants import GM_MOON, OMEGA_MOON, R_MOON
+from trn.geo.frames import xyz_to_latlonalt
+
+OMEGA = np.array([0.0, 0.0, OMEGA_MOON])
+
+
+def acceleration(r: np.ndarray, v: np.ndarray, mu: float = GM_MOON, omega: float = OMEGA_MOON) -> np.ndarray:
+    """Point-mass gravity plus the apparent forces of a frame turning at `omega` rad/s about +z."""
+    n = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    a = -mu / (n * n * n) * r
+    if omega:  # -2 w x v - w x (w x r) for w = omega z, written out (this runs every step of every trial)
+        w2 = omega * omega
+        a = a + np.array([2.0 * omega * v[1] + w2 * r[0], -2.0 * omega * v[0] + w2 * r[1], 0.0])
+    return a
+
+
+def propagate(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEGA_MOON) -> np.ndarray:
+    """f(x): v_k = v + a dt, r_k = r + v dt + a dt^2 / 2 with a evaluated at the previous state."""
+    v, r = x[:3], x[3:]
+    a = acceleration(r, v, mu, omega)
+    return np.concatenate([v + a * dt, r + v * dt + 0.5 * a * dt * dt])
+
+
+def _cross_matrix(w: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def transition_jacobian(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEGA_MOON) -> np.ndarray:
+    """F = df/dx at x (analytic), in the [v, r] ordering."""
+    r = x[3:]
+    n = np.linalg.norm(r)
+    G = -mu * (np.eye(3) / n**3 - 3.0 * np.outer(r, r) / n**5)  # d(gravity)/dr
+    A_v = np.zeros((3, 3))
+    if omega:
+        W = _cross_matrix(np.array([0.0, 0.0, omega]))
+        A_v = -2.0 * W
+        G = G - W @ W
+    eye = np.eye(3)
+    F = np.empty((6, 6))
+    F[:3, :3] = eye + A_v * dt
+    F[:3, 3:] = G * dt
+    F[3:, :3] = eye * dt + 0.5 * A_v * dt * dt
+    F[3:, 3:] = eye + 0.5 * G * dt * dt
+    return F
+
+
+def process_noise(dt: float, sigma_acc: float) -> np.ndarray:
+    """Q of a white acceleration of spectral density sigma_acc^2 ((m/s^2)^2 / Hz), [v, r] ordering."""
+    q = sigma_acc**2
+    eye = np.eye(3)
+    return np.block([[q * dt * eye, q * dt**2 / 2 * eye], [q * dt**2 / 2 * eye, q * dt**3 / 3 * eye]])
+
+
+def _initial_state(altitude_km, inclination_deg, raan_deg, arg_lat0_deg, perilune_altitude_km, mu):
+    """Inertial r, v at the start: on a circle, or at the apolune of the descent ellipse."""
+    r_a = R_MOON + altitude_km * 1e3
+    r_p = r_a if perilune_altitude_km is None else R_MOON + perilune_altitude_km * 1e3
+    if r_p > r_a:
+        raise ValueError(f"perilune_altitude_km={perilune_altitude_km} is above altitude_km={altitude_km}")
+    a = (r_a + r_p) / 2
+    speed = np.sqrt(mu * (2 / r_a - 1 / a))  # vis-viva, at apolune (or anywhere on the circle)
+    inc, raan, u = np.radians(inclination_deg), np.radians(raan_deg), np.radians(arg_lat0_deg)
+    node = np.array([np.cos(raan), np.sin(raan), 0.0])
+    normal = np.array([np.sin(raan) * np.sin(inc), -np.cos(raan) * np.sin(inc), np.cos(inc)])
+    in_plane = np.cross(normal, node)
+    r = r_a * (np.cos(u) * node + np.sin(u) * in_plane)
+    v = speed * (-np.sin(u) * node + np.cos(u) * in_plane)
+    return r, v
+
+
+def truth_orbit(
+    n: int,
+    dt_s: float = 1.0,
+    altitude_km: float = 100.0,
+    inclination_deg: float = 90.0,
+    raan_deg: float = 0.0,
+    arg_lat0_deg: float = 0.0,
+    perilune_altitude_km: float | None = None,
+    moon_rotation: bool = True,
+    mu: float = GM_MOON,
+    rtol: float = 1e-12,
+    atol: float = 1e-6,
+) -> pd.DataFrame:
+    """Truth trajectory sampled every dt_s, in the Moon-fixed frame: one row per frame (frame, t, lat,
+    lon, alt_km, x, y, z, vx, vy, vz), the format of `trn.data.samplers`.
+
+    Starts at argument of latitude `arg_lat0_deg` on a circular orbit at `altitude_km`, or -- with
+    `perilune_altitude_km` -- at the apolune of a coasting descent ellipse down to that perilune.
+    """
+    r0_i, v0_i = _initial_state(altitude_km, inclination_deg, raan_deg, arg_lat0_deg, perilune_altitude_km, mu)
+    omega = OMEGA_MOON if moon_rotation else 0.0
+    # At t = 0 the two frames coincide; the rotating-frame velocity lacks the frame's own motion.
+    v0 = v0_i - np.cross([0.0, 0.0, omega], r0_i)
+    t = np.arange(n) * float(dt_s)
+
+    def rhs(_t, s):
+        return np.concatenate([s[3:], acceleration(s[:3], s[3:], mu, omega)])
+
+    if n > 1:
+        sol = solve_ivp(rhs, (0.0, float(t[-1])), np.concatenate([r0_i, v0]), method="DOP853", t_eval=t, rtol=rtol,
+                        atol=atol)  # fmt: skip
+        if not sol.success:
+            raise RuntimeError(f"truth_orbit integration failed: {sol.message}")
+        r, v = sol.y[:3].T, sol.y[3:].T
+    else:
+        r, v = r0_i[None], v0[None]
+    lat, lon, alt = xyz_to_latlonalt(r)
+    if (alt < 0).any():
+        raise ValueError(f"truth_orbit reaches the surface at t = {t[np.argmax(alt < 0)]:.0f} s")
+    return pd.DataFrame(
+        {
+            "frame": np.arange(n), "t": t, "lat": np.degrees(lat), "lon": np.degrees(lon), "alt_km": alt / 1e3,
+            "x": r[:, 0], "y": r[:, 1], "z": r[:, 2], "vx": v[:, 0], "vy": v[:, 1], "vz": v[:, 2],
+        }
+    )  # fmt: skip

@@ -1,0 +1,142 @@
+"""One navigation frame: EKF update from matched craters (and the altimeter), then predict to the next.
+
+The loop the paper describes, in one place: project the catalog from the *predicted* state, associate
+detections with it (the matcher), gate residuals in the image plane, update with Joseph's form and
+adaptive R, add the altitude fix, propagate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy.stats import chi2
+
+from trn.data.catalog.index import CraterIndex
+from trn.geo.cameras import Camera
+from trn.geo.constants import GM_MOON, OMEGA_MOON, R_MOON
+from trn.match.base import xy
+from trn.nav import dynamics
+from trn.nav.ekf import is_spd, predict, update
+from trn.nav.measurements import CraterMeasurement, altitude_H, altitude_h
+
+
+@dataclass
+class Frame:
+    """What the sensors give at one time step."""
+
+    detections: dict | pd.DataFrame  # columns x, y, a (px; a NaN if unknown); `catalog_row`: the true crater
+    C: np.ndarray | None = None  # the true attitude, for attitude='known'
+    altitude_m: float | None = None  # measured altitude above the reference sphere
+
+
+@dataclass
+class StepInfo:
+    matched: int = 0  # pairs from the matcher
+    used: int = 0  # after residual gating
+    correct: int = -1  # of those used, how many are the right crater (-1: unknown)
+    nis: float = np.nan
+    r_scale: float = 1.0  # adaptive inflation of R
+    rejected_update: bool = False
+    regated: bool = False  # the absolute gate refused most pairs; gated against their common residual
+    healthy: bool = True  # P still symmetric positive definite and finite
+
+
+class CraterNavigator:
+    """Filter settings and models (config group `filter`). `sigma_px * r_scale` is the per-axis
+    measurement standard deviation in R (the paper's mc_1km_500: the characterised sigma, r_scale 2)."""
+
+    def __init__(
+        self,
+        camera: Camera,
+        index: CraterIndex,
+        matcher,
+        dt: float,
+        sigma_px: float = 0.4285,
+        r_scale: float = 1.0,
+        sigma_acc: float = 3e-3,
+        attitude: str = "nadir",
+        jacobian: str = "numerical",
+        gate_probability: float = 0.9999,
+        adaptive_r: bool = True,
+        altimeter_sigma_m: float | None = None,
+        min_diameter_px: float = 8.0,
+        frame_rotation: bool = True,
+        mu: float = GM_MOON,
+        radius: float = R_MOON,
+    ):
+        self.camera, self.index, self.matcher, self.dt = camera, index, matcher, float(dt)
+        self.model = CraterMeasurement(camera, attitude, jacobian)
+        self.sigma_r = float(sigma_px) * float(r_scale)
+        self.Q = dynamics.process_noise(self.dt, float(sigma_acc))
+        self.omega = OMEGA_MOON if frame_rotation else 0.0
+        self.mu, self.radius = float(mu), float(radius)
+        self.gate_probability, self.adaptive = float(gate_probability), bool(adaptive_r)
+        self.gate2 = chi2.ppf(self.gate_probability, 2)  # per-crater Mahalanobis gate (2 dof)
+        self.alt_sigma = None if altimeter_sigma_m in (None, 0) else float(altimeter_sigma_m)
+        self.min_diameter_px = float(min_diameter_px)
+
+    # -- models as callables -------------------------------------------------------------------------
+    def f(self, x: np.ndarray) -> np.ndarray:
+        return dynamics.propagate(x, self.dt, self.mu, self.omega)
+
+    def F(self, x: np.ndarray) -> np.ndarray:
+        return dynamics.transition_jacobian(x, self.dt, self.mu, self.omega)
+
+    def predict(self, x: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return predict(x, P, self.f, self.F(x), self.Q)
+
+    # -- the catalog seen from a state ---------------------------------------------------------------
+    def predicted_craters(self, x: np.ndarray, C: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Catalog craters in view from the state x: catalog_row, pixel x, y and apparent semi-axis a."""
+        pose = self.model.pose(x[3:], C)
+        rows, uv = self.index.in_view(self.camera, pose)
+        pts = self.index.unit[rows] * self.index.radius
+        a = self.index.diameter_m[rows] / 2 * self.camera.pixels_per_metre(pose, pts)
+        keep = 2 * a >= self.min_diameter_px
+        return {"catalog_row": rows[keep], "x": uv[keep, 0], "y": uv[keep, 1], "a": a[keep]}
+
+    # -- one frame -----------------------------------------------------------------------------------
+    def update(self, x: np.ndarray, P: np.ndarray, frame: Frame, k: int) -> tuple[np.ndarray, np.ndarray, StepInfo]:
+        info = StepInfo()
+        det = frame.detections
+        pred = self.predicted_craters(x, frame.C)
+        pairs = self.matcher.match(det, pred, k)
+        info.matched = len(pairs)
+        if len(pairs):
+            landmarks = self.index.unit[pred["catalog_row"][pairs.cat]] * self.index.radius
+            z = xy(det)[pairs.det].reshape(-1)
+            hx = self.model.h(x, landmarks, frame.C)
+            H = self.model.H(x, landmarks, frame.C)
+            # Residual gating in the image plane: each crater's 2-D residual against its own predicted spread.
+            y = (z - hx).reshape(-1, 2)
+            S_blocks = np.einsum("iak,kl,ibl->iab", H[:, 3:].reshape(-1, 2, 3), P[3:, 3:], H[:, 3:].reshape(-1, 2, 3))
+            S_blocks += np.eye(2) * self.sigma_r**2
+            d2 = np.einsum("ia,iab,ib->i", y, np.linalg.inv(S_blocks), y)
+            keep = d2 <= self.gate2
+            if keep.sum() < 0.5 * len(keep):
+                # Most pairs fail: either the pairs are wrong or P is overconfident. The matcher's pairs agree
+                # with each other, so trust that: gate against their common residual instead (adaptive R
+                # then absorbs the surprise) -- a filter that refuses every measurement never recovers.
+                rel = y - np.median(y, axis=0)
+                keep = np.einsum("ia,ia->i", rel, rel) <= self.gate2 * self.sigma_r**2
+                info.regated = True
+            info.used = int(keep.sum())
+            if "catalog_row" in det:
+                truth = np.asarray(det["catalog_row"])[pairs.det[keep]]
+                info.correct = int((truth == pred["catalog_row"][pairs.cat[keep]]).sum())
+            if info.used:
+                k2 = np.repeat(keep, 2)
+                R = np.eye(int(k2.sum())) * self.sigma_r**2
+                x_new, P_new, inn = update(x, P, z[k2], hx[k2], H[k2], R, adaptive=self.adaptive)
+                info.nis, info.r_scale = inn.nis, inn.scale
+                if self.adaptive or inn.nis <= chi2.ppf(self.gate_probability, len(inn.y)):
+                    x, P = x_new, P_new
+                else:  # without adaptive R, an inconsistent innovation is refused rather than absorbed
+                    info.rejected_update = True
+        if self.alt_sigma is not None and frame.altitude_m is not None:
+            x, P, _ = update(x, P, np.array([frame.altitude_m]), altitude_h(x, self.radius), altitude_H(x),
+                             np.array([[self.alt_sigma**2]]))  # fmt: skip
+        info.healthy = bool(np.isfinite(x).all() and is_spd(P))
+        return x, P, info

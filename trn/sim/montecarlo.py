@@ -1,0 +1,161 @@
+"""Monte Carlo of the navigation filter: N trials that differ only in initial error and measurement noise.
+
+Each trial has its own seed (`[seed, trial]`), so any trial can be re-run alone and gives the same result
+in any process. Trials run in parallel on local cores (spawned processes), and each finished trial is
+written to the run's trial folder at once: a run that is interrupted and started again computes only the
+missing trials and gives the same statistics as an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from trn.nav.ekf import nees
+from trn.nav.navigator import CraterNavigator
+from trn.sim.sources import frame_at
+
+log = logging.getLogger(__name__)
+
+COLUMNS = ["trial", "frame", "t", "err_pos_prior", "err_pos", "err_horiz", "err_alt", "err_vel", "sig3_pos",
+           "sig3_horiz", "sig3_alt", "sig3_vel", "nees", "matched", "used", "correct", "nis", "r_scale",
+           "healthy"]  # fmt: skip
+
+
+@dataclass
+class InitialError:
+    """The paper's two set-ups: a fixed 5 km error in a random direction (`fixed`), or 1 km sigma per axis
+    (`gaussian`); velocity N(0, velocity_sigma_mps) per axis. P0 states the same uncertainty."""
+
+    mode: str = "fixed"
+    position_km: float = 5.0
+    velocity_sigma_mps: float = 10.0
+
+    def __post_init__(self):
+        if self.mode not in ("fixed", "gaussian"):
+            raise ValueError(f"mc.initial_error.mode={self.mode!r}: expected 'fixed' or 'gaussian'")
+
+    @property
+    def position_sigma_m(self) -> float:
+        """Per-axis sigma: a fixed magnitude m in a uniform direction has E[e_i^2] = m^2 / 3."""
+        s = self.position_km * 1e3
+        return s / np.sqrt(3.0) if self.mode == "fixed" else s
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        dv = rng.normal(0.0, self.velocity_sigma_mps, 3)
+        if self.mode == "fixed":
+            u = rng.normal(size=3)
+            dr = self.position_km * 1e3 * u / np.linalg.norm(u)
+        else:
+            dr = rng.normal(0.0, self.position_km * 1e3, 3)
+        return np.concatenate([dv, dr])
+
+    def P0(self) -> np.ndarray:
+        return np.diag([self.velocity_sigma_mps**2] * 3 + [self.position_sigma_m**2] * 3)
+
+
+@dataclass
+class MonteCarlo:
+    navigator: CraterNavigator
+    source: object  # SimulatedSource | CnnSource, prepared
+    x_true: np.ndarray  # (N, 6) [v, r] per frame
+    t: np.ndarray  # (N,)
+    C: np.ndarray  # (N, 3, 3) true attitudes
+    initial: InitialError
+    altimeter_sigma_m: float | None = None
+    seed: int = 0
+    diverged_m: float = 200e3  # a trial whose error passes this has diverged: stop it, keep its record
+
+    def run_trial(self, trial: int) -> pd.DataFrame:
+        rng = np.random.default_rng([int(self.seed), int(trial)])
+        nav, N = self.navigator, len(self.x_true)
+        x = self.x_true[0] + self.initial.sample(rng)
+        P = self.initial.P0()
+        radius = nav.radius
+        out = np.full((N, len(COLUMNS)), np.nan)
+        for k in range(N):
+            xt = self.x_true[k]
+            alt = float(np.linalg.norm(xt[3:]) - radius)
+            frame = frame_at(self.source, k, rng, self.C[k], alt, self.altimeter_sigma_m)
+            prior = float(np.linalg.norm(x[3:] - xt[3:]))
+            x, P, info = nav.update(x, P, frame, k)
+            e = x[3:] - xt[3:]
+            up = xt[3:] / np.linalg.norm(xt[3:])
+            e_up = float(e @ up)
+            Prr = P[3:, 3:]
+            var_up = float(up @ Prr @ up)
+            out[k] = [trial, k, self.t[k], prior, np.linalg.norm(e), np.linalg.norm(e - e_up * up), e_up,
+                      np.linalg.norm(x[:3] - xt[:3]), 3 * np.sqrt(np.trace(Prr)),
+                      3 * np.sqrt(max(np.trace(Prr) - var_up, 0.0)), 3 * np.sqrt(var_up),
+                      3 * np.sqrt(np.trace(P[:3, :3])), nees(x, P, xt) if info.healthy else np.nan,
+                      info.matched, info.used, info.correct, info.nis, info.r_scale, info.healthy]  # fmt: skip
+            if not info.healthy or out[k, 4] > self.diverged_m:
+                break
+            if k + 1 < N:
+                x, P = nav.predict(x, P)
+        df = pd.DataFrame(out, columns=COLUMNS)
+        df["trial"], df["frame"] = trial, np.arange(N)
+        return df
+
+
+# -- running many trials ------------------------------------------------------------------------------
+_WORKER: MonteCarlo | None = None
+
+
+def _init_worker(mc: MonteCarlo) -> None:
+    global _WORKER
+    _WORKER = mc
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def _work(trial: int) -> pd.DataFrame:
+    assert _WORKER is not None
+    return _WORKER.run_trial(trial)
+
+
+def trial_path(folder: Path, trial: int) -> Path:
+    return folder / f"trial_{trial:05d}.parquet"
+
+
+def _save(folder: Path, df: pd.DataFrame) -> None:
+    path = trial_path(folder, int(df["trial"].iloc[0]))
+    tmp = path.with_suffix(".tmp")
+    df.to_parquet(tmp, index=False)
+    os.replace(tmp, path)  # a trial file exists only whole
+
+
+def run_trials(
+    mc: MonteCarlo, n_trials: int, folder: Path, n_jobs: int = -1, progress: bool = True
+) -> tuple[pd.DataFrame, int]:
+    """All trials 0..n_trials-1, reusing those already in `folder`. Returns (per-frame table, newly run)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    todo = [i for i in range(n_trials) if not trial_path(folder, i).exists()]
+    if len(todo) < n_trials:
+        log.info("Monte Carlo: %d of %d trials already done in %s", n_trials - len(todo), n_trials, folder)
+    workers = (os.cpu_count() or 1) if n_jobs in (None, -1) else max(1, int(n_jobs))
+    workers = min(workers, len(todo)) if todo else 1
+    bar = tqdm(total=n_trials, initial=n_trials - len(todo), desc="trials", unit="trial", disable=not progress,
+               mininterval=1)  # fmt: skip
+    try:
+        if workers == 1:
+            for i in todo:
+                _save(folder, mc.run_trial(i))
+                bar.update()
+        elif todo:
+            with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_init_worker,
+                                     initargs=(mc,)) as pool:  # fmt: skip
+                for fut in as_completed([pool.submit(_work, i) for i in todo]):
+                    _save(folder, fut.result())
+                    bar.update()
+    finally:
+        bar.close()
+    table = pd.concat([pd.read_parquet(trial_path(folder, i)) for i in range(n_trials)], ignore_index=True)
+    return table, len(todo)

@@ -1,0 +1,128 @@
+"""Measurement sources: what the navigation camera reports at each frame of the truth trajectory.
+
+Images depend only on the truth, so a source computes what it can once -- the true craters in view of
+every frame (`simulated`), or the rendered frames and their CNN detections (`cnn`, cached on disk) --
+and each Monte Carlo trial only draws its own noise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from trn.data.catalog.index import CraterIndex
+from trn.detect.detectors import simulate_detections
+from trn.geo.cameras import Camera, nadir_pose
+from trn.nav.navigator import Frame
+
+
+def truth_in_view(index: CraterIndex, camera: Camera, r: np.ndarray) -> list[dict[str, np.ndarray]]:
+    """Per frame: the catalog craters the camera sees from the true position (nadir, north up), as a
+    detection-like table (dict of arrays): catalog_row, x, y, a, b, theta_deg."""
+    out = []
+    for rk in r:
+        pose = nadir_pose(rk)
+        rows, uv = index.in_view(camera, pose)
+        a = index.diameter_m[rows] / 2 * camera.pixels_per_metre(pose, index.unit[rows] * index.radius)
+        out.append({"catalog_row": rows, "x": uv[:, 0], "y": uv[:, 1], "a": a, "b": a,
+                    "theta_deg": np.zeros(len(rows))})  # fmt: skip
+    return out
+
+
+class SimulatedSource:
+    """Truth projections + N(0, sigma_px) per axis, misses and false alarms (config `measurement=simulated`).
+
+    Faults for robustness studies: a constant `bias_px` (x, y), `dropouts` (runs of frames [start, length]
+    with no detections), and `wrong_match_rate` (that fraction of true detections is given the position of
+    another catalog crater's projection shifted into the image: a planted wrong association)."""
+
+    kind = "simulated"
+
+    def __init__(self, sigma_px: float = 0.4285, miss_rate: float = 0.0, false_alarm_rate: float = 0.0,
+                 min_diameter_px: float = 10.0, bias_px: tuple[float, float] = (0.0, 0.0),
+                 dropouts: list | None = None, wrong_match_rate: float = 0.0, width: int = 256,
+                 height: int = 256):  # fmt: skip
+        self.sigma_px, self.miss, self.fa = float(sigma_px), float(miss_rate), float(false_alarm_rate)
+        self.min_diameter_px, self.bias = float(min_diameter_px), (float(bias_px[0]), float(bias_px[1]))
+        self.dropouts = [(int(s), int(n)) for s, n in (dropouts or [])]
+        self.wrong = float(wrong_match_rate)
+        self.size = (int(width), int(height))
+        self.truth: list[dict] = []
+
+    def prepare(self, index: CraterIndex, camera: Camera, r: np.ndarray) -> None:
+        self.truth = truth_in_view(index, camera, r)
+
+    def dropped(self, k: int) -> bool:
+        return any(s <= k < s + n for s, n in self.dropouts)
+
+    @property
+    def detection_probability(self) -> float:
+        return 1.0 - self.miss
+
+    def detections(self, k: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        det = simulate_detections(self.truth[k], rng, self.sigma_px, self.miss, self.fa, self.min_diameter_px,
+                                  self.size, self.bias)  # fmt: skip
+        if self.dropped(k):
+            return {c: v[:0] for c, v in det.items()}
+        if self.wrong > 0 and len(det["x"]) > 2:
+            real = np.flatnonzero(det["catalog_row"] >= 0)
+            planted = real[rng.uniform(size=len(real)) < self.wrong]
+            if len(planted):  # move each to a point 6-20 px away: a detection that matches the wrong place
+                ang = rng.uniform(0, 2 * np.pi, len(planted))
+                dist = rng.uniform(6, 20, len(planted))
+                det["x"][planted] += dist * np.cos(ang)
+                det["y"][planted] += dist * np.sin(ang)
+                det["catalog_row"][planted] = -2  # wrong by construction
+        return det
+
+    def true_detections(self, k: int) -> dict[str, np.ndarray]:
+        """The noise-free detections (for the Cramer-Rao bound)."""
+        t = self.truth[k]
+        keep = 2 * t["a"] >= self.min_diameter_px
+        return {c: v[keep] for c, v in t.items()}
+
+
+class CnnSource:
+    """The trained detector on the rendered trajectory frames: detections computed once (cached) and
+    identical in every trial. `sigma_px` is the detector's characterised noise, used only for the
+    Cramer-Rao bound; `catalog_row` of each detection is the true crater within `truth_tol_px` (or -1)."""
+
+    kind = "cnn"
+
+    def __init__(self, sigma_px: float = 0.4285, truth_tol_px: float = 2.0, min_diameter_px: float = 10.0):
+        self.sigma_px, self.truth_tol_px, self.min_diameter_px = (
+            float(sigma_px),
+            float(truth_tol_px),
+            float(min_diameter_px),
+        )
+        self.frames: list[dict] = []
+        self.truth: list[dict] = []
+
+    def set_detections(self, detections: list[pd.DataFrame], truth: list[dict]) -> None:
+        """Detections per frame and the true craters in view (with `catalog_row`); labels each detection."""
+        self.truth, self.frames = truth, []
+        for det, tru in zip(detections, truth, strict=True):
+            det = {c: det[c].to_numpy() for c in det.columns}
+            row = np.full(len(det["x"]), -1, np.int64)
+            if len(row) and len(tru["x"]):
+                d = np.hypot(det["x"][:, None] - tru["x"][None], det["y"][:, None] - tru["y"][None])
+                j = d.argmin(axis=1)
+                ok = d[np.arange(len(row)), j] <= self.truth_tol_px
+                row[ok] = tru["catalog_row"][j[ok]]
+            det["catalog_row"] = row
+            self.frames.append(det)
+
+    def detections(self, k: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        return self.frames[k]
+
+    def true_detections(self, k: int) -> dict[str, np.ndarray]:
+        """The true craters the detector found (at their exact positions), for the Cramer-Rao bound."""
+        t = self.truth[k]
+        keep = np.isin(t["catalog_row"], self.frames[k]["catalog_row"])
+        return {c: v[keep] for c, v in t.items()}
+
+
+def frame_at(source, k: int, rng: np.random.Generator, C: np.ndarray, altitude_m: float,
+             altimeter_sigma_m: float | None) -> Frame:  # fmt: skip
+    alt = None if not altimeter_sigma_m else altitude_m + rng.normal(0.0, altimeter_sigma_m)
+    return Frame(detections=source.detections(k, rng), C=C, altitude_m=alt)

@@ -1,0 +1,140 @@
+"""Monte Carlo statistics and figures: per-frame mean / RMS / 3-sigma envelopes, NEES against its
+chi-square band, the Cramer-Rao bound on the same axes, and a one-line-per-metric summary."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from scipy.stats import chi2  # noqa: E402
+
+from trn.nav.pcrb import pcrb  # noqa: E402,F401  (re-exported for callers building the bound)
+
+
+def bound_curves(B: np.ndarray, x_true: np.ndarray) -> pd.DataFrame:
+    """sqrt of the bound's position (3D, horizontal, altitude) and velocity variances per frame."""
+    up = x_true[:, 3:] / np.linalg.norm(x_true[:, 3:], axis=1, keepdims=True)
+    Prr = B[:, 3:, 3:]
+    var_up = np.einsum("ni,nij,nj->n", up, Prr, up)
+    tr = np.trace(Prr, axis1=1, axis2=2)
+    return pd.DataFrame({
+        "pcrb_pos": np.sqrt(tr), "pcrb_horiz": np.sqrt(np.maximum(tr - var_up, 0)), "pcrb_alt": np.sqrt(var_up),
+        "pcrb_vel": np.sqrt(np.trace(B[:, :3, :3], axis1=1, axis2=2)),
+    })  # fmt: skip
+
+
+def per_frame(table: pd.DataFrame) -> pd.DataFrame:
+    """Across trials, per frame: mean and RMS errors, mean 3-sigma, mean NEES, matches."""
+    t = table.assign(
+        abs_alt=table["err_alt"].abs(), correct_frac=table["correct"] / table["used"].where(table["used"] > 0)
+    )
+    g = t.groupby("frame")
+    rms = lambda s: float(np.sqrt(np.nanmean(np.square(s)))) if s.notna().any() else np.nan  # noqa: E731
+    out = pd.DataFrame({"t": g["t"].first()})
+    for q in ("pos", "horiz", "vel"):
+        out[f"mean_{q}"] = g[f"err_{q}"].mean()
+        out[f"rms_{q}"] = g[f"err_{q}"].agg(rms)
+        out[f"sig3_{q}"] = g[f"sig3_{q}"].mean()
+    out["mean_alt"] = g["abs_alt"].mean()
+    out["rms_alt"] = g["err_alt"].agg(rms)
+    out["sig3_alt"] = g["sig3_alt"].mean()
+    out["nees"] = g["nees"].mean()
+    out["trials"] = g["nees"].count()
+    out["matched"] = g["matched"].mean()
+    out["used"] = g["used"].mean()
+    out["correct_frac"] = g["correct_frac"].mean()
+    return out.reset_index()
+
+
+def nees_band(n_trials: int, dof: int = 6, probability: float = 0.95) -> tuple[float, float]:
+    """Two-sided band of the mean NEES over n_trials consistent trials."""
+    a = (1 - probability) / 2
+    return chi2.ppf(a, dof * n_trials) / n_trials, chi2.ppf(1 - a, dof * n_trials) / n_trials
+
+
+def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float = 0.2,
+              converged_m: float = 500.0) -> dict[str, float]:  # fmt: skip
+    n_trials = int(table["trial"].nunique())
+    last = table.sort_values("frame").groupby("trial").tail(1)
+    first = table[table["frame"] == 0]
+    n = len(stats)
+    steady = stats.iloc[int(n * (1 - steady_fraction)) :]
+    lo, hi = nees_band(n_trials)
+    valid = stats["nees"].notna() & (stats["trials"] == n_trials)
+    m = {
+        "trials": float(n_trials),
+        "frames": float(n),
+        "initial_pos_mean_m": float(first["err_pos_prior"].mean()),
+        "final_pos_mean_m": float(last["err_pos"].mean()),
+        "final_pos_rms_m": float(np.sqrt(np.mean(last["err_pos"] ** 2))),
+        "final_horiz_mean_m": float(last["err_horiz"].mean()),
+        "final_alt_mean_m": float(last["err_alt"].abs().mean()),
+        "final_vel_mean_mps": float(last["err_vel"].mean()),
+        "steady_pos_mean_m": float(steady["mean_pos"].mean()),
+        "steady_horiz_mean_m": float(steady["mean_horiz"].mean()),
+        "steady_alt_mean_m": float(steady["mean_alt"].mean()),
+        "steady_vel_mean_mps": float(steady["mean_vel"].mean()),
+        "steady_sig3_pos_m": float(steady["sig3_pos"].mean()),
+        "converged_fraction": float((last["err_pos"] < converged_m).mean() * (last["frame"] == n - 1).mean()),
+        "diverged_trials": float((last["frame"] < n - 1).sum()),
+        "nees_in_band_fraction": float(((stats["nees"] >= lo) & (stats["nees"] <= hi))[valid].mean()),
+        "steady_nees_mean": float(steady["nees"].mean()),
+        "matches_per_frame": float(table["used"].mean()),
+        "correct_match_fraction": float(table["correct"].clip(lower=0).sum() / max(1.0, table["used"].sum())),
+    }
+    if "pcrb_pos" in stats:
+        m["pcrb_final_pos_m"] = float(stats["pcrb_pos"].iloc[-1])
+        m["pcrb_steady_pos_m"] = float(steady["pcrb_pos"].mean())
+        m["pcrb_final_vel_mps"] = float(stats["pcrb_vel"].iloc[-1])
+    return m
+
+
+def error_figure(table: pd.DataFrame, stats: pd.DataFrame, title: str, max_lines: int = 100):
+    """Every run faint, mean and RMS bold, mean 3-sigma envelope, Cramer-Rao bound: 3D / horizontal /
+    altitude position and velocity."""
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8), sharex=True)
+    panels = [("pos", "3D position error (m)"), ("horiz", "horizontal error (m)"), ("alt", "altitude error |.| (m)"),
+              ("vel", "3D velocity error (m/s)")]  # fmt: skip
+    trials = table["trial"].unique()[:max_lines]
+    sub = table[table["trial"].isin(trials)]
+    for ax, (q, label) in zip(axes.ravel(), panels, strict=True):
+        col = "err_alt" if q == "alt" else f"err_{q}"
+        for _, run in sub.groupby("trial"):
+            ax.plot(run["t"], run[col].abs(), color="0.6", lw=0.4, alpha=0.35)
+        ax.plot(stats["t"], stats[f"mean_{q}"], color="C0", lw=2, label="mean")
+        ax.plot(stats["t"], stats[f"rms_{q}"], color="C1", lw=2, label="RMS")
+        ax.plot(stats["t"], stats[f"sig3_{q}"], color="C3", lw=1.5, ls="--", label="3σ (filter, mean)")
+        if f"pcrb_{q}" in stats:
+            ax.plot(stats["t"], stats[f"pcrb_{q}"], color="k", lw=1.5, ls=":", label="PCRB (1σ RMS bound)")
+        ax.set_yscale("log")
+        ax.set_ylabel(label)
+        ax.grid(True, which="both", alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(f"{title}: {table['trial'].nunique()} trials")
+    fig.tight_layout()
+    return fig
+
+
+def consistency_figure(stats: pd.DataFrame, n_trials: int, title: str):
+    """Mean NEES against its 95% band, and the matches used per frame."""
+    lo, hi = nees_band(n_trials)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    a1.plot(stats["t"], stats["nees"], color="C0", lw=1, label=f"mean NEES ({n_trials} trials)")
+    a1.axhspan(lo, hi, color="C2", alpha=0.25, label="95% χ² band")
+    a1.axhline(6, color="C2", lw=1)
+    a1.set_yscale("log")
+    a1.set_ylabel("NEES (6 states)")
+    a1.legend(fontsize=8)
+    a2.plot(stats["t"], stats["used"], color="C0", label="matches used (mean)")
+    a2.plot(stats["t"], stats["used"] * stats["correct_frac"], color="C2", label="of which correct")
+    a2.set_xlabel("time (s)")
+    a2.set_ylabel("craters per frame")
+    a2.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
