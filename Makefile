@@ -20,10 +20,10 @@ TORCH_SPEC ?= torch==2.14.1 torchvision==0.29.1
 endif
 EXTRAS ?= dev
 
-.PHONY: help install test test-full lint format bench ui info world data train clean clean-all
+.PHONY: help install test test-full lint format bench ui info world data train characterize mc mc-1km clean clean-all
 
 help: ## list the targets
-	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
+	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z0-9_-]+:.*## / {printf "  %-13s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
@@ -63,6 +63,15 @@ data: $(STAMP) ## render the paper's train / trajectory / characterization datas
 
 train: $(STAMP) ## train the CPU detector on the train dataset (python -m trn.run +experiment=train_detector)
 	$(PY) -m trn.run +experiment=train_detector
+
+characterize: $(STAMP) ## the paper's 6,500-image sensor characterization (writes experiments/characterize_6500/)
+	$(PY) -m trn.run +experiment=characterize_6500
+
+mc: $(STAMP) ## the main job: the paper's 50-trial Monte Carlo from 5 km (python -m trn.run +experiment=mc_5km)
+	$(PY) -m trn.run +experiment=mc_5km
+
+mc-1km: $(STAMP) ## the paper's 500-trial bearing-only Monte Carlo from 1 km per axis (+experiment=mc_1km_500)
+	$(PY) -m trn.run +experiment=mc_1km_500
 
 ui: $(STAMP) ## MLflow UI on the project store at http://127.0.0.1:5000 (UI_PORT=... to change)
 	@mkdir -p $(OUTPUT_DIR)

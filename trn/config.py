@@ -29,11 +29,30 @@ def _choice(group: str, *, _root_) -> str | None:
     return None if choice is None else str(choice)
 
 
+def _calibrated(path: str, key: str = "sigma_px", default: float | None = None) -> float:
+    # A number measured by an earlier run (e.g. the characterization's sigma.json), or the default while
+    # that run has not been made. A file that exists but lacks the key is an error, not a silent default.
+    import json
+    from pathlib import Path
+
+    p = Path(path)
+    if not p.is_file():
+        if default is None:
+            raise FileNotFoundError(f"{p} does not exist (make characterize writes it) and no default was given")
+        return float(default)
+    data = json.loads(p.read_text())
+    if key not in data:
+        raise KeyError(f"{p} has no {key!r} (keys: {sorted(data)})")
+    return float(data[key])
+
+
 def register_resolvers() -> None:
     """Idempotent: a joblib worker re-imports trn.run and must not fail on re-registration."""
     if not OmegaConf.has_resolver("trn.root"):
         OmegaConf.register_new_resolver("trn.root", lambda: str(REPO_ROOT))
     if not OmegaConf.has_resolver("trn.uid"):
         OmegaConf.register_new_resolver("trn.uid", _unique_stamp, use_cache=True)
+    if not OmegaConf.has_resolver("trn.calibrated"):
+        OmegaConf.register_new_resolver("trn.calibrated", _calibrated)
     if not OmegaConf.has_resolver("trn.choice"):
         OmegaConf.register_new_resolver("trn.choice", _choice)

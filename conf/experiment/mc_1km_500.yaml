@@ -24,13 +24,15 @@ task:
     steady_pos_mean_m: 50-100 m
     steady_vel_mean_mps: about 2.5 m/s
 
-matcher:  # the quadrant spread with its two guards on (the paper's bare form: matcher.relaxed_px=null
-  #           matcher.consensus_px=null -- about 15% of trials then lose lock in the first frames)
+matcher:  # the quadrant spread with its guards on. The paper's bare form -- matcher.relaxed_px=null
+  #   matcher.consensus_px=null matcher.walk=false -- loses lock in about 15% of trials in the first frames.
   relaxed_px: 15.0
   relaxed_frames: 10
   consensus_px: 2.5
+  walk: true
 
 filter:
   r_scale: 2.0
   adaptive_r: true
   attitude: known
+  jacobian: analytic  # checked against the numerical one by the tests; 25% faster here

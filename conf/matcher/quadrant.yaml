@@ -9,3 +9,4 @@ relaxed_px: null       # e.g. 15: pre-align predictions by the dominant offset w
 relaxed_frames: 0      # ... during the first N frames
 consensus_px: null     # e.g. 2.5: drop a fix whose offset disagrees with the others'
 min_votes: 3
+walk: false            # true: each anchor takes the nearest detection that has a catalog crater within tau

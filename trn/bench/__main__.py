@@ -6,9 +6,10 @@ import argparse
 import os
 import platform
 
-from trn.bench import detector, maps, tracking, world
+from trn.bench import detector, maps, navigation, tracking, world
 
-SECTIONS = {"tracking": tracking.run, "maps": maps.run, "world": world.run, "detector": detector.run}
+SECTIONS = {"tracking": tracking.run, "maps": maps.run, "world": world.run, "detector": detector.run,
+            "navigation": navigation.run}  # fmt: skip
 
 
 def main() -> None:

@@ -61,8 +61,7 @@ def run(n_trials: int = 6, full_trials: int = 500) -> dict[str, float]:
 
     cfg = _compose(["+experiment=mc_1km_500", "measurement=simulated", "logger=none"])
     mc, _ = build_monte_carlo(cfg)
-    ref = FilterpyNavigator(**{k: getattr(mc.navigator, "_init_kwargs")[k] for k in mc.navigator._init_kwargs})
-    mc_ref = type(mc)(**{**mc.__dict__, "navigator": ref})
+    mc_ref, _ = build_monte_carlo(cfg, navigator_cls=FilterpyNavigator)
     mc.run_trial(0), mc_ref.run_trial(0)  # warm-up (imports, caches)
     rates, finals = {}, {}
     for name, m in (("trn", mc), ("filterpy", mc_ref)):
@@ -73,7 +72,8 @@ def run(n_trials: int = 6, full_trials: int = 500) -> dict[str, float]:
     same = float(np.abs(finals["trn"] - finals["filterpy"]).max())
     print(f"navigation: Monte Carlo trials of {len(mc.x_true)} frames (mc_1km_500, measurement=simulated), one core")
     print(f"  trn EKF             {rates['trn']:6.2f} trials/s")
-    print(f"  filterpy EKF step   {rates['filterpy']:6.2f} trials/s   trn / filterpy = {rates['trn'] / rates['filterpy']:.2f}x"
+    ratio = rates["trn"] / rates["filterpy"]
+    print(f"  filterpy EKF step   {rates['filterpy']:6.2f} trials/s   trn / filterpy = {ratio:.2f}x"
           f"   (max |final error difference| {same:.2e} m)")  # fmt: skip
     out = {"trn_trials_per_s": rates["trn"], "filterpy_trials_per_s": rates["filterpy"]}
     if full_trials:

@@ -24,6 +24,15 @@ def config_hash(tree: Any, length: int = 12) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:length]
 
 
+def file_digest(path: str | Path, length: int = 16) -> str:
+    """Content hash of a file (e.g. a checkpoint): results made with it are keyed by its bytes, not its name."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()[:length]
+
+
 def cached_folder(root: str | Path, name: str, tree: Any, build: Callable[[Path], None]) -> tuple[Path, bool]:
     """The folder for (name, config); built by `build(tmp_folder)` if absent. Returns (folder, was_cached)."""
     final = Path(root) / f"{name}-{config_hash(tree)}"

@@ -35,7 +35,7 @@ class CnnDetector:
             self._model = load_detector(self.checkpoint)
         return self._model
 
-    def detect(self, images: Sequence[np.ndarray], truths=None) -> list[pd.DataFrame]:
+    def detect(self, images: Sequence[np.ndarray], truths=None, keys=None) -> list[pd.DataFrame]:
         return self.model.detect(list(images), batch_size=self.batch_size, **self.thresholds)
 
 
@@ -45,7 +45,7 @@ class HoughDetector:
     def __init__(self, **params):
         self.params = params
 
-    def detect(self, images: Sequence[np.ndarray], truths=None) -> list[pd.DataFrame]:
+    def detect(self, images: Sequence[np.ndarray], truths=None, keys=None) -> list[pd.DataFrame]:
         from trn.eval.hough import hough_craters
 
         return [hough_craters(im, **self.params) for im in images]
@@ -78,7 +78,9 @@ def simulate_detections(truth, rng: np.random.Generator, sigma_px: float = 0.428
 
 
 class SimulatedDetector:
-    """`simulate_detections` behind the detector interface (one generator across images)."""
+    """`simulate_detections` behind the detector interface: one generator across the images, or -- given
+    `keys` (e.g. frame numbers) -- one per image seeded [seed, key], so any subset of images (a shard)
+    gets the same detections as in a full run."""
 
     needs_truth = True
 
@@ -87,9 +89,12 @@ class SimulatedDetector:
         self.params = {"sigma_px": float(sigma_px), "miss_rate": float(miss_rate),
                        "false_alarm_rate": float(false_alarm_rate), "min_diameter_px": float(min_diameter_px),
                        "size": (int(width), int(height))}  # fmt: skip
-        self.rng = np.random.default_rng(seed)
+        self.seed, self.rng = int(seed), np.random.default_rng(seed)
 
-    def detect(self, images: Sequence[np.ndarray] | None, truths: Sequence[pd.DataFrame]) -> list[pd.DataFrame]:
+    def detect(self, images: Sequence[np.ndarray] | None, truths: Sequence[pd.DataFrame],
+               keys: Sequence[int] | None = None) -> list[pd.DataFrame]:  # fmt: skip
         if truths is None:
             raise ValueError("detector=simulated needs the true crater table of each image")
-        return [pd.DataFrame(simulate_detections(t, self.rng, **self.params))[COLUMNS] for t in truths]
+        rngs = [np.random.default_rng([self.seed, int(k)]) for k in keys] if keys is not None else None
+        return [pd.DataFrame(simulate_detections(t, rngs[i] if rngs else self.rng, **self.params))[COLUMNS]
+                for i, t in enumerate(truths)]  # fmt: skip

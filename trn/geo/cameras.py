@@ -163,9 +163,10 @@ class PinholeCamera(Camera):
         cx, cy = self.center
         uv = np.stack([cx + self.f * pc[..., 0] / zs, cy + self.f * pc[..., 1] / zs], axis=-1)
         # In front of the camera, and on the side of the sphere that faces it (not behind the limb).
-        facing = np.sum(rel * points, axis=-1) < 0
+        facing = np.einsum("...i,...i->...", rel, points) < 0
         seen = (z > 0) & facing
-        return uv, seen & self.in_frame(np.nan_to_num(uv, nan=-1e9))
+        with np.errstate(invalid="ignore"):  # NaN (behind the camera) compares False: not in frame
+            return uv, seen & self.in_frame(uv)
 
     def pixels_per_metre(self, pose: Pose, points: np.ndarray) -> np.ndarray:
         depth = (np.asarray(points, dtype=float) - pose.r) @ pose.C[2]

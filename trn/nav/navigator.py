@@ -87,6 +87,10 @@ class CraterNavigator:
     def predict(self, x: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return predict(x, P, self.f, self.F(x), self.Q)
 
+    def kalman_update(self, x, P, z, hx, H, R, adaptive: bool):
+        """The Kalman arithmetic (a seam: the benchmark swaps in filterpy's here)."""
+        return update(x, P, z, hx, H, R, adaptive=adaptive)
+
     # -- the catalog seen from a state ---------------------------------------------------------------
     def predicted_craters(self, x: np.ndarray, C: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Catalog craters in view from the state x: catalog_row, pixel x, y and apparent semi-axis a."""
@@ -129,14 +133,14 @@ class CraterNavigator:
             if info.used:
                 k2 = np.repeat(keep, 2)
                 R = np.eye(int(k2.sum())) * self.sigma_r**2
-                x_new, P_new, inn = update(x, P, z[k2], hx[k2], H[k2], R, adaptive=self.adaptive)
+                x_new, P_new, inn = self.kalman_update(x, P, z[k2], hx[k2], H[k2], R, self.adaptive)
                 info.nis, info.r_scale = inn.nis, inn.scale
                 if self.adaptive or inn.nis <= chi2.ppf(self.gate_probability, len(inn.y)):
                     x, P = x_new, P_new
                 else:  # without adaptive R, an inconsistent innovation is refused rather than absorbed
                     info.rejected_update = True
         if self.alt_sigma is not None and frame.altitude_m is not None:
-            x, P, _ = update(x, P, np.array([frame.altitude_m]), altitude_h(x, self.radius), altitude_H(x),
-                             np.array([[self.alt_sigma**2]]))  # fmt: skip
+            z_alt, h_alt = np.array([frame.altitude_m]), altitude_h(x, self.radius)
+            x, P, _ = self.kalman_update(x, P, z_alt, h_alt, altitude_H(x), np.array([[self.alt_sigma**2]]), False)
         info.healthy = bool(np.isfinite(x).all() and is_spd(P))
         return x, P, info

@@ -23,7 +23,7 @@ from hydra.core.hydra_config import HydraConfig  # noqa: E402
 from hydra.utils import instantiate  # noqa: E402
 from omegaconf import DictConfig, OmegaConf  # noqa: E402
 
-from trn.data.cache import config_hash  # noqa: E402
+from trn.data.cache import config_hash, file_digest  # noqa: E402
 from trn.data.catalog.index import CraterIndex  # noqa: E402
 from trn.data.dataset_folder import read_dataset  # noqa: E402
 from trn.geo.cameras import nadir_pose  # noqa: E402
@@ -76,10 +76,6 @@ def restrict_catalog(index: CraterIndex, camera, r: np.ndarray, min_diameter_px:
     return CraterIndex(index.catalog[keep].reset_index(drop=True), index.radius)
 
 
-def _file_digest(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
-
-
 def cnn_detections(cfg: DictConfig, folder: Path, frames: pd.DataFrame) -> list[pd.DataFrame]:
     """The detector on every rendered trajectory frame, cached beside the frames (keyed by the detector's
     config and the checkpoint's bytes): trials and re-runs reuse it."""
@@ -88,7 +84,7 @@ def cnn_detections(cfg: DictConfig, folder: Path, frames: pd.DataFrame) -> list[
     det_cfg = _pick(cfg.detector)
     key = {"detector": det_cfg}
     if "checkpoint" in det_cfg:
-        key["checkpoint_sha256"] = _file_digest(Path(det_cfg["checkpoint"]))
+        key["checkpoint_sha256"] = file_digest(Path(det_cfg["checkpoint"]))
     path = folder / f"detections-{config_hash(key)}.parquet"
     if path.exists():
         table = pd.read_parquet(path)
@@ -142,21 +138,21 @@ def _print_table(metrics: dict, paper: dict) -> pd.DataFrame:
     return table
 
 
-def run(cfg: DictConfig, tracker, n_trials: int = 50, n_jobs: int = -1, seed: int = 0, frames: int | None = None,
-        initial_error: dict | None = None, altimeter_sigma_m: float | None = 1.0, steady_fraction: float = 0.2,
-        converged_m: float = 500.0, publish_dir: str | None = None, paper: dict | None = None,
-        progress: bool = True) -> dict[str, float]:  # fmt: skip
-    name = str(cfg.get("name", "monte_carlo"))
+def build_monte_carlo(cfg: DictConfig, navigator_cls=None) -> tuple[MonteCarlo, pd.DataFrame]:
+    """Everything a Monte Carlo needs from the config: the truth, the measurement source (rendered and
+    detected once in `cnn` mode), the catalog near the track, the filter; and the Cramer-Rao bound for
+    the same geometry. Returns (monte_carlo, bound curves per frame)."""
+    task = cfg.task
+    altimeter_sigma_m = task.altimeter_sigma_m
     camera = instantiate(cfg.camera)
     source = instantiate(cfg.measurement)
-    frames_cfg = _pick(cfg.data.datasets.trajectory)
     if source.kind == "cnn":  # render the truth frames once (cached), detect once (cached)
         folder, _ = dataset_folder(cfg, "trajectory")
-        traj, craters = read_dataset(folder)
+        traj, _ = read_dataset(folder)
     else:
         traj = instantiate(cfg.data.datasets.trajectory)
-    if frames:
-        traj = traj.iloc[: int(frames)].reset_index(drop=True)
+    if task.frames:
+        traj = traj.iloc[: int(task.frames)].reset_index(drop=True)
     x_true, t, C = truth_states(traj)
     dts = np.diff(t)
     if len(dts) and not np.allclose(dts, dts[0]):
@@ -167,18 +163,17 @@ def run(cfg: DictConfig, tracker, n_trials: int = 50, n_jobs: int = -1, seed: in
     min_d = float(min(cfg.filter.min_diameter_px, source.min_diameter_px))
     index = restrict_catalog(full, camera, x_true[:, 3:], min_d)
     log.info("catalog: %d craters, %d near the trajectory", len(full), len(index))
-    truth = truth_in_view(index, camera, x_true[:, 3:])
     if source.kind == "cnn":
-        dets = cnn_detections(cfg, folder, traj)
-        source.set_detections(dets, truth)
+        source.set_detections(cnn_detections(cfg, folder, traj), truth_in_view(index, camera, x_true[:, 3:]))
     else:
         source.prepare(index, camera, x_true[:, 3:])
 
     matcher = instantiate(cfg.matcher)
-    nav = instantiate(cfg.filter)(camera=camera, index=index, matcher=matcher, dt=dt,
-                                  altimeter_sigma_m=altimeter_sigma_m)  # fmt: skip
-    init = InitialError(**(initial_error or {}))
-    mc = MonteCarlo(nav, source, x_true, t, C, init, altimeter_sigma_m, seed)
+    filt = instantiate(cfg.filter)  # a partial: the settings; the rest is known only here
+    nav = (navigator_cls or filt.func)(*filt.args, **filt.keywords, camera=camera, index=index, matcher=matcher,
+                                       dt=dt, altimeter_sigma_m=altimeter_sigma_m)  # fmt: skip
+    init = InitialError(**_pick(task.initial_error))
+    mc = MonteCarlo(nav, source, x_true, t, C, init, altimeter_sigma_m, int(task.seed))
 
     # The bound for the same geometry: the craters the source really detects, matched at the truth.
     sigma_true = float(source.sigma_px)
@@ -198,7 +193,18 @@ def run(cfg: DictConfig, tracker, n_trials: int = 50, n_jobs: int = -1, seed: in
         return J
 
     bound = summary.bound_curves(pcrb(x_true, init.P0(), nav.F, nav.Q, information), x_true)
+    return mc, bound
 
+
+def run(cfg: DictConfig, tracker, n_trials: int = 50, n_jobs: int = -1, seed: int = 0, frames: int | None = None,
+        initial_error: dict | None = None, altimeter_sigma_m: float | None = 1.0, steady_fraction: float = 0.2,
+        converged_m: float = 500.0, publish_dir: str | None = None, paper: dict | None = None,
+        progress: bool = True) -> dict[str, float]:  # fmt: skip
+    # seed, frames, initial_error and altimeter_sigma_m are read from cfg.task by build_monte_carlo.
+    name = str(cfg.get("name", "monte_carlo"))
+    mc, bound = build_monte_carlo(cfg)
+    source, matcher, traj_frames = mc.source, mc.navigator.matcher, len(mc.x_true)
+    frames_cfg = _pick(cfg.data.datasets.trajectory)
     folder_trials = _trial_folder(cfg, frames_cfg, name)
     start = time.perf_counter()
     table, ran = run_trials(mc, int(n_trials), folder_trials, n_jobs, progress)
@@ -209,7 +215,7 @@ def run(cfg: DictConfig, tracker, n_trials: int = 50, n_jobs: int = -1, seed: in
     metrics["mc_seconds"] = seconds
     if ran:
         metrics["trials_per_s"] = ran / seconds
-    print(f"\n{name}: {int(n_trials)} trials x {len(traj)} frames, measurement={source.kind}, "
+    print(f"\n{name}: {int(n_trials)} trials x {traj_frames} frames, measurement={source.kind}, "
           f"matcher={type(matcher).__name__}, altimeter={'off' if not altimeter_sigma_m else f'{altimeter_sigma_m} m'}"
           f"  ({ran} run now in {seconds:.1f} s, {int(n_trials) - ran} reused from {folder_trials})")  # fmt: skip
     table_summary = _print_table(metrics, dict(paper or {}))

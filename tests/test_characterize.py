@@ -1,0 +1,80 @@
+"""The global sensor characterization on a tiny world: exact with a perfect detector, recovers an injected
+sigma, and gives identical numbers sharded or not (and resumes from the chunks already done)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+from omegaconf import OmegaConf
+
+from tests.conftest import run_trn
+from trn.config import _calibrated, register_resolvers
+
+TINY = ["+experiment=characterize_6500", "world=synthetic_tiny", "detector=simulated",
+        "data.datasets.characterization.n=80", "characterize.chunk_size=20",
+        "characterize.publish_dir=null"]  # fmt: skip
+
+
+def _metrics(outdir, name="characterize_6500"):
+    paths = sorted(outdir.glob(f"runs/*/*{name}/metrics.json"), key=lambda p: p.stat().st_mtime)
+    return json.loads(paths[-1].read_text())
+
+
+@pytest.fixture(scope="module")
+def tiny_out(tmp_path_factory):
+    return tmp_path_factory.mktemp("characterize") / "outputs"
+
+
+def test_perfect_detector_has_zero_error_and_noise_is_recovered(tiny_out):
+    p = run_trn(*TINY, "detector.sigma_px=0.0", output_dir=tiny_out)
+    assert p.returncode == 0, p.stderr[-3000:]
+    m = _metrics(tiny_out)
+    assert m["matches"] > 200 and m["recall"] == 1.0 and m["false_alarms"] == 0
+    assert m["radial_mean_px"] == 0.0 and m["sigma_px"] == 0.0
+    assert "80,293" in p.stdout or "80293" in p.stdout  # the paper's numbers are printed beside
+    p = run_trn(*TINY, "detector.sigma_px=0.5", output_dir=tiny_out)
+    assert p.returncode == 0, p.stderr[-3000:]
+    m = _metrics(tiny_out)
+    n = m["matches"]
+    assert abs(m["sigma_px"] - 0.5) < 4 * 0.5 / (2 * 2 * n) ** 0.5  # sampling error of a sigma from 2n samples
+    assert abs(m["dx_mean_px"]) < 4 * 0.5 / n**0.5 and abs(m["dy_mean_px"]) < 4 * 0.5 / n**0.5
+    run_dir = sorted(tiny_out.glob("runs/*/*characterize_6500"))[-1]
+    assert json.loads((run_dir / "sigma.json").read_text())["sigma_px"] == pytest.approx(m["sigma_px"])
+    assert (run_dir / "errors.png").stat().st_size > 10_000
+
+
+def test_sharded_runs_equal_a_single_process_and_resume(tiny_out):
+    args = [*TINY, "detector.sigma_px=0.3"]
+    p = run_trn(*args, output_dir=tiny_out)
+    assert p.returncode == 0, p.stderr[-3000:]
+    single = _metrics(tiny_out)
+    shutil.rmtree(tiny_out / "cache" / "characterize")  # forget the chunks: the shards recompute them
+    p0 = run_trn(*args, "characterize.shard=0", "characterize.num_shards=2", output_dir=tiny_out)
+    assert p0.returncode == 0, p0.stderr[-3000:]
+    assert "Run the other shards" in p0.stdout
+    p1 = run_trn(*args, "characterize.shard=1", "characterize.num_shards=2", output_dir=tiny_out)
+    assert p1.returncode == 0, p1.stderr[-3000:]
+    sharded = _metrics(tiny_out)
+    keys = ["matches", "truth", "detections", "radial_mean_px", "radial_std_px", "dx_mean_px", "dy_mean_px", "sigma_px"]
+    assert {k: sharded[k] for k in keys} == {k: single[k] for k in keys}
+    p = run_trn(*args, output_dir=tiny_out)  # everything cached: a merge only
+    assert p.returncode == 0 and "(4 already done)" in p.stdout + p.stderr
+
+
+def test_bad_shard_is_refused_by_name(tiny_out):
+    p = run_trn(*TINY, "characterize.shard=2", "characterize.num_shards=2", output_dir=tiny_out)
+    assert p.returncode != 0 and "characterize.shard=2" in p.stderr
+
+
+def test_calibrated_sigma_resolver(tmp_path):
+    register_resolvers()
+    f = tmp_path / "sigma.json"
+    cfg = OmegaConf.create({"s": f"${{trn.calibrated:{f},sigma_px,0.4285}}"})
+    assert cfg.s == 0.4285  # not measured yet: the default
+    f.write_text(json.dumps({"sigma_px": 0.61}))
+    assert OmegaConf.create({"s": f"${{trn.calibrated:{f},sigma_px,0.4285}}"}).s == 0.61
+    f.write_text(json.dumps({"radial_std_px": 0.4}))
+    with pytest.raises(KeyError, match="sigma_px"):
+        _calibrated(str(f), "sigma_px", 0.4285)

@@ -1,0 +1,124 @@
+"""``+experiment=characterize_6500`` (``make characterize``): the detector's error over the whole Moon,
+beside the paper's numbers; its per-axis sigma is saved for the navigation experiments to use."""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+
+import cv2
+import matplotlib.pyplot as plt
+import pandas as pd
+from hydra.core.hydra_config import HydraConfig
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+
+from trn.data.cache import config_hash, file_digest
+from trn.data.dataset_folder import read_dataset
+from trn.eval import characterize as ch
+from trn.tasks.make_datasets import dataset_folder
+
+log = logging.getLogger(__name__)
+PAPER = {"matches": 80293, "radial_mean_px": 0.8163, "radial_std_px": 0.4285}
+
+
+def _work_folder(cfg: DictConfig, dataset: Path, n_images: int) -> Path:
+    c = cfg.characterize
+    det = OmegaConf.to_container(cfg.detector, resolve=True)
+    key = {"dataset": dataset.name, "detector": det, "tau_px": c.tau_px, "chunk_size": c.chunk_size, "n": n_images}
+    if "checkpoint" in det:
+        key["checkpoint_sha256"] = file_digest(Path(det["checkpoint"]))
+    return Path(cfg.paths.cache_dir) / "characterize" / f"{cfg.get('name', 'characterize')}-{config_hash(key)}"
+
+
+def _detector_fn(cfg: DictConfig, folder: Path, truth: pd.DataFrame):
+    detector = instantiate(cfg.detector)
+
+    def detect(frames: pd.DataFrame) -> list[pd.DataFrame]:
+        keys = frames["frame"].astype(int).tolist()
+        if detector.needs_truth:
+            truths = [truth[truth["frame"] == k] for k in keys]
+            return detector.detect(None, truths, keys=keys)
+        images = []
+        for p in frames["image"]:
+            im = cv2.imread(str(folder / p), cv2.IMREAD_GRAYSCALE)
+            if im is None:
+                raise FileNotFoundError(f"characterization image {folder / p} is missing or unreadable")
+            images.append(im)
+        return detector.detect(images, None, keys=keys)
+
+    return detect
+
+
+def _table(metrics: dict, seconds: float) -> pd.DataFrame:
+    rows = [("matches (craters >= min size, within tau)", "matches"), ("mean radial error (px)", "radial_mean_px"),
+            ("std of radial error (px)", "radial_std_px"), ("x bias (px)", "dx_mean_px"), ("y bias (px)", "dy_mean_px"),
+            ("x std (px)", "dx_std_px"), ("y std (px)", "dy_std_px"), ("per-axis sigma (px)", "sigma_px"),
+            ("recall", "recall"), ("false-detection rate", "false_detection_rate"), ("images", "images")]  # fmt: skip
+    table = pd.DataFrame([(label, metrics.get(k), PAPER.get(k, "")) for label, k in rows],
+                         columns=["quantity", "trn", "paper"])  # fmt: skip
+    table.loc[len(table)] = ("wall time this run (s)", seconds, "")
+    return table
+
+
+def run(cfg: DictConfig, tracker, shard: int | None = None, num_shards: int = 1) -> dict[str, float]:
+    c = cfg.characterize
+    start = time.perf_counter()
+    folder, _ = dataset_folder(cfg, c.split)
+    frames, truth = read_dataset(folder)
+    if c.images:
+        frames = frames.iloc[: int(c.images)].reset_index(drop=True)
+    work = _work_folder(cfg, folder, len(frames))
+    work.mkdir(parents=True, exist_ok=True)
+    spans = ch.chunks(len(frames), int(c.chunk_size))
+    chunk_ids_all = ch.shard_chunks(len(spans), shard, int(num_shards))
+    todo = [k for k in chunk_ids_all if not all(p.exists() for p in ch.chunk_paths(work, k))]
+    log.info("characterization: %d images in %d chunks; this run: %d chunks (%d already done) -> %s",
+             len(frames), len(spans), len(chunk_ids_all), len(chunk_ids_all) - len(todo), work)  # fmt: skip
+    detect = _detector_fn(cfg, folder, truth)
+    for k in tqdm(todo, desc="characterize", unit="chunk"):
+        s, e = spans[k]
+        ch.run_chunk(work, k, frames.iloc[s:e], truth, detect, float(c.tau_px))
+    seconds = time.perf_counter() - start
+    loaded = ch.load_chunks(work, len(spans))
+    tracker.set_tags({"characterize.work": str(work), "characterize.shard": f"{shard}/{num_shards}"})
+    if loaded is None:
+        have = sum(all(p.exists() for p in ch.chunk_paths(work, k)) for k in range(len(spans)))
+        print(f"shard {shard}/{num_shards}: {len(chunk_ids_all)} chunks done; {have} of {len(spans)} chunks present. "
+              "Run the other shards, or once without characterize.shard, to merge.")  # fmt: skip
+        return {"chunks_done": float(have), "chunks_total": float(len(spans)), "seconds": seconds}
+
+    craters, images = loaded
+    min_d = float(c.min_diameter_px)
+    metrics = ch.statistics(craters, images, min_d)
+    metrics["seconds"] = seconds
+    table = _table(metrics, seconds)
+    which = HydraConfig.get().runtime.choices.get("detector") if HydraConfig.initialized() else "detector"
+    print(f"\ncharacterization: {len(frames)} images, detector={which}, match within {c.tau_px} px, "
+          f"craters >= {min_d:g} px")  # fmt: skip
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.4f}" if abs(v) < 100 else f"{v:,.0f}"))
+    parts = ch.breakdowns(craters, images, frames, min_d)
+    for name, df in parts.items():
+        print(f"\nby {name}:\n" + df.to_string(float_format=lambda v: f"{v:.4f}"))
+    fig = ch.error_figure(craters, min_d, f"sensor characterization: {len(frames):,} images")
+    out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
+    sigma = {"sigma_px": metrics["sigma_px"], "radial_mean_px": metrics["radial_mean_px"],
+             "radial_std_px": metrics["radial_std_px"], "matches": int(metrics["matches"]),
+             "images": int(metrics["images"]), "tau_px": float(c.tau_px), "min_diameter_px": min_d,
+             "mlflow_run_id": tracker.run_id, "work": work.name}  # fmt: skip
+    files = {"summary.csv": table, **{f"by_{n}.csv": df for n, df in parts.items()}}
+    targets = [out] + ([Path(c.publish_dir)] if c.publish_dir else [])
+    for target in targets:
+        target.mkdir(parents=True, exist_ok=True)
+        for fname, df in files.items():
+            df.to_csv(target / fname, index=fname != "summary.csv")
+        (target / "sigma.json").write_text(json.dumps(sigma, indent=2) + "\n")
+        fig.savefig(target / "errors.png", dpi=110)
+    for fname in [*files, "sigma.json"]:
+        tracker.log_artifact(out / fname)
+    tracker.log_figure(fig, "errors.png")
+    plt.close(fig)
+    return metrics
