@@ -109,16 +109,19 @@ def read_robbins(path: str | Path, cache_dir: str | Path | None = None, min_diam
 
 
 def read_nasa_csv(path: str | Path) -> pd.DataFrame:
-    """NASA Crater Detection Challenge ellipses (pixels) -> x, y, a, b, theta_deg, image, classification."""
+    """NASA Crater Detection Challenge ellipses (pixels) -> x, y, a, b, theta_deg, image, classification.
+
+    Centers are required; empty ellipse cells are read as NaN (trn writes them for a detected center whose
+    rim could not be fitted)."""
     df = _read_csv(path)
     require_columns(df, NASA_COLUMNS, path)
     out = pd.DataFrame(
         {
             "x": numeric(df, "ellipseCenterX(px)", path),
             "y": numeric(df, "ellipseCenterY(px)", path),
-            "a": numeric(df, "ellipseSemimajor(px)", path),
-            "b": numeric(df, "ellipseSemiminor(px)", path),
-            "theta_deg": numeric(df, "ellipseRotation(deg)", path),
+            "a": numeric(df, "ellipseSemimajor(px)", path, allow_empty=True),
+            "b": numeric(df, "ellipseSemiminor(px)", path, allow_empty=True),
+            "theta_deg": numeric(df, "ellipseRotation(deg)", path, allow_empty=True),
             "image": df["inputImage"].astype(str),
             "classification": df["crater_classification"],
         }
