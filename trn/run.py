@@ -9,7 +9,9 @@ MLflow run and returns the configured objective, so any Hydra sweeper can optimi
 from __future__ import annotations
 
 import importlib.util
+import signal
 import sys
+import threading
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -34,9 +36,17 @@ LAUNCHER_PLUGINS = {
 }
 
 
+def _terminate(signum, _frame):
+    raise SystemExit(f"terminated by signal {signal.Signals(signum).name}")
+
+
 @hydra.main(version_base="1.3", config_path="../conf", config_name="run")
 def main(cfg: DictConfig) -> float | None:
     output_dir = HydraConfig.get().runtime.output_dir
+    # SIGTERM (a scheduler's kill, `kill PID`) unwinds like Ctrl-C: the MLflow run is marked KILLED with the
+    # reason, and results already saved (trials, shards, checkpoints) stay for the restart.
+    if threading.current_thread() is threading.main_thread():  # (a launcher may run jobs in threads)
+        signal.signal(signal.SIGTERM, _terminate)
     tracking = instantiate(cfg.logger)
     with tracking.job_run(cfg, output_dir) as tracker:
         task = instantiate(cfg.task)

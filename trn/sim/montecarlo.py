@@ -150,11 +150,16 @@ def run_trials(
                 _save(folder, mc.run_trial(i))
                 bar.update()
         elif todo:
-            with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_init_worker,
-                                     initargs=(mc,)) as pool:  # fmt: skip
+            pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_init_worker,
+                                       initargs=(mc,))  # fmt: skip
+            try:
                 for fut in as_completed([pool.submit(_work, i) for i in todo]):
                     _save(folder, fut.result())
                     bar.update()
+            except BaseException:  # interrupted: keep what is saved, do not wait for the queued trials
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+            pool.shutdown()
     finally:
         bar.close()
     table = pd.concat([pd.read_parquet(trial_path(folder, i)) for i in range(n_trials)], ignore_index=True)

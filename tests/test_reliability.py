@@ -1,0 +1,67 @@
+"""Nothing lost: an interrupted Monte Carlo is marked KILLED, keeps its finished trials, and a restart runs
+only the missing ones and gives the statistics of an uninterrupted run. Faults stay bounded."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+from tests.conftest import REPO, all_runs, run_trn, trn_env
+
+MC = ["+experiment=mc_5km", "measurement=simulated", "world=synthetic_tiny", "task.n_trials=10", "task.n_jobs=1",
+      "task.frames=150", "task.publish_dir=null"]  # fmt: skip
+VOLATILE = {"trials_run", "mc_seconds", "trials_per_s"}
+
+
+def _latest_metrics(outdir):
+    paths = sorted(outdir.glob("runs/*/*mc_5km/metrics.json"), key=lambda p: p.stat().st_mtime)
+    return json.loads(paths[-1].read_text())
+
+
+def test_killed_monte_carlo_resumes_only_the_missing_trials(outdir, client):
+    proc = subprocess.Popen([sys.executable, "-m", "trn.run", *MC], cwd=REPO, env=trn_env(outdir),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and len(list(outdir.glob("cache/mc/*/trial_*.parquet"))) < 3:
+        assert proc.poll() is None, proc.communicate()[1][-3000:]
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode != 0 and "SIGTERM" in err
+    done = len(list(outdir.glob("cache/mc/*/trial_*.parquet")))
+    assert 3 <= done < 10
+    assert not list(outdir.glob("cache/mc/*/*.tmp")), "a half-written trial file was left behind"
+    (run,) = all_runs(client())
+    assert run.info.status == "KILLED"
+
+    again = run_trn(*MC, output_dir=outdir)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert f"{10 - done} run now" in again.stdout and f"{done} reused" in again.stdout
+    resumed = _latest_metrics(outdir)
+
+    shutil.rmtree(outdir / "cache" / "mc")
+    fresh = run_trn(*MC, output_dir=outdir)
+    assert fresh.returncode == 0 and "10 run now" in fresh.stdout
+    uninterrupted = _latest_metrics(outdir)
+    assert {k: v for k, v in resumed.items() if k not in VOLATILE} == {
+        k: v for k, v in uninterrupted.items() if k not in VOLATILE
+    }
+
+
+def test_fault_matrix_writes_its_table_and_stays_bounded_without_a_bias(tmp_path, outdir):
+    p = run_trn("+experiment=fault_matrix", "world=synthetic_tiny", "task.n_trials=3", "task.frames=120",
+                f"task.publish_dir={tmp_path / 'fm'}", "task.progress=false", output_dir=outdir)  # fmt: skip
+    assert p.returncode == 0, p.stderr[-3000:]
+    import pandas as pd
+
+    table = pd.read_csv(tmp_path / "fm" / "table.csv")
+    assert set(table["case"]) >= {"baseline", "false_alarms_50", "misses_50", "blackout_20_frames", "bias_2px"}
+    unbiased = table[table["case"] != "bias_2px"]
+    assert unbiased["bounded"].all(), unbiased[["case", "vs_baseline"]]
+    # A constant 2 px bias is indistinguishable from a 2 px position offset: it shows up as ~2 x 390 m.
+    bias = table[table["case"] == "bias_2px"].iloc[0]
+    assert 500 < bias["final_pos_mean_m"] < 1100
