@@ -20,7 +20,7 @@ TORCH_SPEC ?= torch==2.14.1 torchvision==0.29.1
 endif
 EXTRAS ?= dev
 
-.PHONY: help install test test-full lint format bench ui info world data train characterize mc mc-1km clean clean-all
+.PHONY: help install test test-full lint format bench ui info world data train characterize mc mc-1km compare report smoke clean clean-all
 
 help: ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z0-9_-]+:.*## / {printf "  %-13s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -72,6 +72,15 @@ mc: $(STAMP) ## the main job: the paper's 50-trial Monte Carlo from 5 km (python
 
 mc-1km: $(STAMP) ## the paper's 500-trial bearing-only Monte Carlo from 1 km per axis (+experiment=mc_1km_500)
 	$(PY) -m trn.run +experiment=mc_1km_500
+
+compare: $(STAMP) ## a sweep's runs side by side (PARENT=<run id>; default: the latest sweep)
+	$(PY) -m trn.run task=compare logger=none parent=$(or $(PARENT),latest)
+
+report: $(STAMP) ## rewrite experiments/<name>/README.md from the MLflow store
+	$(PY) -m trn.run task=report logger=none
+
+smoke: $(STAMP) ## every experiment in conf/experiment on the tiny world with tiny counts (minutes)
+	$(PY) -m trn.workflow.smoke
 
 ui: $(STAMP) ## MLflow UI on the project store at http://127.0.0.1:5000 (UI_PORT=... to change)
 	@mkdir -p $(OUTPUT_DIR)

@@ -117,6 +117,8 @@ def run(cfg: DictConfig, tracker, shard: int | None = None, num_shards: int = 1)
             df.to_csv(target / fname, index=fname != "summary.csv")
         (target / "sigma.json").write_text(json.dumps(sigma, indent=2) + "\n")
         fig.savefig(target / "errors.png", dpi=110)
+    if c.publish_dir:
+        tracker.set_tags({"trn.published": "1", "trn.publish_dir": str(c.publish_dir)})
     for fname in [*files, "sigma.json"]:
         tracker.log_artifact(out / fname)
     tracker.log_figure(fig, "errors.png")

@@ -67,6 +67,8 @@ def run(cfg: DictConfig, tracker, cases: dict, diverged_factor: float = 3.0, n_t
         target.mkdir(parents=True, exist_ok=True)
         df.to_csv(target / "table.csv", index=False)
         fig.savefig(target / "errors.png", dpi=110)
+    if publish_dir:
+        tracker.set_tags({"trn.published": "1", "trn.publish_dir": str(publish_dir)})
     tracker.log_artifact(out / "table.csv")
     tracker.log_figure(fig, "errors.png")
     plt.close(fig)

@@ -236,6 +236,7 @@ def run(cfg: DictConfig, tracker, n_trials: int = 50, n_jobs: int = -1, seed: in
             fig.savefig(pub / fname, dpi=110)
         table_summary.to_csv(pub / "summary.csv", index=False)
         (pub / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+        tracker.set_tags({"trn.published": "1", "trn.publish_dir": str(pub)})
     for fig in figs.values():
         plt.close(fig)
     return metrics

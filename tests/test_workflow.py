@@ -1,0 +1,96 @@
+"""The daily workflow: a sweep compared by `task=compare` and in the MLflow server, reports written from the
+store, notebooks executed against runs made here, every experiment smoke-tested."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from tests.conftest import REPO, all_runs, mlflow_server, run_trn, sqlite_uri
+
+TINY_MC = ["+experiment=mc_5km", "measurement=simulated", "world=synthetic_tiny", "task.n_trials=2",
+           "task.frames=30", "task.n_jobs=1", "task.progress=false"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    out = tmp_path_factory.mktemp("workflow") / "outputs"
+    p = run_trn("-m", *TINY_MC, "task.publish_dir=null", "matcher=hungarian,quadrant", "filter.r_scale=1,2",
+                output_dir=out, timeout=600)  # fmt: skip
+    assert p.returncode == 0, p.stderr[-3000:]
+    return out
+
+
+def test_a_2x2_sweep_compares_with_its_overrides_and_shows_in_the_server(sweep, tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    csv = tmp_path / "compare.csv"
+    p = run_trn("task=compare", "logger=none", f"task.output={csv}", output_dir=sweep)
+    assert p.returncode == 0, p.stderr[-3000:]
+    table = pd.read_csv(csv)
+    assert len(table) == 4 and (table["status"] == "FINISHED").all()
+    pairs = set(zip(table["matcher"], table["filter.r_scale"].astype(float), strict=True))
+    assert pairs == {("hungarian", 1.0), ("hungarian", 2.0), ("quadrant", 1.0), ("quadrant", 2.0)}
+    assert table["final_pos_mean_m"].notna().all() and "quadrant" in p.stdout
+
+    runs = all_runs(MlflowClient(tracking_uri=sqlite_uri(sweep)))
+    (parent,) = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
+    import requests
+
+    with mlflow_server(sqlite_uri(sweep), tmp_path / "server.log") as base:
+        exp = requests.get(f"{base}/api/2.0/mlflow/experiments/get-by-name", params={"experiment_name": "mc_5km"},
+                           timeout=30).json()["experiment"]  # fmt: skip
+        query = {"experiment_ids": [exp["experiment_id"]], "max_results": 100}
+        found = requests.post(f"{base}/api/2.0/mlflow/runs/search", json=query, timeout=30).json()
+    ids = {r["info"]["run_id"]: {t["key"]: t["value"] for t in r["data"].get("tags", [])} for r in found["runs"]}
+    assert parent.info.run_id in ids
+    kids = [k for k, tags in ids.items() if tags.get("mlflow.parentRunId") == parent.info.run_id]
+    assert len(kids) == 4
+
+
+def test_report_cites_the_metric_of_the_run_it_names(tmp_path, outdir):
+    pub = tmp_path / "experiments"
+    p = run_trn(*TINY_MC, f"task.publish_dir={pub / 'mc_5km'}", output_dir=outdir)
+    assert p.returncode == 0, p.stderr[-3000:]
+    p = run_trn("task=report", "logger=none", f"task.experiments_dir={pub}", output_dir=outdir)
+    assert p.returncode == 0, p.stderr[-3000:]
+    text = (pub / "mc_5km" / "README.md").read_text()
+    from mlflow.tracking import MlflowClient
+
+    (run,) = [r for r in all_runs(MlflowClient(tracking_uri=sqlite_uri(outdir))) if r.info.status == "FINISHED"]
+    assert run.info.run_id in text
+    final = f"{run.data.metrics['final_pos_mean_m']:.1f}"
+    assert f"| final 3D position error (m, mean) | {final} | a few hundred m |" in text
+    assert "![errors.png](errors.png)" in text
+    assert "No published run" in (pub / "mc_1km_500" / "README.md").read_text()  # nothing made: says so
+
+
+def test_notebooks_execute_against_runs_made_here(sweep, tmp_path, monkeypatch):
+    import nbformat
+    from nbclient import NotebookClient
+
+    out = sweep
+    p = run_trn("+experiment=characterize_6500", "world=synthetic_tiny", "detector=simulated",
+                "data.datasets.characterization.n=20", "characterize.publish_dir=null", output_dir=out)  # fmt: skip
+    assert p.returncode == 0, p.stderr[-3000:]
+    monkeypatch.setenv("TRN_TRACKING_URI", sqlite_uri(out))
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    for name in ("monte_carlo_envelopes.ipynb", "characterization.ipynb"):
+        nb = nbformat.read(REPO / "notebooks" / name, as_version=4)
+        NotebookClient(
+            nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+        ).execute()
+        outputs = "".join(o.get("text", "") for c in nb.cells for o in c.get("outputs", []))
+        assert "run " in outputs or "quantity" in outputs
+
+
+@pytest.mark.slow
+def test_smoke_runs_every_experiment(tmp_path):
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "trn.workflow.smoke", "--output-dir", str(tmp_path / "smoke")],
+                       cwd=REPO, capture_output=True, text=True, timeout=1200)  # fmt: skip
+    assert p.returncode == 0, p.stdout[-3000:]
+    experiments = sorted(f.stem for f in (REPO / "conf" / "experiment").glob("*.yaml"))
+    assert f"{len(experiments)}/{len(experiments)} experiments ran" in p.stdout

@@ -1,0 +1,29 @@
+"""``python -m trn.run task=compare compare.parent=<run id>`` (``make compare``): a sweep's child runs in one
+table -- the overrides that vary, status and key metrics -- printed and saved as CSV."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig
+
+from trn.tracking import store
+from trn.workflow.compare import latest_sweep, sweep_table
+
+
+def run(cfg: DictConfig, tracker, parent: str | None = "latest", metrics: list[str] | None = None,
+        tracking_uri: str | None = None, output: str | None = None) -> dict[str, float]:  # fmt: skip
+    client = store.client_for(store.resolve_uri(tracking_uri or cfg.logger.get("tracking_uri")
+                                                or f"sqlite:///{cfg.paths.output_dir}/mlflow.db"))  # fmt: skip
+    parent_id = latest_sweep(client) if parent in (None, "latest") else str(parent)
+    table = sweep_table(client, parent_id, list(metrics) if metrics else None)
+    print(f"sweep {parent_id}: {len(table)} runs")
+    print(table.drop(columns="run_id").to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    out = Path(output) if output else (Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized()
+                                       else Path.cwd()) / "compare.csv"  # fmt: skip
+    out.parent.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out, index=False)
+    print(f"-> {out}")
+    tracker.log_artifact(out)
+    return {"runs": float(len(table)), "finished": float((table["status"] == "FINISHED").sum())}

@@ -1,0 +1,149 @@
+"""`make report`: each paper experiment's README, written from the MLflow store -- what it reproduces, the
+command, the paper's number beside trn's latest (with the run it came from), and its figures. Numbers in
+these READMEs are never typed by hand; rerun the experiment, then `make report`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+@dataclass
+class Row:
+    label: str
+    metric: str
+    paper: str = ""
+    fmt: str = "{:.1f}"
+
+
+@dataclass
+class Report:
+    name: str  # the MLflow experiment (the config's `name`)
+    title: str
+    reproduces: str
+    command: str
+    rows: list[Row]
+    figures: list[str] = field(default_factory=list)
+    notes: str = ""
+
+
+REPORTS = [
+    Report("mc_5km", "Monte Carlo from a 5 km initial error (50 trials)",
+           "Sec. IV-A/B of the paper: orthographic 100 km patches along a 100 km orbit, the CNN detector, linear "
+           "assignment + consensus (relaxed, then tight), altimeter sigma 1 m; initial error 5 km in a random "
+           "direction, velocity 10 m/s per axis.",
+           "make mc    # = python -m trn.run +experiment=mc_5km",
+           [Row("initial 3D position error (m, mean)", "initial_pos_mean_m", "5000"),
+            Row("final 3D position error (m, mean)", "final_pos_mean_m", "a few hundred m"),
+            Row("steady-state 3D position error (m, mean of last 20%)", "steady_pos_mean_m"),
+            Row("final horizontal error (m, mean)", "final_horiz_mean_m"),
+            Row("final altitude error (m, mean abs)", "final_alt_mean_m", fmt="{:.2f}"),
+            Row("final velocity error (m/s, mean)", "final_vel_mean_mps", fmt="{:.3f}"),
+            Row("Cramer-Rao bound, steady-state 3D position (m)", "pcrb_steady_pos_m"),
+            Row("converged runs (final error < 500 m)", "converged_fraction", fmt="{:.2f}"),
+            Row("NEES inside its 95% band (fraction of frames)", "nees_in_band_fraction", fmt="{:.2f}"),
+            Row("matches used per frame", "matches_per_frame"),
+            Row("correct matches (fraction)", "correct_match_fraction", fmt="{:.3f}")],
+           ["errors.png", "consistency.png"]),
+    Report("mc_1km_500", "Bearing-only Monte Carlo from 1 km per axis (500 trials)",
+           "Sec. IV-D: 500 s, R from the characterised sigma (2-sigma bound) with adaptive scaling, quadrant-spread "
+           "association, no altimeter. Run with the pinhole camera (an orthographic patch cannot observe altitude; "
+           "see mc_ortho_no_altimeter) and the quadrant spread's guards on (see the config).",
+           "make mc-1km    # = python -m trn.run +experiment=mc_1km_500",
+           [Row("initial 3D position error (m, mean)", "initial_pos_mean_m"),
+            Row("steady-state 3D position error (m, mean of last 20%)", "steady_pos_mean_m", "50-100 m"),
+            Row("final 3D position error (m, mean)", "final_pos_mean_m"),
+            Row("final altitude error (m, mean abs)", "final_alt_mean_m"),
+            Row("steady-state velocity error (m/s)", "steady_vel_mean_mps", "about 2.5 m/s", "{:.3f}"),
+            Row("Cramer-Rao bound, steady-state 3D position (m)", "pcrb_steady_pos_m"),
+            Row("converged runs (final error < 200 m)", "converged_fraction", fmt="{:.3f}"),
+            Row("matches used per frame", "matches_per_frame", fmt="{:.2f}"),
+            Row("correct matches (fraction)", "correct_match_fraction", fmt="{:.3f}"),
+            Row("trials per second (all cores, this run)", "trials_per_s", fmt="{:.2f}")],
+           ["errors.png", "consistency.png"]),
+    Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
+           "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
+           "of r, so the altitude error is never corrected -- the horizontal error converges, the altitude error "
+           "stays where it started.",
+           "python -m trn.run +experiment=mc_ortho_no_altimeter",
+           [Row("initial 3D position error (m, mean)", "initial_pos_mean_m"),
+            Row("final horizontal error (m, mean)", "final_horiz_mean_m"),
+            Row("final altitude error (m, mean abs)", "final_alt_mean_m"),
+            Row("final 3D position error (m, mean)", "final_pos_mean_m")],
+           ["errors.png"]),
+    Report("characterize_6500", "Global sensor characterization (6,500 images)",
+           "Sec. IV-C: the detector on 6,500 images uniform over the sphere, matched to the catalog within 2 px "
+           "(craters >= 10 px scored). Its per-axis sigma (sigma.json here) is the navigation experiments' "
+           "measurement noise (`measurement=cnn` reads it).",
+           "make characterize    # = python -m trn.run +experiment=characterize_6500",
+           [Row("matches", "matches", "80,293", "{:,.0f}"),
+            Row("mean radial error (px)", "radial_mean_px", "0.8163", "{:.4f}"),
+            Row("std of the radial error (px)", "radial_std_px", "0.4285", "{:.4f}"),
+            Row("x bias (px)", "dx_mean_px", "about 0", "{:+.4f}"),
+            Row("y bias (px)", "dy_mean_px", "about 0", "{:+.4f}"),
+            Row("per-axis sigma (px)", "sigma_px", "", "{:.4f}"),
+            Row("recall (craters >= 10 px)", "recall", "", "{:.3f}"),
+            Row("false-detection rate", "false_detection_rate", "", "{:.3f}"),
+            Row("wall time (s)", "seconds", "", "{:.0f}")],
+           ["errors.png"]),
+    Report("fault_matrix", "Sensor faults in the navigation loop",
+           "Robustness (not in the paper): mc_5km's set-up with the simulated detector and faults injected -- false "
+           "alarms, misses, 20-frame blackouts, a 2 px bias, planted wrong matches. table.csv has every case.",
+           "python -m trn.run +experiment=fault_matrix",
+           [Row("fault-free final 3D error (m)", "baseline_final_pos_mean_m"),
+            Row("50% false alarms (m)", "false_alarms_50_final_pos_mean_m"),
+            Row("50% misses (m)", "misses_50_final_pos_mean_m"),
+            Row("two 20-frame blackouts (m)", "blackout_20_frames_final_pos_mean_m"),
+            Row("25% planted wrong matches (m)", "wrong_matches_25_final_pos_mean_m"),
+            Row("2 px detector bias (m)", "bias_2px_final_pos_mean_m"),
+            Row("bounded cases (of all)", "bounded_cases", fmt="{:.0f}")],
+           ["errors.png"],
+           "A constant bias common to all craters is indistinguishable from a position offset (2 px = 781 m): no "
+           "gate can see it, so that case is expected to fail the 3x criterion; calibrate biases out."),
+]  # fmt: skip
+
+
+def latest_run(client, name: str):
+    """The newest FINISHED run of experiment `name` that published to the repo (tag trn.published)."""
+    exp = client.get_experiment_by_name(name)
+    if exp is None:
+        return None
+    runs = client.search_runs([exp.experiment_id], "attributes.status = 'FINISHED' and tags.`trn.published` = '1'",
+                              max_results=1, order_by=["attributes.start_time DESC"])  # fmt: skip
+    return runs[0] if runs else None
+
+
+def render(report: Report, run, folder: Path) -> str:
+    lines = [f"# {report.title}", "", "_Written by `make report` from the MLflow store; do not edit by hand._", "",
+             report.reproduces, "", "```bash", report.command, "```", ""]  # fmt: skip
+    if run is None:
+        lines += ["No published run of this experiment in the store yet: run the command above, then `make report`."]
+        return "\n".join(lines) + "\n"
+    m = run.data.metrics
+    lines += [f"Latest run: `{run.info.run_id}` ({run.data.tags.get('trn.overrides', '') or 'no overrides'}).", "",
+              "| quantity | trn | paper |", "|---|---|---|"]  # fmt: skip
+    for row in report.rows:
+        value = report_value(m, row)
+        lines.append(f"| {row.label} | {value} | {row.paper} |")
+    lines.append("")
+    for fig in report.figures:
+        if (folder / fig).exists():
+            lines += [f"![{fig}]({fig})", ""]
+    if report.notes:
+        lines += [report.notes, ""]
+    return "\n".join(lines)
+
+
+def report_value(metrics: dict, row: Row) -> str:
+    return row.fmt.format(metrics[row.metric]) if row.metric in metrics else "n/a"
+
+
+def write_reports(client, experiments_dir: Path) -> list[Path]:
+    written = []
+    for report in REPORTS:
+        folder = experiments_dir / report.name
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / "README.md"
+        path.write_text(render(report, latest_run(client, report.name), folder))
+        written.append(path)
+    return written
