@@ -59,3 +59,15 @@ def test_runs_started_in_the_same_second_get_their_own_folders(outdir: Path):
     ]
     assert all(p.wait(timeout=300) == 0 for p in procs)
     assert len(list(outdir.glob("runs/*/*/metrics.json"))) == 3
+
+
+def test_submitit_local_launcher_runs_a_two_job_sweep(outdir: Path, client):
+    # The SLURM code path (submitit), run locally: each job in its own submitit process.
+    proc = run_trn("-m", "task=info", "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=5", "+seed=1,2",
+                   output_dir=outdir, timeout=300)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    runs = all_runs(client())
+    children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
+    assert len(children) == 2 and all(c.info.status == "FINISHED" for c in children)
+    assert sorted(c.data.params["seed"] for c in children) == ["1", "2"]
+    assert all(c.data.tags["trn.launcher"] == "submitit_local" for c in runs if "mlflow.parentRunId" not in c.data.tags)

@@ -31,6 +31,8 @@ LAUNCHER_PLUGINS = {
     "joblib": ("hydra_plugins.hydra_joblib_launcher", None),
     "submitit_slurm": ("hydra_plugins.hydra_submitit_launcher", "slurm"),
     "submitit_local": ("hydra_plugins.hydra_submitit_launcher", "slurm"),
+    "trn_slurm": ("hydra_plugins.hydra_submitit_launcher", "slurm"),
+    "trn_ray": ("hydra_plugins.hydra_ray_launcher", "ray"),
     "ray": ("hydra_plugins.hydra_ray_launcher", "ray"),
     "ray_aws": ("hydra_plugins.hydra_ray_launcher", "ray"),
 }
