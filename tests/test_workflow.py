@@ -94,3 +94,14 @@ def test_smoke_runs_every_experiment(tmp_path):
     assert p.returncode == 0, p.stdout[-3000:]
     experiments = sorted(f.stem for f in (REPO / "conf" / "experiment").glob("*.yaml"))
     assert f"{len(experiments)}/{len(experiments)} experiments ran" in p.stdout
+
+
+def test_optuna_search_minimises_the_objective_with_a_child_run_per_trial(outdir, client):
+    p = run_trn("-m", *TINY_MC, "task.publish_dir=null", "+hparams_search=mc_filter_optuna",
+                "hydra.sweeper.n_trials=2", output_dir=outdir, timeout=600)  # fmt: skip
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert "Best parameters" in p.stdout + p.stderr
+    runs = all_runs(client())
+    children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
+    assert len(children) == 2 and all("steady_pos_mean_m" in c.data.metrics for c in children)
+    assert {c.data.params["filter.r_scale"] for c in children} != {"1.0"}  # the sampler moved it
