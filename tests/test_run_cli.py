@@ -97,3 +97,21 @@ def test_missing_launcher_plugin_gets_an_install_hint(monkeypatch):
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if "ray" in name else real(name, *a))
     msg = missing_launcher(["hydra/launcher=ray"])
     assert msg is not None and "pip install -e '.[ray]'" in msg
+
+
+def test_wrong_types_and_unknown_keys_are_refused_by_name_before_anything_runs(outdir):
+    from trn.bench.navigation import _compose
+    from trn.config_check import ConfigTypeError, check_config
+
+    check_config(_compose(["+experiment=mc_5km"]))  # the shipped experiments pass
+    cases = {"task.n_trials=abc": "task.n_trials='abc': expected int",
+             "filter.adaptive_r=3": "filter.adaptive_r=3: expected bool",
+             "+matcher.tau=3": "matcher.tau: not a setting of trn.match.HungarianMatcher",
+             "measurement.sigma_px=[1]": "measurement.sigma_px=[1]: expected float"}  # fmt: skip
+    for override, message in cases.items():
+        with pytest.raises(ConfigTypeError) as err:
+            check_config(_compose(["+experiment=mc_5km", override]))
+        assert message in str(err.value)
+    proc = run_trn("+experiment=mc_5km", "task.n_trials=many", output_dir=outdir)
+    assert proc.returncode != 0 and "task.n_trials='many': expected int" in proc.stderr
+    assert not list(outdir.glob("cache/datasets/*")), "nothing should have been computed"

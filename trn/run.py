@@ -22,6 +22,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig
 
 from trn.config import register_resolvers
+from trn.config_check import check_config
 from trn.tracking.base import numeric_metrics, write_metrics
 
 register_resolvers()
@@ -51,6 +52,7 @@ def main(cfg: DictConfig) -> float | None:
         signal.signal(signal.SIGTERM, _terminate)
     tracking = instantiate(cfg.logger)
     with tracking.job_run(cfg, output_dir) as tracker:
+        check_config(cfg)  # a wrong key or type is refused by name before anything runs
         task = instantiate(cfg.task)
         metrics = task(cfg=cfg, tracker=tracker)
         if not isinstance(metrics, Mapping):
