@@ -166,3 +166,29 @@ def test_simulated_detector_is_exact_without_noise_and_recovers_its_sigma():
     assert m["false_alarms"] >= 0.8 * 0.1 * len(truth)
     with pytest.raises(ValueError, match="needs the true crater table"):
         SimulatedDetector().detect([np.zeros((4, 4))], None)
+
+
+def test_challenge_variant_trains_on_a_gaussian_heatmap(tiny_dataset):
+    from trn.detect.datasets import CraterSegmentationDataset
+
+    ds = CraterSegmentationDataset(tiny_dataset, center_target="heatmap")
+    sample = ds[0]
+    heat = sample["mask"][1].numpy()
+    assert 0.99 <= heat.max() <= 1.0 and 0.0 < heat.mean() < 0.2  # peaks at centers, soft elsewhere
+    pl.seed_everything(0)
+    data = CraterDataModule(tiny_dataset, val_fraction=0.2, batch_size=4, crop=64, center_target="heatmap")
+    model = CraterDetector(lr=3e-3, center_target="heatmap", center_loss="smooth_l1", optimizer="adamw",
+                           weight_decay=1e-5, scheduler="plateau", cosine=False)  # fmt: skip
+    data.setup()
+    batch = next(iter(data.train_dataloader()))
+    with torch.no_grad():
+        before = float(model.loss(model(batch["image"]), batch["mask"]))
+    trainer = pl.Trainer(max_steps=25, logger=False, enable_checkpointing=False, enable_progress_bar=False,
+                         accelerator="cpu", num_sanity_val_steps=0, limit_val_batches=1)  # fmt: skip
+    trainer.fit(model, data)
+    model.eval()
+    with torch.no_grad():
+        after = float(model.loss(model(batch["image"]), batch["mask"]))
+    assert after < 0.8 * before
+    assert isinstance(trainer.lr_scheduler_configs[0].scheduler, torch.optim.lr_scheduler.ReduceLROnPlateau)
+    assert isinstance(trainer.optimizers[0], torch.optim.AdamW)

@@ -7,3 +7,4 @@ val_fraction: 0.1
 num_workers: 0
 threads: null
 init_from: null  # a detector checkpoint to fine-tune from (same encoder)
+early_stopping_patience: null  # e.g. 15: stop when val_loss has not improved for this many epochs

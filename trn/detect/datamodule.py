@@ -15,17 +15,19 @@ from trn.detect.datasets import CraterSegmentationDataset, train_augmentations
 
 class CraterDataModule(pl.LightningDataModule):
     def __init__(self, folder: str | Path, val_fraction: float = 0.1, batch_size: int = 8, crop: int | None = None,
-                 num_workers: int = 0, seed: int = 0):  # fmt: skip
+                 num_workers: int = 0, seed: int = 0, center_target: str = "disk"):  # fmt: skip
         super().__init__()
         self.folder, self.val_fraction, self.batch_size = Path(folder), val_fraction, batch_size
         self.crop, self.num_workers, self.seed = crop, num_workers, seed
+        self.center_target = center_target
 
     def setup(self, stage: str | None = None) -> None:
         n = len(pd.read_parquet(self.folder / "frames.parquet"))
         order = np.random.default_rng(self.seed).permutation(n)
         n_val = max(1, int(round(self.val_fraction * n)))
-        self.train_set = CraterSegmentationDataset(self.folder, order[n_val:], train_augmentations(self.crop))
-        self.val_set = CraterSegmentationDataset(self.folder, order[:n_val])
+        t = self.center_target
+        self.train_set = CraterSegmentationDataset(self.folder, order[n_val:], train_augmentations(self.crop), t)
+        self.val_set = CraterSegmentationDataset(self.folder, order[:n_val], center_target=t)
 
     def train_dataloader(self) -> DataLoader:
         return DataLoader(self.train_set, batch_size=self.batch_size, shuffle=True, num_workers=self.num_workers,

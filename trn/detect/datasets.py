@@ -41,14 +41,40 @@ def to_tensors(image: np.ndarray, mask: np.ndarray | None = None) -> dict[str, t
     return out
 
 
-class CraterSegmentationDataset(Dataset):
-    """Samples {image, mask, frame} from a dataset folder; rows picks a subset of frames.parquet."""
+def gaussian_heatmap(shape: tuple[int, int], craters: pd.DataFrame, scale: float = 0.15, min_sigma: float = 1.5,
+                     ) -> np.ndarray:  # fmt: skip
+    """The NASA-challenge variant's center target: a Gaussian per crater (sigma = scale x its pixel radius,
+    at least min_sigma px), peak 1 at the sub-pixel center, the maximum where craters overlap; uint8."""
+    H, W = shape
+    heat = np.zeros(shape, np.float32)
+    for r in craters.itertuples():
+        s = max(min_sigma, scale * float(r.a))
+        x0, x1 = max(0, int(r.x - 4 * s)), min(W, int(r.x + 4 * s) + 2)
+        y0, y1 = max(0, int(r.y - 4 * s)), min(H, int(r.y + 4 * s) + 2)
+        if x0 >= x1 or y0 >= y1:
+            continue
+        v, u = np.mgrid[y0:y1, x0:x1]
+        g = np.exp(-((u - r.x) ** 2 + (v - r.y) ** 2) / (2 * s * s))
+        heat[y0:y1, x0:x1] = np.maximum(heat[y0:y1, x0:x1], g)
+    return np.rint(heat * 255).astype(np.uint8)
 
-    def __init__(self, folder: str | Path, rows: Sequence[int] | None = None, transform: A.Compose | None = None):
+
+class CraterSegmentationDataset(Dataset):
+    """Samples {image, mask, frame} from a dataset folder; rows picks a subset of frames.parquet.
+    `center_target="heatmap"` replaces the center disk with `gaussian_heatmap` (the challenge variant)."""
+
+    def __init__(self, folder: str | Path, rows: Sequence[int] | None = None, transform: A.Compose | None = None,
+                 center_target: str = "disk"):  # fmt: skip
+        if center_target not in ("disk", "heatmap"):
+            raise ValueError(f"center_target={center_target!r}: expected 'disk' or 'heatmap'")
         self.folder = Path(folder)
         frames = pd.read_parquet(self.folder / "frames.parquet")
         self.frames = frames if rows is None else frames.iloc[list(rows)].reset_index(drop=True)
         self.transform = transform
+        self.center_target = center_target
+        if center_target == "heatmap":
+            craters = pd.read_parquet(self.folder / "craters.parquet")
+            self.craters = {int(f): g for f, g in craters.groupby("frame")}
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -59,7 +85,12 @@ class CraterSegmentationDataset(Dataset):
         bgr = cv2.imread(str(self.folder / row["mask"]), cv2.IMREAD_COLOR)
         if image is None or bgr is None:
             raise FileNotFoundError(f"{self.folder}: unreadable image or mask for frame {row['frame']}")
-        mask = np.stack([bgr[..., 2], bgr[..., 1]], axis=-1)  # rim in R, center in G
+        center = bgr[..., 1]  # rim in R, center in G
+        if self.center_target == "heatmap":
+            center = gaussian_heatmap(
+                center.shape, self.craters.get(int(row["frame"]), pd.DataFrame(columns=["x", "y", "a"]))
+            )
+        mask = np.stack([bgr[..., 2], center], axis=-1)
         if self.transform is not None:
             aug = self.transform(image=image, mask=mask)
             image, mask = aug["image"], aug["mask"]

@@ -35,6 +35,12 @@ class CraterDetector(pl.LightningModule):
         bce_weight: float = 1.0,
         dice_weight: float = 1.0,
         cosine: bool = True,
+        center_target: str = "disk",
+        center_loss: str = "dice",
+        optimizer: str = "adam",
+        weight_decay: float = 0.0,
+        scheduler: str | None = None,
+        plateau_patience: int = 5,
     ):
         super().__init__()
         # Plain types only (not Hydra's ListConfig), so checkpoints load with torch.load(weights_only=True).
@@ -49,14 +55,31 @@ class CraterDetector(pl.LightningModule):
                 "bce_weight": float(bce_weight),
                 "dice_weight": float(dice_weight),
                 "cosine": bool(cosine),
+                "center_target": str(center_target),
+                "center_loss": str(center_loss),
+                "optimizer": str(optimizer),
+                "weight_decay": float(weight_decay),
+                "scheduler": None if scheduler is None else str(scheduler),
+                "plateau_patience": int(plateau_patience),
             }  # fmt: skip
         )
+        if center_loss not in ("dice", "smooth_l1"):
+            raise ValueError(f"model.center_loss={center_loss!r}: expected 'dice' or 'smooth_l1'")
+        if optimizer not in ("adam", "adamw"):
+            raise ValueError(f"model.optimizer={optimizer!r}: expected 'adam' or 'adamw'")
+        if scheduler not in (None, "cosine", "plateau"):
+            raise ValueError(f"model.scheduler={scheduler!r}: expected null, 'cosine' or 'plateau'")
         self.net = build_unetpp(encoder, decoder_channels, encoder_weights, allow_download)
 
     def forward(self, image: torch.Tensor) -> torch.Tensor:
         return self.net(image)
 
     def loss(self, logits: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        if self.hparams.get("center_loss", "dice") == "smooth_l1":
+            # The challenge variant: BCE on the rim edge, Smooth L1 on the center heatmap's probabilities.
+            rim = F.binary_cross_entropy_with_logits(logits[:, :1], mask[:, :1])
+            heat = F.smooth_l1_loss(torch.sigmoid(logits[:, 1:]), mask[:, 1:], beta=0.1)
+            return self.hparams.bce_weight * rim + self.hparams.dice_weight * 10.0 * heat
         bce = F.binary_cross_entropy_with_logits(logits, mask)
         return self.hparams.bce_weight * bce + self.hparams.dice_weight * dice_loss(logits, mask)
 
@@ -71,8 +94,17 @@ class CraterDetector(pl.LightningModule):
         return loss
 
     def configure_optimizers(self):
-        opt = torch.optim.Adam(self.parameters(), lr=self.hparams.lr)
-        if not self.hparams.cosine or self.trainer is None or not self.trainer.estimated_stepping_batches:
+        hp = self.hparams
+        if hp.get("optimizer", "adam") == "adamw":
+            opt = torch.optim.AdamW(self.parameters(), lr=hp.lr, weight_decay=hp.get("weight_decay", 0.0))
+        else:
+            opt = torch.optim.Adam(self.parameters(), lr=hp.lr, weight_decay=hp.get("weight_decay", 0.0))
+        scheduler = hp.get("scheduler") or ("cosine" if hp.cosine else None)
+        if scheduler == "plateau":
+            sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, mode="min", factor=0.5,
+                                                               patience=hp.get("plateau_patience", 5))  # fmt: skip
+            return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "monitor": "val_loss", "interval": "epoch"}}
+        if scheduler != "cosine" or self.trainer is None or not self.trainer.estimated_stepping_batches:
             return opt
         steps = int(self.trainer.estimated_stepping_batches)
         sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, steps))

@@ -31,13 +31,14 @@ def _logger(tracker):
 
 
 def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, val_fraction: float = 0.1,
-        num_workers: int = 0, threads: int | None = None,
-        init_from: str | None = None) -> dict[str, float]:  # fmt: skip
+        num_workers: int = 0, threads: int | None = None, init_from: str | None = None,
+        early_stopping_patience: int | None = None) -> dict[str, float]:  # fmt: skip
     if threads:
         torch.set_num_threads(int(threads))
     folder, _ = dataset_folder(cfg, "train")
-    data = CraterDataModule(folder, val_fraction, batch_size, crop, num_workers, seed=0)
     model = instantiate(cfg.model)
+    data = CraterDataModule(folder, val_fraction, batch_size, crop, num_workers, seed=0,
+                            center_target=model.hparams.get("center_target", "disk"))  # fmt: skip
     if init_from:  # fine-tune: start from a detector's weights (same architecture), e.g. full-size images last
         start_from = load_detector(init_from)
         if dict(start_from.hparams)["encoder"] != model.hparams.encoder:
@@ -46,7 +47,12 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         model.net.load_state_dict(start_from.net.state_dict())
     out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
     best = ModelCheckpoint(dirpath=out / "checkpoints", filename="best", monitor="val_loss", mode="min", save_top_k=1)
-    trainer = instantiate(cfg.trainer, callbacks=[best], logger=_logger(tracker), default_root_dir=str(out))
+    callbacks = [best]
+    if early_stopping_patience:
+        from pytorch_lightning.callbacks import EarlyStopping
+
+        callbacks.append(EarlyStopping(monitor="val_loss", mode="min", patience=int(early_stopping_patience)))
+    trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=_logger(tracker), default_root_dir=str(out))
     start = time.perf_counter()
     trainer.fit(model, data)
     seconds = time.perf_counter() - start
