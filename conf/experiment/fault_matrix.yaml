@@ -1,5 +1,5 @@
 # @package _global_
-# Sensor faults in the navigation loop (simulated detector): mc_5km's set-up, 20 trials per case.
+# Sensor faults in the navigation loop (simulated detector): mc_5km's set-up (50 trials) per case.
 #   python -m trn.run +experiment=fault_matrix        -> experiments/fault_matrix/
 defaults:
   - mc_5km
