@@ -12,7 +12,7 @@ task:
   n_trials: 100
   converged_m: 200.0
   publish_dir: ${paths.root_dir}/experiments/mc_ortho_no_altimeter
-  paper: {}
+  paper: null  # (not the parent experiment's claims)
 
 filter:
   attitude: nadir
