@@ -105,3 +105,28 @@ def test_optuna_search_minimises_the_objective_with_a_child_run_per_trial(outdir
     children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
     assert len(children) == 2 and all("steady_pos_mean_m" in c.data.metrics for c in children)
     assert {c.data.params["filter.r_scale"] for c in children} != {"1.0"}  # the sampler moved it
+
+
+@pytest.mark.slow
+def test_the_mlflow_ui_shows_the_sweep_in_headless_chromium(sweep, tmp_path):
+    import re
+    import shutil
+    import subprocess
+
+    from mlflow.tracking import MlflowClient
+
+    browser = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
+    if browser is None:
+        pytest.skip("no Chromium on this machine (apt install chromium)")
+    client = MlflowClient(tracking_uri=sqlite_uri(sweep))
+    exp = client.get_experiment_by_name("mc_5km")
+    runs = client.search_runs([exp.experiment_id], max_results=100)
+    (parent,) = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
+    # `make ui`'s command: mlflow server on the project store, bound to 127.0.0.1
+    with mlflow_server(sqlite_uri(sweep), tmp_path / "server.log") as base:
+        dom = subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=30000",
+                              "--dump-dom", f"{base}/#/experiments/{exp.experiment_id}/runs"],
+                             capture_output=True, text=True, timeout=180).stdout  # fmt: skip
+    text = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", re.sub(r"<style.*?</style>", " ", dom, flags=re.S)))
+    assert parent.info.run_name in text, text[-2000:]
+    assert f"{len(runs)} matching runs" in text  # the parent and its 4 children
