@@ -115,3 +115,12 @@ def test_wrong_types_and_unknown_keys_are_refused_by_name_before_anything_runs(o
     proc = run_trn("+experiment=mc_5km", "task.n_trials=many", output_dir=outdir)
     assert proc.returncode != 0 and "task.n_trials='many': expected int" in proc.stderr
     assert not list(outdir.glob("cache/datasets/*")), "nothing should have been computed"
+
+
+def test_a_config_cannot_build_callables_outside_the_allowed_packages(outdir, tmp_path):
+    marker = tmp_path / "pwned"
+    proc = run_trn("task=info", "task._target_=os.system", f"+task.command=touch {marker}", output_dir=outdir)
+    assert proc.returncode != 0 and "task._target_='os.system': not an allowed target" in proc.stderr
+    assert not marker.exists()
+    proc = run_trn("task=info", "logger._target_=subprocess.call", output_dir=outdir)
+    assert proc.returncode != 0 and "logger._target_='subprocess.call'" in proc.stderr

@@ -17,6 +17,12 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 
 GROUPS = ("task", "camera", "detector", "measurement", "matcher", "filter")
 
+# What a config may build. A config from outside the repo (a colleague's experiment file, `--config-dir`,
+# `hydra.searchpath`) could otherwise name any callable -- `os.system` included. Extend with the
+# environment variable TRN_ALLOW_TARGETS="mypkg.,otherpkg.module." (comma-separated prefixes).
+ALLOWED_TARGETS = ("trn.", "pytorch_lightning.", "lightning.", "torch.", "segmentation_models_pytorch.",
+                   "albumentations.")  # fmt: skip
+
 
 class ConfigTypeError(TypeError):
     pass
@@ -75,7 +81,33 @@ def check_node(node: DictConfig, path: str) -> None:
             raise ConfigTypeError(f"{path}.{key}={value!r}: expected {want} (for {target})")
 
 
+def allowed_prefixes() -> tuple[str, ...]:
+    import os
+
+    extra = tuple(p.strip() for p in os.environ.get("TRN_ALLOW_TARGETS", "").split(",") if p.strip())
+    return ALLOWED_TARGETS + extra
+
+
+def check_targets(node, path: str = "", allowed: tuple[str, ...] | None = None) -> None:
+    """Every `_target_` in the job's config must come from an allowed package."""
+    allowed = allowed or allowed_prefixes()
+    if isinstance(node, DictConfig):
+        target = node._get_node("_target_") if "_target_" in node else None
+        if target is not None:
+            value = str(target._value())
+            if not value.startswith(allowed):
+                raise ConfigTypeError(f"{path or '<root>'}._target_={value!r}: not an allowed target (allowed: "
+                                      f"{', '.join(allowed)}; extend with TRN_ALLOW_TARGETS)")  # fmt: skip
+        for key in node:
+            if key != "hydra":
+                check_targets(node._get_node(key), f"{path}.{key}" if path else str(key), allowed)
+    elif isinstance(node, ListConfig):
+        for i in range(len(node)):
+            check_targets(node._get_node(i), f"{path}[{i}]", allowed)
+
+
 def check_config(cfg: DictConfig) -> None:
+    check_targets(cfg)
     for group in GROUPS:
         if group in cfg and isinstance(cfg[group], DictConfig):
             check_node(cfg[group], group)

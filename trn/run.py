@@ -22,7 +22,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig
 
 from trn.config import register_resolvers
-from trn.config_check import check_config
+from trn.config_check import check_config, check_targets
 from trn.tracking.base import numeric_metrics, write_metrics
 
 register_resolvers()
@@ -45,6 +45,7 @@ def _terminate(signum, _frame):
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="run")
 def main(cfg: DictConfig) -> float | None:
+    check_targets(cfg)  # before anything is built, the tracker included: only allowed packages' callables
     output_dir = HydraConfig.get().runtime.output_dir
     # SIGTERM (a scheduler's kill, `kill PID`) unwinds like Ctrl-C: the MLflow run is marked KILLED with the
     # reason, and results already saved (trials, shards, checkpoints) stay for the restart.
