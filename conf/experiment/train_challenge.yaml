@@ -1,10 +1,11 @@
 # @package _global_
-# Train the challenge variant on 512x512 renders of the same 100 km patches (195 m/px), on a GPU with
-# mixed precision, stopping early after 15 epochs without improvement:
-#   python -m trn.run +experiment=train_challenge            (CPU: ... trainer=cpu model.encoder_weights=null)
+# Train the challenge variant on 512x512 renders of the same 100 km patches (195 m/px), stopping early
+# after 15 epochs without improvement. On a GPU with mixed precision (the variant's set-up):
+#   python -m trn.run +experiment=train_challenge trainer=gpu model.encoder_weights=imagenet
+# (trainer=gpu is 16-mixed; ImageNet weights must be in the local caches). The default runs anywhere.
 defaults:
   - /model: challenge
-  - /trainer: gpu
+  - /trainer: cpu
   - override /task: train_detector
 
 name: train_challenge

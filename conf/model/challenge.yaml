@@ -4,7 +4,7 @@
 _target_: trn.detect.model.CraterDetector
 encoder: resnet50
 decoder_channels: [256, 128, 64, 32, 16]
-encoder_weights: imagenet
+encoder_weights: null     # from scratch offline; model.encoder_weights=imagenet where the weights are cached
 allow_download: false
 lr: 1.0e-4
 bce_weight: 1.0

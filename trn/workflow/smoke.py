@@ -25,6 +25,9 @@ OVERRIDES = {
     "mc_1km_500": MC,
     "mc_5km": MC,
     "mc_ortho_no_altimeter": MC,
+    "train_challenge": ["data.datasets.train.n=6", "trainer.max_epochs=1", "+trainer.limit_train_batches=1",
+                        "+trainer.limit_val_batches=1", "task.batch_size=2", "model.encoder=tu-mobilenetv3_small_100",
+                        "model.decoder_channels=[64,32,16,8,8]"],
     "train_detector": ["data.datasets.train.n=12", "trainer.max_epochs=1", "+trainer.limit_train_batches=2",
                        "+trainer.limit_val_batches=1", "task.batch_size=4"],
 }  # fmt: skip
