@@ -5,6 +5,7 @@ from __future__ import annotations
 import multiprocessing as mp
 from pathlib import Path
 
+import pytest
 from omegaconf import OmegaConf
 
 from trn.config import register_resolvers
@@ -54,3 +55,45 @@ def test_choice_resolver_reads_the_config_hydra_node():
     register_resolvers()
     cfg = OmegaConf.create({"hydra": {"runtime": {"choices": {"task": "info"}}}, "name": "${trn.choice:task}"})
     assert cfg.name == "info"
+
+
+@pytest.mark.slow
+def test_a_job_logs_to_a_postgresql_tracking_store(outdir):
+    """The team set-up: Debian's PostgreSQL on loopback as the MLflow store, reached via MLFLOW_TRACKING_URI."""
+    import glob
+    import os
+    import shutil
+    import subprocess
+    import tempfile
+
+    from mlflow.tracking import MlflowClient
+
+    from tests.conftest import free_port, run_trn
+
+    pytest.importorskip("psycopg2", reason="pip install psycopg2-binary")
+    bins = sorted(glob.glob("/usr/lib/postgresql/*/bin/initdb"))
+    if not bins:
+        pytest.skip("no PostgreSQL server binaries (apt install postgresql)")
+    bindir = os.path.dirname(bins[-1])
+    as_pg = ["runuser", "-u", "postgres", "--"] if os.geteuid() == 0 else []  # the server refuses to run as root
+    data = tempfile.mkdtemp(prefix="trn-pg-")
+    if as_pg:
+        shutil.chown(data, "postgres", "postgres")
+    port = free_port()
+    subprocess.run([*as_pg, f"{bindir}/initdb", "-D", data, "-A", "trust", "-U", "trn"], check=True,
+                   capture_output=True)  # fmt: skip
+    options = f"-p {port} -k {data} -c listen_addresses=127.0.0.1"
+    subprocess.run([*as_pg, f"{bindir}/pg_ctl", "-D", data, "-w", "-l", f"{data}/log", "-o", options, "start"],
+                   check=True, capture_output=True)  # fmt: skip
+    try:
+        uri = f"postgresql+psycopg2://trn@127.0.0.1:{port}/postgres"
+        proc = run_trn("task=info", output_dir=outdir, MLFLOW_TRACKING_URI=uri)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        client = MlflowClient(tracking_uri=uri)
+        exp = client.get_experiment_by_name("info")
+        (run,) = client.search_runs([exp.experiment_id])
+        assert run.info.status == "FINISHED" and "trn.overrides" in run.data.tags
+        assert not (outdir / "mlflow.db").exists()  # the environment's store won over the local SQLite
+    finally:
+        subprocess.run([*as_pg, f"{bindir}/pg_ctl", "-D", data, "-m", "fast", "stop"], capture_output=True)
+        shutil.rmtree(data, ignore_errors=True)
