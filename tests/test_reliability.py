@@ -65,3 +65,19 @@ def test_fault_matrix_writes_its_table_and_stays_bounded_without_a_bias(tmp_path
     # A constant 2 px bias is indistinguishable from a 2 px position offset: it shows up as ~2 x 390 m.
     bias = table[table["case"] == "bias_2px"].iloc[0]
     assert 500 < bias["final_pos_mean_m"] < 1100
+
+
+def test_training_resumes_from_the_last_checkpoint(outdir):
+    args = ["+experiment=train_detector", "world=synthetic_tiny", "data.datasets.train.n=12", "task.batch_size=4",
+            "+trainer.limit_train_batches=2", "+trainer.limit_val_batches=1", "logger=none"]  # fmt: skip
+    first = run_trn(*args, "trainer.max_epochs=1", output_dir=outdir)  # as if stopped after one epoch
+    assert first.returncode == 0, first.stderr[-3000:]
+    (run_dir,) = outdir.glob("runs/*/*train_detector")
+    assert (run_dir / "checkpoints" / "last.ckpt").is_file()
+    second = run_trn(*args, "trainer.max_epochs=2", f"task.resume_from={run_dir}", output_dir=outdir)
+    assert second.returncode == 0, second.stderr[-3000:]
+    assert "Restored all states from the checkpoint" in second.stdout + second.stderr
+    metrics = json.loads(sorted(outdir.glob("runs/*/*train_detector/metrics.json"))[-1].read_text())
+    assert metrics["epochs"] == 2.0
+    missing = run_trn(*args, f"task.resume_from={outdir / 'nowhere'}", output_dir=outdir)
+    assert missing.returncode != 0 and "task.resume_from=" in missing.stderr and "nowhere" in missing.stderr

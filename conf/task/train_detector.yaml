@@ -8,3 +8,4 @@ num_workers: 0
 threads: null
 init_from: null  # a detector checkpoint to fine-tune from (same encoder)
 early_stopping_patience: null  # e.g. 15: stop when val_loss has not improved for this many epochs
+resume_from: null  # a previous run's folder (or a .ckpt): continue from its last.ckpt (epoch, optimizer, schedule)

@@ -32,7 +32,7 @@ def _logger(tracker):
 
 def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, val_fraction: float = 0.1,
         num_workers: int = 0, threads: int | None = None, init_from: str | None = None,
-        early_stopping_patience: int | None = None) -> dict[str, float]:  # fmt: skip
+        early_stopping_patience: int | None = None, resume_from: str | None = None) -> dict[str, float]:  # fmt: skip
     if threads:
         torch.set_num_threads(int(threads))
     folder, _ = dataset_folder(cfg, "train")
@@ -46,7 +46,17 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
                              f"model.encoder={model.hparams.encoder!r}")  # fmt: skip
         model.net.load_state_dict(start_from.net.state_dict())
     out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
-    best = ModelCheckpoint(dirpath=out / "checkpoints", filename="best", monitor="val_loss", mode="min", save_top_k=1)
+    # best.ckpt by validation loss; last.ckpt after every epoch, for `task.resume_from` after an interruption
+    best = ModelCheckpoint(dirpath=out / "checkpoints", filename="best", monitor="val_loss", mode="min", save_top_k=1,
+                           save_last=True)  # fmt: skip
+    ckpt_path = None
+    if resume_from:
+        ckpt_path = Path(resume_from)
+        if ckpt_path.is_dir():  # a previous run's folder
+            ckpt_path = ckpt_path / "checkpoints" / "last.ckpt"
+        if not ckpt_path.is_file():
+            raise FileNotFoundError(f"task.resume_from={resume_from}: no checkpoint at {ckpt_path}")
+        log.info("resuming training from %s", ckpt_path)
     callbacks = [best]
     if early_stopping_patience:
         from pytorch_lightning.callbacks import EarlyStopping
@@ -54,7 +64,7 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         callbacks.append(EarlyStopping(monitor="val_loss", mode="min", patience=int(early_stopping_patience)))
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=_logger(tracker), default_root_dir=str(out))
     start = time.perf_counter()
-    trainer.fit(model, data)
+    trainer.fit(model, data, ckpt_path=str(ckpt_path) if ckpt_path else None)
     seconds = time.perf_counter() - start
     n_train = len(data.train_set)
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if v.numel() == 1}
