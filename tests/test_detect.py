@@ -192,3 +192,15 @@ def test_challenge_variant_trains_on_a_gaussian_heatmap(tiny_dataset):
     assert after < 0.8 * before
     assert isinstance(trainer.lr_scheduler_configs[0].scheduler, torch.optim.lr_scheduler.ReduceLROnPlateau)
     assert isinstance(trainer.optimizers[0], torch.optim.AdamW)
+
+
+def test_truncated_checkpoint_is_named_and_a_crater_free_image_gives_no_detections(tmp_path):
+    shipped = Path(__file__).resolve().parent.parent / "models" / "unetpp_cpu" / "detector.ckpt"
+    blob = shipped.read_bytes()
+    (tmp_path / "half.ckpt").write_bytes(blob[: len(blob) // 2])
+    with pytest.raises(ValueError, match="half.ckpt: not a readable weights-only checkpoint"):
+        load_detector(tmp_path / "half.ckpt")
+    model = load_detector(shipped)
+    flat, empty = np.full((256, 256), 128, np.uint8), np.zeros((256, 256), np.uint8)
+    for det in model.detect([flat, empty]):
+        assert len(det) == 0 and list(det.columns) == ["x", "y", "a", "b", "theta_deg", "score"]
