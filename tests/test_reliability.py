@@ -10,6 +10,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from tests.conftest import REPO, all_runs, run_trn, trn_env
 
 MC = ["+experiment=mc_5km", "measurement=simulated", "world=synthetic_tiny", "task.n_trials=10", "task.n_jobs=1",
@@ -52,6 +54,7 @@ def test_killed_monte_carlo_resumes_only_the_missing_trials(outdir, client):
     }
 
 
+@pytest.mark.slow  # 30 s: nine cases; `make test-full`
 def test_fault_matrix_writes_its_table_and_stays_bounded_without_a_bias(tmp_path, outdir):
     p = run_trn("+experiment=fault_matrix", "world=synthetic_tiny", "task.n_trials=3", "task.frames=120",
                 f"task.publish_dir={tmp_path / 'fm'}", "task.progress=false", output_dir=outdir)  # fmt: skip
@@ -67,6 +70,7 @@ def test_fault_matrix_writes_its_table_and_stays_bounded_without_a_bias(tmp_path
     assert 500 < bias["final_pos_mean_m"] < 1100
 
 
+@pytest.mark.slow  # 30 s: three short trainings; `make test-full`
 def test_training_resumes_from_the_last_checkpoint(outdir):
     args = ["+experiment=train_detector", "world=synthetic_tiny", "data.datasets.train.n=12", "task.batch_size=4",
             "+trainer.limit_train_batches=2", "+trainer.limit_val_batches=1", "logger=none"]  # fmt: skip
