@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from trn.geo.constants import GM_MOON, OMEGA_MOON, R_MOON
-from trn.geo.frames import latlonalt_to_xyz, xyz_to_latlonalt
+from trn.geo.frames import latlonalt_to_xyz, orbit_plane, xyz_to_latlonalt
 
 
 def _frames(t, r, v) -> pd.DataFrame:
@@ -73,11 +73,7 @@ def circular_orbit(
     n_mean = np.sqrt(GM_MOON / a**3)
     t = np.arange(n) * dt_s
     u = np.radians(arg_lat0_deg) + n_mean * t
-    inc, raan = np.radians(inclination_deg), np.radians(raan_deg)
-    # Perifocal -> inertial for a circular orbit: argument of latitude u measured from the node.
-    node = np.array([np.cos(raan), np.sin(raan), 0.0])
-    normal = np.array([np.sin(raan) * np.sin(inc), -np.cos(raan) * np.sin(inc), np.cos(inc)])
-    in_plane = np.cross(normal, node)
+    node, in_plane = orbit_plane(inclination_deg, raan_deg)
     r_i = a * (np.cos(u)[:, None] * node + np.sin(u)[:, None] * in_plane)
     v_i = a * n_mean * (-np.sin(u)[:, None] * node + np.cos(u)[:, None] * in_plane)
     if not moon_rotation:

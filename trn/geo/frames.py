@@ -53,6 +53,15 @@ def enu_basis(lat, lon) -> np.ndarray:
     return np.stack([east, north, up], axis=-2)
 
 
+def orbit_plane(inclination_deg: float, raan_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors of an orbit's plane: the ascending node, and 90 degrees of argument of latitude past it
+    (a position on the orbit is r (cos u node + sin u in_plane))."""
+    inc, raan = np.radians(inclination_deg), np.radians(raan_deg)
+    node = np.array([np.cos(raan), np.sin(raan), 0.0])
+    normal = np.array([np.sin(raan) * np.sin(inc), -np.cos(raan) * np.sin(inc), np.cos(inc)])
+    return node, np.cross(normal, node)
+
+
 def angular_distance(u, v) -> np.ndarray:
     """Great-circle angle between directions (..., 3); accurate for tiny and near-pi angles."""
     u, v = np.asarray(u, dtype=float), np.asarray(v, dtype=float)

@@ -18,7 +18,7 @@ import pandas as pd
 from scipy.integrate import solve_ivp
 
 from trn.geo.constants import GM_MOON, OMEGA_MOON, R_MOON
-from trn.geo.frames import xyz_to_latlonalt
+from trn.geo.frames import orbit_plane, xyz_to_latlonalt
 
 OMEGA = np.array([0.0, 0.0, OMEGA_MOON])
 
@@ -78,10 +78,8 @@ def _initial_state(altitude_km, inclination_deg, raan_deg, arg_lat0_deg, perilun
         raise ValueError(f"perilune_altitude_km={perilune_altitude_km} is above altitude_km={altitude_km}")
     a = (r_a + r_p) / 2
     speed = np.sqrt(mu * (2 / r_a - 1 / a))  # vis-viva, at apolune (or anywhere on the circle)
-    inc, raan, u = np.radians(inclination_deg), np.radians(raan_deg), np.radians(arg_lat0_deg)
-    node = np.array([np.cos(raan), np.sin(raan), 0.0])
-    normal = np.array([np.sin(raan) * np.sin(inc), -np.cos(raan) * np.sin(inc), np.cos(inc)])
-    in_plane = np.cross(normal, node)
+    node, in_plane = orbit_plane(inclination_deg, raan_deg)
+    u = np.radians(arg_lat0_deg)
     r = r_a * (np.cos(u) * node + np.sin(u) * in_plane)
     v = speed * (-np.sin(u) * node + np.cos(u) * in_plane)
     return r, v
