@@ -94,12 +94,9 @@ class CraterNavigator:
     # -- the catalog seen from a state ---------------------------------------------------------------
     def predicted_craters(self, x: np.ndarray, C: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Catalog craters in view from the state x: catalog_row, pixel x, y and apparent semi-axis a."""
-        pose = self.model.pose(x[3:], C)
-        rows, uv = self.index.in_view(self.camera, pose)
-        pts = self.index.unit[rows] * self.index.radius
-        a = self.index.diameter_m[rows] / 2 * self.camera.pixels_per_metre(pose, pts)
-        keep = 2 * a >= self.min_diameter_px
-        return {"catalog_row": rows[keep], "x": uv[keep, 0], "y": uv[keep, 1], "a": a[keep]}
+        seen = self.index.seen_craters(self.camera, self.model.pose(x[3:], C))
+        keep = 2 * seen["a"] >= self.min_diameter_px
+        return {k: v[keep] for k, v in seen.items()}
 
     # -- one frame -----------------------------------------------------------------------------------
     def update(self, x: np.ndarray, P: np.ndarray, frame: Frame, k: int) -> tuple[np.ndarray, np.ndarray, StepInfo]:

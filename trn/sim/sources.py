@@ -21,11 +21,8 @@ def truth_in_view(index: CraterIndex, camera: Camera, r: np.ndarray) -> list[dic
     detection-like table (dict of arrays): catalog_row, x, y, a, b, theta_deg."""
     out = []
     for rk in r:
-        pose = nadir_pose(rk)
-        rows, uv = index.in_view(camera, pose)
-        a = index.diameter_m[rows] / 2 * camera.pixels_per_metre(pose, index.unit[rows] * index.radius)
-        out.append({"catalog_row": rows, "x": uv[:, 0], "y": uv[:, 1], "a": a, "b": a,
-                    "theta_deg": np.zeros(len(rows))})  # fmt: skip
+        seen = index.seen_craters(camera, nadir_pose(rk))
+        out.append({**seen, "b": seen["a"], "theta_deg": np.zeros(len(seen["a"]))})
     return out
 
 

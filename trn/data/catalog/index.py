@@ -44,3 +44,10 @@ class CraterIndex:
         idx = idx[self.diameter_m[idx] >= min_diameter_km * 1e3]
         uv, seen = camera.project(pose, self.unit[idx] * self.radius)
         return idx[seen], uv[seen]
+
+    def seen_craters(self, camera: Camera, pose: Pose) -> dict[str, np.ndarray]:
+        """The craters in view as a detection-like table (dict of arrays): catalog_row, pixel center x, y and
+        apparent semi-axis a (px) -- what a perfect detector would report, and what a matcher compares to."""
+        rows, uv = self.in_view(camera, pose)
+        a = self.diameter_m[rows] / 2 * camera.pixels_per_metre(pose, self.unit[rows] * self.radius)
+        return {"catalog_row": rows, "x": uv[:, 0], "y": uv[:, 1], "a": a}
