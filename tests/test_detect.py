@@ -88,20 +88,26 @@ def tiny_dataset(tmp_path_factory) -> Path:
     return root / "ds"
 
 
-def test_tiny_training_lowers_the_loss_and_the_checkpoint_loads_back(tiny_dataset, tmp_path):
-    pl.seed_everything(0)
-    data = CraterDataModule(tiny_dataset, val_fraction=0.2, batch_size=4, crop=64)
-    model = CraterDetector(lr=3e-3, cosine=False)
+def _train_briefly(model, data, limit_val_batches: int = 0):
+    """25 steps on the tiny dataset; the loss on one fixed batch before and after, and the trainer."""
     data.setup()
     batch = next(iter(data.train_dataloader()))
     with torch.no_grad():
         before = float(model.loss(model(batch["image"]), batch["mask"]))
     trainer = pl.Trainer(max_steps=25, logger=False, enable_checkpointing=False, enable_progress_bar=False,
-                         accelerator="cpu", num_sanity_val_steps=0, limit_val_batches=0)  # fmt: skip
+                         accelerator="cpu", num_sanity_val_steps=0, limit_val_batches=limit_val_batches)  # fmt: skip
     trainer.fit(model, data)
     model.eval()
     with torch.no_grad():
         after = float(model.loss(model(batch["image"]), batch["mask"]))
+    return before, after, trainer
+
+
+def test_tiny_training_lowers_the_loss_and_the_checkpoint_loads_back(tiny_dataset, tmp_path):
+    pl.seed_everything(0)
+    data = CraterDataModule(tiny_dataset, val_fraction=0.2, batch_size=4, crop=64)
+    model = CraterDetector(lr=3e-3, cosine=False)
+    before, after, _ = _train_briefly(model, data)
     assert after < 0.8 * before
     path = export_detector(model, tmp_path / "detector.ckpt")
     loaded = load_detector(path)
@@ -179,16 +185,7 @@ def test_challenge_variant_trains_on_a_gaussian_heatmap(tiny_dataset):
     data = CraterDataModule(tiny_dataset, val_fraction=0.2, batch_size=4, crop=64, center_target="heatmap")
     model = CraterDetector(lr=3e-3, center_target="heatmap", center_loss="smooth_l1", optimizer="adamw",
                            weight_decay=1e-5, scheduler="plateau", cosine=False)  # fmt: skip
-    data.setup()
-    batch = next(iter(data.train_dataloader()))
-    with torch.no_grad():
-        before = float(model.loss(model(batch["image"]), batch["mask"]))
-    trainer = pl.Trainer(max_steps=25, logger=False, enable_checkpointing=False, enable_progress_bar=False,
-                         accelerator="cpu", num_sanity_val_steps=0, limit_val_batches=1)  # fmt: skip
-    trainer.fit(model, data)
-    model.eval()
-    with torch.no_grad():
-        after = float(model.loss(model(batch["image"]), batch["mask"]))
+    before, after, trainer = _train_briefly(model, data, limit_val_batches=1)
     assert after < 0.8 * before
     assert isinstance(trainer.lr_scheduler_configs[0].scheduler, torch.optim.lr_scheduler.ReduceLROnPlateau)
     assert isinstance(trainer.optimizers[0], torch.optim.AdamW)
