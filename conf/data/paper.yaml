@@ -34,6 +34,14 @@ labels:
   min_diameter_km: 1.5
   rim_width_px: 2
   center_radius_px: 2.0
+  # Degradation-aware: draw only craters keeping >= 20 % of a fresh crater's rim-to-floor relief in the
+  # DEM (`data.dem`); fainter ones stay in the crater table (a detection of one is not a false alarm).
+  # null: draw every catalog crater.
+  min_relief: 0.2
+# Terrain heights for the relief measure: auto = the world's DEM when the map is a synthetic world (none
+# for a GeoTIFF mosaic); null = none; or a map config in the mosaic's frame, e.g.
+#   'data.dem={_target_: trn.data.maps.GeoTiffMap, path: /data/lola_dem.tif}'
+dem: auto
 normalize:  # percentile contrast normalisation of each patch
   low: 1.0
   high: 99.0

@@ -5,3 +5,7 @@ split: test
 tau_px: 2.0
 min_diameter_px: 10.0
 baseline: true
+# The headline score counts the craters an image can show: whole rim in the frame (the challenge's "fully
+# observable" rule) and relief >= min_relief of a fresh crater's (as the labels). null / false: all.
+min_relief: ${data.labels.min_relief}
+in_frame: true

@@ -26,8 +26,10 @@ def write_dataset(
     labels: dict,
     normalize: dict,
     desc: str = "dataset",
+    dem_map: GeoTiffMap | None = None,
 ) -> dict[str, float]:
-    """Render and label every frame into `folder`; returns counts."""
+    """Render and label every frame into `folder`; returns counts. `dem_map`: terrain heights (m) in the
+    map's frame, rendered beside each image for the labels' surviving-relief measure (None: not measured)."""
     if hasattr(world_map, "prefetch"):  # a world built on demand: make its tiles in one parallel batch
         world_map.prefetch(camera, [nadir_pose(np.array([r.x, r.y, r.z])) for r in frames.itertuples(index=False)])
     (folder / "images").mkdir(parents=True, exist_ok=True)
@@ -36,7 +38,8 @@ def write_dataset(
     for row in tqdm(frames.itertuples(index=False), total=len(frames), desc=desc, unit="img", mininterval=2):
         pose = nadir_pose(np.array([row.x, row.y, row.z]))
         image = normalize_percentile(world_map.render(camera, pose), **normalize)
-        target, table = crater_labels(index, camera, pose, **labels)
+        dem = dem_map.render(camera, pose) if dem_map is not None else None
+        target, table = crater_labels(index, camera, pose, **labels, dem=dem)
         name = f"{row.frame:06d}.png"
         cv2.imwrite(str(folder / "images" / name), image)
         cv2.imwrite(str(folder / "masks" / name), cv2.cvtColor(target_to_png(target), cv2.COLOR_RGB2BGR))

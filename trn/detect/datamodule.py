@@ -13,6 +13,13 @@ from torch.utils.data import DataLoader
 from trn.detect.datasets import CraterSegmentationDataset, train_augmentations
 
 
+def holdout_split(n: int, val_fraction: float = 0.1, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Row indices (train, validation) of a seeded hold-out of n frames; at least one validation frame."""
+    order = np.random.default_rng(seed).permutation(n)
+    n_val = max(1, int(round(val_fraction * n)))
+    return order[n_val:], order[:n_val]
+
+
 class CraterDataModule(pl.LightningDataModule):
     def __init__(self, folder: str | Path, val_fraction: float = 0.1, batch_size: int = 8, crop: int | None = None,
                  num_workers: int = 0, seed: int = 0, center_target: str = "disk"):  # fmt: skip
@@ -23,11 +30,10 @@ class CraterDataModule(pl.LightningDataModule):
 
     def setup(self, stage: str | None = None) -> None:
         n = len(pd.read_parquet(self.folder / "frames.parquet"))
-        order = np.random.default_rng(self.seed).permutation(n)
-        n_val = max(1, int(round(self.val_fraction * n)))
+        train_rows, val_rows = holdout_split(n, self.val_fraction, self.seed)
         t = self.center_target
-        self.train_set = CraterSegmentationDataset(self.folder, order[n_val:], train_augmentations(self.crop), t)
-        self.val_set = CraterSegmentationDataset(self.folder, order[:n_val], center_target=t)
+        self.train_set = CraterSegmentationDataset(self.folder, train_rows, train_augmentations(self.crop), t)
+        self.val_set = CraterSegmentationDataset(self.folder, val_rows, center_target=t)
 
     def train_dataloader(self) -> DataLoader:
         return DataLoader(self.train_set, batch_size=self.batch_size, shuffle=True, num_workers=self.num_workers,

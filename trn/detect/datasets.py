@@ -74,6 +74,8 @@ class CraterSegmentationDataset(Dataset):
         self.center_target = center_target
         if center_target == "heatmap":
             craters = pd.read_parquet(self.folder / "craters.parquet")
+            if "labelled" in craters:  # the craters the masks draw (degradation-aware labels)
+                craters = craters[craters["labelled"]]
             self.craters = {int(f): g for f, g in craters.groupby("frame")}
 
     def __len__(self) -> int:

@@ -22,9 +22,18 @@ class CnnDetector:
     needs_truth = False
 
     def __init__(self, checkpoint: str | Path, rim_threshold: float = 0.5, center_threshold: float = 0.5,
-                 batch_size: int = 8):  # fmt: skip
+                 batch_size: int = 8, extraction: dict | None = None):  # fmt: skip
+        import inspect
+
+        from trn.detect.extract import extract_craters
+
         self.checkpoint, self._model = Path(checkpoint), None  # loaded on first use
-        self.thresholds = {"rim_threshold": rim_threshold, "center_threshold": center_threshold}
+        self.thresholds = {"rim_threshold": rim_threshold, "center_threshold": center_threshold,
+                           **dict(extraction or {})}  # fmt: skip
+        known = set(inspect.signature(extract_craters).parameters) - {"rim_prob", "center_prob"}
+        unknown = sorted(set(self.thresholds) - known)
+        if unknown:
+            raise ValueError(f"detector.extraction: unknown key(s) {unknown}; expected some of {sorted(known)}")
         self.batch_size = batch_size
 
     @property

@@ -111,15 +111,16 @@ class CraterDetector(pl.LightningModule):
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
 
     @torch.no_grad()
-    def detect(self, images: list[np.ndarray], batch_size: int = 8, **thresholds) -> list:
-        """Detections (DataFrames of x, y, a, b, theta_deg, score) for grey uint8 images."""
+    def probabilities(self, images: list[np.ndarray], batch_size: int = 8):
+        """Rim and center probability maps (2, H, W) float32 of each grey uint8 image, batch by batch."""
         self.eval()
-        out = []
         for start in range(0, len(images), batch_size):
             batch = torch.stack([to_tensors(im)["image"] for im in images[start : start + batch_size]])
-            prob = torch.sigmoid(self(batch.to(self.device))).cpu().numpy()
-            out += [extract_craters(p[0], p[1], **thresholds) for p in prob]
-        return out
+            yield from torch.sigmoid(self(batch.to(self.device))).cpu().numpy()
+
+    def detect(self, images: list[np.ndarray], batch_size: int = 8, **extraction) -> list:
+        """Detections (DataFrames of x, y, a, b, theta_deg, score) for grey uint8 images."""
+        return [extract_craters(p[0], p[1], **extraction) for p in self.probabilities(images, batch_size)]
 
 
 def export_detector(model: CraterDetector, path: str | Path) -> Path:

@@ -22,10 +22,11 @@ def match(det_xy: np.ndarray, true_xy: np.ndarray, tau_px: float) -> tuple[np.nd
     return i[keep], j[keep]
 
 
-def crater_table(detections: dict[int, pd.DataFrame], truth: pd.DataFrame,
-                 tau_px: float = 2.0) -> tuple[pd.DataFrame, pd.DataFrame]:  # fmt: skip
-    """One row per true crater (frame, diameter_px, hit, dx, dy: detection - truth where matched) and one
-    row per image (frame, detections, false_alarms). Tables of image subsets concatenate exactly."""
+def crater_table(detections: dict[int, pd.DataFrame], truth: pd.DataFrame, tau_px: float = 2.0,
+                 size: tuple[int, int] = (256, 256)) -> tuple[pd.DataFrame, pd.DataFrame]:  # fmt: skip
+    """One row per true crater (frame, diameter_px, hit, dx, dy: detection - truth where matched; relief
+    from the labels, NaN if unknown; in_frame: the whole rim inside the (width, height) image) and one row
+    per image (frame, detections, false_alarms). Tables of image subsets concatenate exactly."""
     rows, counts = [], []
     for frame, tr in truth.groupby("frame"):
         det = detections.get(int(frame), pd.DataFrame(columns=["x", "y"]))
@@ -37,24 +38,43 @@ def crater_table(detections: dict[int, pd.DataFrame], truth: pd.DataFrame,
         dy = np.full(len(tr), np.nan)
         dx[j] = det["x"].to_numpy(float)[i] - tr["x"].to_numpy()[j]
         dy[j] = det["y"].to_numpy(float)[i] - tr["y"].to_numpy()[j]
-        rows.append(pd.DataFrame({"frame": int(frame), "diameter_px": 2.0 * tr["a"].to_numpy(), "hit": hit,
-                                  "dx": dx, "dy": dy}))  # fmt: skip
+        x, y, a = tr["x"].to_numpy(float), tr["y"].to_numpy(float), tr["a"].to_numpy(float)
+        in_frame = (x - a >= 0) & (y - a >= 0) & (x + a <= size[0] - 1) & (y + a <= size[1] - 1)
+        relief = tr["relief"].to_numpy(float) if "relief" in tr else np.full(len(tr), np.nan)
+        rows.append(pd.DataFrame({"frame": int(frame), "diameter_px": 2.0 * a, "hit": hit, "dx": dx, "dy": dy,
+                                  "relief": relief, "in_frame": in_frame}))  # fmt: skip
     for frame in sorted(set(detections) - set(truth["frame"].astype(int))):  # no catalog crater in view
         counts.append((int(frame), len(detections[frame]), len(detections[frame])))
-    dtypes = {"frame": int, "diameter_px": float, "hit": bool, "dx": float, "dy": float}
+    dtypes = {"frame": int, "diameter_px": float, "hit": bool, "dx": float, "dy": float, "relief": float,
+              "in_frame": bool}  # fmt: skip
     empty = pd.DataFrame({c: pd.Series(dtype=t) for c, t in dtypes.items()})
     table = pd.concat(rows, ignore_index=True) if rows else empty
     return table, pd.DataFrame(counts, columns=["frame", "detections", "false_alarms"])
 
 
-def metrics_from_table(table: pd.DataFrame, counts: pd.DataFrame,
-                       min_diameter_px: float = 10.0) -> tuple[dict[str, float], pd.DataFrame]:  # fmt: skip
-    """Precision, recall, F1 and residual statistics for craters >= min_diameter_px, and recall by size.
+def scored(table: pd.DataFrame, min_diameter_px: float = 10.0, min_relief: float | None = None,
+           in_frame: bool = False) -> pd.Series:  # fmt: skip
+    """The craters a score counts: >= min_diameter_px; with min_relief, only those keeping that much of a
+    fresh crater's relief (unknown relief counts); with in_frame, only those whose whole rim is in the
+    image (the challenge's and the paper's "fully observable" craters)."""
+    keep = table["diameter_px"] >= min_diameter_px
+    if min_relief is not None and "relief" in table:
+        keep &= ~(table["relief"] < min_relief)
+    if in_frame and "in_frame" in table:
+        keep &= table["in_frame"].astype(bool)
+    return keep
 
-    Craters smaller than min_diameter_px are matched too (a detection of one is not a false alarm) but
-    are not counted in recall or the residuals: the score is for craters >= min_diameter_px."""
+
+def metrics_from_table(table: pd.DataFrame, counts: pd.DataFrame, min_diameter_px: float = 10.0,
+                       min_relief: float | None = None, in_frame: bool = False,
+                       ) -> tuple[dict[str, float], pd.DataFrame]:  # fmt: skip
+    """Precision, recall, F1 and residual statistics for the scored craters (see `scored`), and recall by
+    size (of the craters passing the relief and frame rules).
+
+    Every crater is matched (a detection of an unscored one is not a false alarm), but only the scored
+    ones count in recall, in precision's hits and in the residuals."""
     n_det, n_fp = int(counts["detections"].sum()), int(counts["false_alarms"].sum())
-    big = table[table["diameter_px"] >= min_diameter_px]
+    big = table[scored(table, min_diameter_px, min_relief, in_frame)]
     tp_big = int(big["hit"].sum())
     # Precision for the scored sizes: hits on scored craters against those hits plus the false alarms.
     precision = tp_big / (tp_big + n_fp) if (tp_big + n_fp) else float("nan")
@@ -76,9 +96,10 @@ def metrics_from_table(table: pd.DataFrame, counts: pd.DataFrame,
         # per-axis sigma pooled over x and y: what a measurement covariance R needs
         "sigma_px": float(np.sqrt(np.mean(np.concatenate([hits["dx"], hits["dy"]]) ** 2))) if len(hits) else nan,
     }  # fmt: skip
-    bins = pd.cut(table["diameter_px"], [0, *DIAMETER_BINS_PX], right=False)
+    rules = table[scored(table, 0.0, min_relief, in_frame)]
+    bins = pd.cut(rules["diameter_px"], [0, *DIAMETER_BINS_PX], right=False)
     by_bin = (
-        table.groupby(bins, observed=False)["hit"]
+        rules.groupby(bins, observed=False)["hit"]
         .agg(["size", "mean"])
         .rename(columns={"size": "truth", "mean": "recall"})
     )
@@ -86,8 +107,15 @@ def metrics_from_table(table: pd.DataFrame, counts: pd.DataFrame,
 
 
 def score_images(
-    detections: dict[int, pd.DataFrame], truth: pd.DataFrame, tau_px: float = 2.0, min_diameter_px: float = 10.0
+    detections: dict[int, pd.DataFrame],
+    truth: pd.DataFrame,
+    tau_px: float = 2.0,
+    min_diameter_px: float = 10.0,
+    min_relief: float | None = None,
+    in_frame: bool = False,
+    size: tuple[int, int] = (256, 256),
 ) -> tuple[dict[str, float], pd.DataFrame]:
-    """Metrics over all images. `truth` has frame, x, y, a (semi-axis, px); detections per frame have x, y."""
-    table, counts = crater_table(detections, truth, tau_px)
-    return metrics_from_table(table, counts, min_diameter_px)
+    """Metrics over all images. `truth` has frame, x, y, a (semi-axis, px) and optionally relief;
+    detections per frame have x, y."""
+    table, counts = crater_table(detections, truth, tau_px, size)
+    return metrics_from_table(table, counts, min_diameter_px, min_relief, in_frame)

@@ -32,6 +32,7 @@ def dataset_key(cfg: DictConfig, split: str) -> dict:
         "map": pick(cfg.map),
         "catalog": pick(cfg.catalog),
         "labels": pick(cfg.data.labels),
+        "dem": pick(cfg.data.dem) if isinstance(cfg.data.get("dem"), DictConfig) else cfg.data.get("dem"),
         "normalize": pick(cfg.data.normalize),
     }
 
@@ -59,6 +60,26 @@ def preview(folder: Path, n: int = 4):
     return fig
 
 
+def terrain_heights(cfg: DictConfig, world_map):
+    """The DEM the labels measure crater relief on (`data.dem`): `auto` -- the world's own DEM when the map
+    is a synthetic world, else none; null -- none (every catalog crater labelled); or a map config, e.g. a
+    LOLA DEM GeoTIFF beside the real WAC mosaic."""
+    spec = cfg.data.get("dem", "auto")
+    if spec is None:
+        return None
+    if spec == "auto":
+        if hasattr(world_map, "dem"):  # shaded from the world's DEM per patch (map=world_dem_sun)
+            return world_map.dem
+        if getattr(world_map, "world", None) is not None:  # the world's shaded mosaic (map=world_shaded)
+            from trn.world import world_map as layer_of
+
+            return layer_of(world_map.world, "dem")
+        return None
+    if isinstance(spec, str):
+        raise ValueError(f"data.dem={spec!r}: expected auto, null or a map config (_target_: ...)")
+    return instantiate(spec)
+
+
 def dataset_folder(cfg: DictConfig, split: str, world_map=None, index=None, camera=None) -> tuple[Path, bool]:
     """The cached folder of a dataset split, built first if absent (the maps and catalog are opened only
     then, unless given). Returns (folder, was_cached)."""
@@ -70,7 +91,9 @@ def dataset_folder(cfg: DictConfig, split: str, world_map=None, index=None, came
         idx = index if index is not None else CraterIndex(instantiate(cfg.catalog))
         cam = camera if camera is not None else instantiate(cfg.camera)
         frames = instantiate(cfg.data.datasets[split])
-        write_dataset(tmp, frames, m, idx, cam, dict(cfg.data.labels), dict(cfg.data.normalize), desc=split)
+        dem = terrain_heights(cfg, m)
+        write_dataset(tmp, frames, m, idx, cam, dict(cfg.data.labels), dict(cfg.data.normalize), desc=split,
+                      dem_map=dem)  # fmt: skip
 
     return cached_folder(Path(cfg.paths.cache_dir) / "datasets", split, dataset_key(cfg, split), build)
 
