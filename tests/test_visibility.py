@@ -10,7 +10,7 @@ import pytest
 
 from trn.data.catalog import CraterIndex
 from trn.data.labels import CENTER, RIM, crater_labels, crater_relief
-from trn.detect.extract import extract_craters, fit_ring
+from trn.detect.extract import extract_craters, refine_ring
 from trn.eval.metrics import crater_table, metrics_from_table, score_images, scored
 from trn.geo.cameras import OrthoCamera, nadir_pose
 from trn.geo.frames import latlonalt_to_xyz
@@ -97,20 +97,34 @@ def test_a_large_ring_without_a_center_is_found_at_its_center():
     assert extract_craters(rim, center, rim_only_min_px=None).empty
 
 
-def test_crossing_rims_do_not_make_a_crater_of_their_lens():
+def test_crossing_rims_are_two_craters_and_their_lens_none():
     rim = ring_map([(100.0, 128.0, 30.0), (140.0, 128.0, 30.0)])
-    lens = lambda det: np.hypot(det["x"] - 120.0, det["y"] - 128.0) < 3.0  # noqa: E731
-    assert lens(extract_craters(rim, np.zeros_like(rim), ring_axis_ratio=0.3)).any()  # what the rule stops
-    assert not lens(extract_craters(rim, np.zeros_like(rim))).any()
+    det = extract_craters(rim, np.zeros_like(rim))
+    truth = np.array([[100.0, 128.0], [140.0, 128.0]])
+    err = np.hypot(*(det[["x", "y"]].to_numpy()[:, None] - truth[None]).transpose(2, 0, 1))
+    assert len(det) == 2 and err.min(axis=0).max() < 0.5
 
 
-def test_a_robust_ring_fit_ignores_a_small_rim_touching_it():
-    rim = (ring_map([(128.0, 128.0, 40.0), (128.0, 92.0, 6.0)]) > 0.5).astype(np.uint8)
-    contours, _ = cv2.findContours(rim, cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
-    fits = [fit_ring(c) for c in contours if len(c) > 100]
-    best = min((f for f in fits if f is not None), key=lambda f: abs(max(f[0][1]) / 2 - 40))
-    (cx, cy), _, _ = best[0]
-    assert np.hypot(cx - 128, cy - 128) < 0.5 and best[2] > 0.9
+def test_a_broken_ring_needs_enough_support():
+    rim = ring_map([(128.0, 128.0, 40.0)])
+    v, u = np.mgrid[0:256, 0:256]
+    gap = np.abs(np.degrees(np.arctan2(v - 128.0, u - 128.0))) < 60  # a third of the rim not seen
+    broken = np.where(gap, 0.0, rim)
+    assert len(extract_craters(rim, np.zeros_like(rim))) == 1
+    assert extract_craters(broken, np.zeros_like(broken)).empty  # 2/3 support < ring_support 0.75
+    det = extract_craters(broken, np.zeros_like(broken), ring_support=0.6)
+    assert len(det) == 1 and np.hypot(det.x[0] - 128, det.y[0] - 128) < 0.5
+
+
+def test_the_ring_refinement_ignores_a_small_rim_touching_it():
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    ring = np.stack([128 + 40 * np.cos(t), 128 + 40 * np.sin(t)], axis=1)
+    blob = np.stack([128 + 6 * np.cos(t[:100] * 4), 86 + 6 * np.sin(t[:100] * 4)], axis=1)  # a small rim on it
+    pts = np.vstack([ring, blob])
+    (cx, cy), (w, h), _ = cv2.fitEllipse(pts.astype(np.float32))
+    assert np.hypot(cx - 128, cy - 128) > 0.5  # least squares is pulled
+    (rx, ry), (rw, rh), _ = refine_ring(pts, ((129.0, 127.0), (80.0, 80.0), 0.0))  # from a start ~1.4 px off
+    assert np.hypot(rx - 128, ry - 128) < 0.2 and abs(rw / 2 - 40) < 0.5
 
 
 def test_a_center_cut_by_the_frame_edge_is_dropped():

@@ -7,8 +7,8 @@ batch_size: 8
 extraction:  # trn.detect.extract.extract_craters; chosen on the training hold-out (+experiment=tune_extraction)
   min_center_px: 2
   drop_border: true  # a center cut by the frame edge has a biased centroid
-  rim_only_min_px: 8.0  # closed rim rings this large (semi-axis, px) count without a center detection; null: off
-  ring_residual_px: 1.75
-  ring_coverage: 0.85
-  ring_score: 0.6
+  rim_only_min_px: 8.0  # rim-map circles this large (radius, px) count without a center detection; null: off
+  rim_only_max_px: null  # null: half the frame
+  ring_support: 0.75  # of the circle's length on the rim map
+  ring_hough_param2: 0.5  # cv2.HOUGH_GRADIENT_ALT's circle 'perfectness'
   ring_axis_ratio: 0.8

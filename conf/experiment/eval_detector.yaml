@@ -5,3 +5,6 @@ defaults:
   - override /task: eval_detector
 
 name: eval_detector
+
+task:
+  publish_dir: ${paths.root_dir}/experiments/eval_detector

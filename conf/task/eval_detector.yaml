@@ -9,3 +9,4 @@ baseline: true
 # observable" rule) and relief >= min_relief of a fresh crater's (as the labels). null / false: all.
 min_relief: ${data.labels.min_relief}
 in_frame: true
+publish_dir: null  # also write scores.csv, recall_by_size.csv and the figures here

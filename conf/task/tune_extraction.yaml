@@ -11,5 +11,5 @@ in_frame: true
 grid:  # detector.<threshold> or detector.extraction.<key>: values to try (all combinations)
   center_threshold: [0.5, 0.7]
   min_center_px: [2, 4]
-  ring_residual_px: [1.0, 1.75]
+  ring_support: [0.65, 0.75, 0.85]
   rim_only_min_px: [8.0, null]

@@ -3,8 +3,10 @@ connected components of the center map, association with the rim contours around
 `cv2.fitEllipse`. Centers are refined to sub-pixel precision as the probability-weighted centroid.
 
 A large crater's center is a weak cue (a 2 px disk in the middle of a wide, often flat floor) while its rim
-is a strong one, so a closed rim ring with no center detection inside it is a detection too: its center is
-that of the ellipse fitted to the ring (hundreds of points, so sub-pixel)."""
+is a strong one, so a circle of the rim map with no center detection inside it is a detection too: found by
+a Hough transform of the rim probabilities (robust to a rim broken by smaller craters), kept only if the
+rim map covers it nearly all round, and refined by a robust ellipse fit to the rim pixels along it
+(hundreds of points, so a sub-pixel center)."""
 
 from __future__ import annotations
 
@@ -23,9 +25,9 @@ def extract_craters(
     min_center_px: int = 2,
     rim_width_px: float = 2.0,
     rim_only_min_px: float | None = 8.0,
-    ring_residual_px: float = 1.75,
-    ring_coverage: float = 0.85,
-    ring_score: float = 0.6,
+    rim_only_max_px: float | None = None,
+    ring_support: float = 0.75,
+    ring_hough_param2: float = 0.5,
     ring_axis_ratio: float = 0.8,
     drop_border: bool = True,
 ) -> pd.DataFrame:
@@ -33,11 +35,10 @@ def extract_craters(
 
     a, b are semi-axes in pixels (NaN when no rim contour surrounds the center); score is the center's
     peak probability (for a rim-only detection, the mean rim probability along its ellipse).
-    Centers touching the frame edge are dropped (drop_border). Rim-only detections: closed rings with
-    semi-major axis >= rim_only_min_px (None: off) whose contour points lie within ring_residual_px
-    (median, after a robust refit) of the fitted ellipse all round (ring_coverage of the angles), nearly
-    round (b/a >= ring_axis_ratio: the lens between two crossing rims is not), that lie on the rim map
-    (mean rim probability along the ellipse >= ring_score) and that hold no center detection.
+    Centers touching the frame edge are dropped (drop_border). Rim-only detections (see `rim_circles`):
+    circles of radius rim_only_min_px (None: off) to rim_only_max_px (None: half the frame) wholly in the
+    frame, on the rim map over >= ring_support of their length, nearly round after refinement (b/a >=
+    ring_axis_ratio), with no center detection at their center.
     """
     centers = (center_prob >= center_threshold).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(centers, connectivity=8)
@@ -83,8 +84,9 @@ def extract_craters(
             theta = float((angle if iw >= ih else angle + 90.0) % 180.0)
         rows.append((x, y, a, b, theta, float(center_prob[labels == k].max())))
     if rim_only_min_px is not None:
-        rows += rim_only_craters(contours, fits, rows, rim_prob, rim_only_min_px, ring_residual_px, ring_coverage,
-                                 ring_score, ring_axis_ratio, rim_width_px)  # fmt: skip
+        max_px = rim_only_max_px if rim_only_max_px is not None else min(H, W) / 2
+        rows += rim_circles(rim_prob, rows, rim_only_min_px, max_px, ring_support, ring_hough_param2,
+                            ring_axis_ratio, rim_threshold)  # fmt: skip
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
@@ -99,71 +101,67 @@ def ellipse_distance(pts: np.ndarray, fit) -> np.ndarray:
     return np.abs(rho - 1.0) * np.sqrt(w * h) / 2, np.arctan2(v, u)
 
 
-def fit_ring(contour: np.ndarray, iterations: int = 4):
-    """A robust ellipse fit to a contour -- fit, drop the points far from it (a smaller crater's rim
-    touching this one), refit -- with the inliers' median distance (px), the fraction of 36 angular
-    sectors they cover (1.0: a closed ring) and the inlier fraction. None if it degenerates."""
-    pts = contour.reshape(-1, 2).astype(np.float32)
-    keep = np.ones(len(pts), bool)
-    fit = None
+def refine_ring(pts: np.ndarray, fit, band_px: float = 3.5, iterations: int = 5):
+    """An ellipse ((cx, cy), (w, h), angle) fitted to the points (N, 2) within band_px of `fit`, refitted
+    to those near the new fit, a few times: a start ~1 px off converges, and a smaller crater's rim
+    touching this one (beyond the band) does not pull it. None if too few points or it degenerates."""
+    pts = np.asarray(pts, np.float32)
     for _ in range(iterations):
-        if keep.sum() < 12:
+        d, _ = ellipse_distance(pts, fit)
+        near = pts[d <= band_px]
+        if len(near) < 12:
             return None
-        fit = cv2.fitEllipse(pts[keep])
+        fit = cv2.fitEllipse(near)
         (cx, cy), (w, h), _ = fit
         if not (np.isfinite([cx, cy, w, h]).all() and w > 0 and h > 0):
             return None
-        d, _ = ellipse_distance(pts, fit)
-        new = d < max(1.5, 2.5 * float(np.median(d[keep])))
-        if (new == keep).all():
-            break
-        keep = new
-    d, phi = ellipse_distance(pts[keep], fit)
-    sectors = np.unique(((phi + np.pi) / (2 * np.pi) * 36).astype(int) % 36)
-    return fit, float(np.median(d)), len(sectors) / 36.0, float(keep.mean())
+    return fit
 
 
-def rim_only_craters(contours, fits, found, rim_prob, min_px, residual_px, coverage, min_score, axis_ratio,
-                     rim_width_px, min_inliers: float = 0.6) -> list[tuple]:  # fmt: skip
-    """Closed rim rings with no detection at their center: (x, y, a, b, theta, score) rows. A ring's inner
-    and outer edges are two contours about one rim width apart with one center; they are averaged."""
-    rings = []
-    for c, fit in zip(contours, fits, strict=True):
-        if max(fit[1]) / 2 < min_px or len(c) < 20:
-            continue
-        robust = fit_ring(c)
-        if robust is None:
-            continue
-        ((cx, cy), (w, h), angle), residual, covered, inliers = robust
-        if max(w, h) / 2 < min_px or min(w, h) / max(w, h) < axis_ratio:
-            continue
-        if residual <= residual_px and covered >= coverage and inliers >= min_inliers:
-            rings.append((cx, cy, max(w, h) / 2, min(w, h) / 2, (angle if w >= h else angle + 90.0) % 180.0))
-    rings.sort(key=lambda r: r[2])
-    used = np.zeros(len(rings), bool)
-    out = []
+def circle_support(rim_prob: np.ndarray, x: float, y: float, r: float, threshold: float = 0.5, n: int = 90,
+                   band_px: float = 1.5) -> tuple[float, bool]:  # fmt: skip
+    """The fraction of a circle's length on the rim map (rim probability >= threshold within band_px of
+    it, radially), and whether the whole circle is in the frame."""
+    t = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    H, W = rim_prob.shape
+    on = np.zeros(n, bool)
+    for dr in np.arange(-band_px, band_px + 1e-9, 0.5):
+        u, v = x + (r + dr) * np.cos(t), y + (r + dr) * np.sin(t)
+        ok = (u >= 0) & (u <= W - 1) & (v >= 0) & (v <= H - 1)
+        on[ok] |= rim_prob[np.rint(v[ok]).astype(int), np.rint(u[ok]).astype(int)] >= threshold
+    whole = x - r >= 0 and y - r >= 0 and x + r <= W - 1 and y + r <= H - 1
+    return float(on.mean()), bool(whole)
+
+
+def rim_circles(rim_prob: np.ndarray, found: list, min_px: float, max_px: float, min_support: float = 0.75,
+                hough_param2: float = 0.5, axis_ratio: float = 0.8,
+                rim_threshold: float = 0.5) -> list[tuple]:  # fmt: skip
+    """Craters the rim map shows but the center map missed: (x, y, a, b, theta_deg, score) rows, score
+    being the circle's support. OpenCV's gradient Hough (the ALT variant: sub-pixel, few duplicates) on the
+    rim probabilities proposes circles; each must lie on the rim map nearly all round and wholly in the
+    frame; a robust ellipse fit to the rim pixels along it (`refine_ring`) gives the center and axes."""
+    image = np.clip(rim_prob * 255.0, 0, 255).astype(np.uint8)
+    circles = cv2.HoughCircles(image, cv2.HOUGH_GRADIENT_ALT, dp=1.0, minDist=8.0, param1=100.0,
+                               param2=hough_param2, minRadius=int(min_px), maxRadius=int(np.ceil(max_px)))  # fmt: skip
+    if circles is None:
+        return []
     taken = np.array([(r[0], r[1]) for r in found], float).reshape(-1, 2)
-    for i, (cx, cy, a, b, theta) in enumerate(rings):
-        if used[i]:
+    ys, xs = np.nonzero(rim_prob >= rim_threshold)
+    out = []
+    for x, y, r in circles[0]:
+        support, whole = circle_support(rim_prob, float(x), float(y), float(r), rim_threshold)
+        if support < min_support or not whole:
             continue
-        used[i] = True
-        x, y, axes = cx, cy, np.array([a, b]) + rim_width_px / 2.0  # an inner edge, until an outer one is found
-        for j in range(i + 1, len(rings)):
-            ox, oy, oa, ob, _ = rings[j]
-            if not used[j] and np.hypot(ox - cx, oy - cy) < 1.5 and abs(oa - a - rim_width_px) < 1.5:
-                used[j] = True
-                x, y, axes = (cx + ox) / 2, (cy + oy) / 2, (np.array([a, b]) + np.array([oa, ob])) / 2
-                break
-        if len(taken) and np.min(np.hypot(*(taken - (x, y)).T)) < max(2.0, 0.1 * axes[0]):
-            continue  # a crater the center map already found
-        taken = np.vstack([taken, (x, y)])
-        ring = cv2.ellipse2Poly((int(round(x)), int(round(y))), (int(round(axes[0])), int(round(axes[1]))),
-                                int(round(theta)), 0, 360, 5)  # fmt: skip
-        inside = (
-            (ring[:, 0] >= 0) & (ring[:, 0] < rim_prob.shape[1]) & (ring[:, 1] >= 0) & (ring[:, 1] < rim_prob.shape[0])
-        )
-        score = float(rim_prob[ring[inside, 1], ring[inside, 0]].mean()) if inside.any() else 0.0
-        if score < min_score:  # the contour of a merged blob, not a ring on the rim map
+        start = ((float(x), float(y)), (2.0 * float(r), 2.0 * float(r)), 0.0)
+        refined = refine_ring(np.stack([xs, ys], axis=1), start)
+        if refined is None:
             continue
-        out.append((float(x), float(y), float(axes[0]), float(axes[1]), float(theta), score))
+        (cx, cy), (w, h), angle = refined
+        a, b = max(w, h) / 2.0, min(w, h) / 2.0
+        if b / a < axis_ratio or abs(a - r) > 2.0 + 0.1 * r:
+            continue
+        if len(taken) and np.min(np.hypot(*(taken - (cx, cy)).T)) < max(2.0, 0.1 * a):
+            continue  # a crater the center map (or a larger Hough vote) already found
+        taken = np.vstack([taken, (cx, cy)])
+        out.append((float(cx), float(cy), a, b, float((angle if w >= h else angle + 90.0) % 180.0), support))
     return out

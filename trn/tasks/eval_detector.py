@@ -24,7 +24,7 @@ from omegaconf import DictConfig  # noqa: E402
 from trn.data.catalog import write_nasa_csv  # noqa: E402
 from trn.data.dataset_folder import read_dataset  # noqa: E402
 from trn.eval.hough import hough_craters  # noqa: E402
-from trn.eval.metrics import score_images  # noqa: E402
+from trn.eval.metrics import DIAMETER_BINS_PX, crater_table, metrics_from_table  # noqa: E402
 from trn.tasks.make_datasets import dataset_folder  # noqa: E402
 
 log = logging.getLogger(__name__)
@@ -45,8 +45,48 @@ def overlay(image: np.ndarray, truth: pd.DataFrame, det: pd.DataFrame):
     return fig
 
 
+def scores(by_frame: dict, truth: pd.DataFrame, tau_px: float, min_diameter_px: float, rules: dict,
+           size: tuple[int, int]):  # fmt: skip
+    """Metrics under the scoring rules (and, as catalog_*, for every crater), recall by size, and the
+    per-crater table."""
+    table, counts = crater_table(by_frame, truth, tau_px, size)
+    metrics, bins = metrics_from_table(table, counts, min_diameter_px, **rules)
+    catalog, catalog_bins = metrics_from_table(table, counts, min_diameter_px)
+    metrics.update({f"catalog_{k}": v for k, v in catalog.items()})
+    return metrics, pd.concat([bins, catalog_bins], axis=1, keys=["scored", "catalog"]), table
+
+
+def recall_figure(tables: dict[str, pd.DataFrame], min_diameter_px: float, min_relief: float | None):
+    """Recall by crater size (craters whose rim is in the frame) and by surviving relief (those >= the
+    minimum size), one line per detector; the relief cut of the score marked."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    edges = [min_diameter_px, *[b for b in DIAMETER_BINS_PX if b > min_diameter_px][:-1], 160.0]
+    relief_edges = np.linspace(0.0, 1.0, 11)
+    for name, t in tables.items():
+        t = t[t["in_frame"]]
+        seen = t if min_relief is None else t[~(t["relief"] < min_relief)]
+        by_d = seen.groupby(pd.cut(seen["diameter_px"], edges), observed=False)["hit"].mean()
+        axes[0].plot([np.sqrt(i.left * i.right) for i in by_d.index], by_d.to_numpy(), "o-", label=name)
+        big = t[t["diameter_px"] >= min_diameter_px]
+        by_r = big.groupby(pd.cut(big["relief"], relief_edges), observed=False)["hit"].mean()
+        axes[1].plot([i.mid for i in by_r.index], by_r.to_numpy(), "o-", label=name)
+    axes[0].set(xscale="log", xlabel="crater diameter (px)", ylabel="recall", ylim=(0, 1.02),
+                title="visible craters, rim in the frame")  # fmt: skip
+    axes[1].set(xlabel="surviving relief (fraction of a fresh crater's)", ylabel="recall", ylim=(0, 1.02),
+                title=f"craters >= {min_diameter_px:g} px, rim in the frame")  # fmt: skip
+    if min_relief is not None:
+        axes[1].axvline(min_relief, color="grey", ls="--", lw=1)
+    for ax in axes:
+        ax.axhline(0.9, color="grey", ls=":", lw=1)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 def run(cfg: DictConfig, tracker, split: str = "test", tau_px: float = 2.0, min_diameter_px: float = 10.0,
-        baseline: bool = True, min_relief: float | None = 0.2, in_frame: bool = True) -> dict[str, float]:  # fmt: skip
+        baseline: bool = True, min_relief: float | None = 0.2, in_frame: bool = True,
+        publish_dir: str | None = None) -> dict[str, float]:  # fmt: skip
     folder, _ = dataset_folder(cfg, split)
     frames, truth = read_dataset(folder)
     images = [cv2.imread(str(folder / p), cv2.IMREAD_GRAYSCALE) for p in frames["image"]]
@@ -55,28 +95,24 @@ def run(cfg: DictConfig, tracker, split: str = "test", tau_px: float = 2.0, min_
     start = time.perf_counter()
     dets = detector.detect(images, truths if detector.needs_truth else None)
     seconds = time.perf_counter() - start
-    by_frame = dict(zip(frames["frame"].astype(int), dets, strict=True))
     size = (images[0].shape[1], images[0].shape[0]) if images else (256, 256)
-    rules = {"min_relief": min_relief, "in_frame": in_frame, "size": size}
+    rules = {"min_relief": min_relief, "in_frame": in_frame}
     if min_relief is not None and "relief" in truth and truth["relief"].isna().all():
         log.warning("%s: no crater relief in the labels (no DEM): every crater >= %g px is scored", folder,
                     min_diameter_px)  # fmt: skip
-    ours, bins = score_images(by_frame, truth, tau_px, min_diameter_px, **rules)
-    catalog, catalog_bins = score_images(by_frame, truth, tau_px, min_diameter_px)
-    ours.update({f"catalog_{k}": v for k, v in catalog.items()})
-    ours["images_per_s"] = len(images) / seconds
     name = (
         str(HydraConfig.get().runtime.choices.get("detector", "detector")) if HydraConfig.initialized() else "detector"
     )
-    results = {name: ours}
+    runs = {name: (dict(zip(frames["frame"].astype(int), dets, strict=True)), seconds)}
     if baseline and name != "hough":
         start = time.perf_counter()
         hough = {int(f): hough_craters(im) for f, im in zip(frames["frame"], images, strict=True)}
-        results["hough"], _ = score_images(hough, truth, tau_px, min_diameter_px, **rules)
-        results["hough"].update(
-            {f"catalog_{k}": v for k, v in score_images(hough, truth, tau_px, min_diameter_px)[0].items()}
-        )
-        results["hough"]["images_per_s"] = len(images) / (time.perf_counter() - start)
+        runs["hough"] = (hough, time.perf_counter() - start)
+    results, by_size, tables = {}, {}, {}
+    for who, (by_frame, secs) in runs.items():
+        results[who], by_size[who], tables[who] = scores(by_frame, truth, tau_px, min_diameter_px, rules, size)
+        results[who]["images_per_s"] = len(images) / secs
+    ours = results[name]
     table = pd.DataFrame(results).T
     cols = ["recall", "precision", "f1", "radial_mean_px", "radial_std_px", "dx_mean_px", "dy_mean_px", "images_per_s"]
     rule = " and ".join(r for r, on in [("whole rim in the frame", in_frame),
@@ -90,13 +126,23 @@ def run(cfg: DictConfig, tracker, split: str = "test", tau_px: float = 2.0, min_
     print(table[[f"catalog_{c}" for c in cols[:5]]].rename(columns=lambda c: c[8:]).to_string(float_format=fmt))
     print(f"paper: radial mean {PAPER['radial_mean_px']} px, std {PAPER['radial_std_px']} px; "
           "targets: recall >= 0.90, precision >= 0.90, std <= 0.43 px")  # fmt: skip
-    by_size = pd.concat([bins, catalog_bins], axis=1, keys=["scored", "catalog"])
-    print("\nrecall by diameter (px):\n" + by_size.to_string(float_format=lambda v: f"{v:.3f}"))
-    k = int(np.argmax(frames["n_craters"].to_numpy()))
-    fig = overlay(images[k], truth[truth["frame"] == frames["frame"].iloc[k]], dets[k])
-    tracker.log_figure(fig, "overlay.png")
-    plt.close(fig)
+    print(f"\n{name} recall by diameter (px):\n" + by_size[name].to_string(float_format=lambda v: f"{v:.3f}"))
     out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
+    k = int(np.argmax(frames["n_craters"].to_numpy()))
+    figures = {"overlay.png": overlay(images[k], truth[truth["frame"] == frames["frame"].iloc[k]], dets[k]),
+               "recall.png": recall_figure(tables, min_diameter_px, min_relief)}  # fmt: skip
+    targets = [out] + ([Path(publish_dir)] if publish_dir else [])
+    for folder_out in targets:
+        folder_out.mkdir(parents=True, exist_ok=True)
+        table.to_csv(folder_out / "scores.csv", index_label="detector")
+        pd.concat(by_size, names=["detector"]).to_csv(folder_out / "recall_by_size.csv")
+        for fname, fig in figures.items():
+            fig.savefig(folder_out / fname, dpi=110)
+    for fname, fig in figures.items():
+        tracker.log_figure(fig, fname)
+        plt.close(fig)
+    if publish_dir:
+        tracker.set_tags({"trn.published": "1", "trn.publish_dir": str(publish_dir)})
     named = [d.assign(image=n) for d, n in zip(dets, frames["image"], strict=True)]
     tracker.log_artifact(write_nasa_csv(pd.concat(named, ignore_index=True), out / "detections.csv"))
     metrics = {f"{who}_{k}": v for who, res in results.items() for k, v in res.items()}
