@@ -149,3 +149,23 @@ def test_the_extraction_sweep_ranks_the_rim_only_rule_first_where_centers_are_mi
                   True)  # fmt: skip
     assert table["rim_only_min_px"].iloc[0] == 8.0 and table["recall"].iloc[0] == 1.0
     assert table["recall"].iloc[1] == 0.0
+
+
+def test_the_relief_dem_is_the_worlds_own_or_none_and_a_typo_is_named():
+    from omegaconf import OmegaConf
+
+    from trn.tasks.make_datasets import terrain_heights
+
+    class Mosaic:  # a plain GeoTIFF mosaic: no DEM of its own
+        pass
+
+    class WorldShaded:
+        world = object()
+
+    cfg = lambda dem: OmegaConf.create({"data": {"dem": dem}})  # noqa: E731
+    assert terrain_heights(cfg("auto"), Mosaic()) is None
+    assert terrain_heights(cfg(None), WorldShaded()) is None
+    sun = type("DemSun", (), {"dem": "the world's dem layer"})()
+    assert terrain_heights(cfg("auto"), sun) == "the world's dem layer"
+    with pytest.raises(ValueError, match=r"data.dem='lola'"):
+        terrain_heights(cfg("lola"), Mosaic())

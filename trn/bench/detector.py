@@ -1,6 +1,7 @@
 """Detector speed on this machine, side by side in one run: inference and training images/s of the CPU
 default (`unetpp_cpu`) and of the paper's ResNet50 U-Net++ (`unetpp_r50_paper`, random weights: speed
-does not depend on them), and the Hough baseline's images/s, all on 256x256 images."""
+does not depend on them), the Hough baseline's images/s, and the ellipse extraction's images/s with and
+without its rim-only circles, all on 256x256 images."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import numpy as np
 import torch
 
 from trn.detect.model import CraterDetector
+from trn.detect.extract import extract_craters
 from trn.eval.hough import hough_craters
 
 MODELS = {
@@ -66,4 +68,20 @@ def run(batch: int = 8) -> dict[str, float]:
     infer_ratio = out["unetpp_cpu_infer_img_s"] / out["unetpp_r50_paper_infer_img_s"]
     print(f"  ratios: unetpp_cpu trains {train_ratio:.1f}x and infers {infer_ratio:.1f}x as fast as the paper's model")
     out["hough_img_s"] = hough
+    maps = []  # rim rings and center disks as a trained network's probabilities would draw them
+    for _ in range(16):
+        rim, center = np.zeros((256, 256), np.float32), np.zeros((256, 256), np.float32)
+        for _ in range(30):
+            c, r = rng.uniform(10, 246, 2), float(rng.uniform(3, 60))
+            cv2.circle(rim, (int(c[0] * 16), int(c[1] * 16)), int(r * 16), 1.0, 3, cv2.LINE_AA, 4)
+            if r < 25:  # large craters' centers missed, as the network misses them
+                cv2.circle(center, (int(c[0] * 16), int(c[1] * 16)), 32, 1.0, -1, cv2.LINE_AA, 4)
+        maps.append((rim, center))
+    plain = _rate(lambda: [extract_craters(r, c, rim_only_min_px=None) for r, c in maps], len(maps), 3)
+    full = _rate(lambda: [extract_craters(r, c) for r, c in maps], len(maps), 3)
+    print(
+        f"  extraction: centers only {plain:7.1f} img/s, with rim-only circles {full:7.1f} img/s "
+        f"({plain / full:.1f}x the cost)"
+    )
+    out["extract_centers_img_s"], out["extract_full_img_s"] = plain, full
     return out

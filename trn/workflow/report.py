@@ -71,6 +71,24 @@ REPORTS = [
             Row("final altitude error (m, mean abs)", "final_alt_mean_m"),
             Row("final 3D position error (m, mean)", "final_pos_mean_m")],
            ["errors.png"]),
+    Report("eval_detector", "The crater detector on held-out terrain",
+           "Sec. II-B/C: the shipped U-Net++ (models/unetpp_cpu) and the OpenCV Hough baseline on 300 patches of the "
+           "150-180 E band never used in training, matched within 2 px. Scored: craters >= 10 px whose rim is "
+           "wholly in the frame (the challenge's 'fully observable' rule, which the paper supervises with) and that "
+           "keep >= 20 % of a fresh crater's rim-to-floor relief in the DEM (the labels' rule); catalog_* rows "
+           "count every catalog crater >= 10 px, seen or not. A detection of any catalog crater is a match.",
+           "python -m trn.run +experiment=eval_detector",
+           [Row("recall (scored craters)", "cnn_recall", ">= 0.90 (target)", "{:.3f}"),
+            Row("precision", "cnn_precision", ">= 0.90 (target)", "{:.3f}"),
+            Row("center error, mean radial (px)", "cnn_radial_mean_px", "0.8163", "{:.3f}"),
+            Row("center error, std of radial (px)", "cnn_radial_std_px", "0.4285 (target <= 0.43)", "{:.3f}"),
+            Row("scored craters", "cnn_truth", "", "{:,.0f}"),
+            Row("recall, every catalog crater >= 10 px", "cnn_catalog_recall", "", "{:.3f}"),
+            Row("precision, every catalog crater >= 10 px", "cnn_catalog_precision", "", "{:.3f}"),
+            Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
+            Row("Hough baseline: precision", "hough_precision", "", "{:.3f}"),
+            Row("images per second (this run)", "cnn_images_per_s", "", "{:.1f}")],
+           ["recall.png", "overlay.png"]),
     Report("characterize_6500", "Global sensor characterization (6,500 images)",
            "Sec. IV-C: the detector on 6,500 images uniform over the sphere, matched to the catalog within 2 px "
            "(craters >= 10 px scored). Its per-axis sigma (sigma.json here) is the navigation experiments' "

@@ -18,7 +18,7 @@ MC = ["task.n_trials=2", "task.frames=30", "task.publish_dir=null", "task.progre
 OVERRIDES = {
     "characterize_6500": ["data.datasets.characterization.n=16", "characterize.chunk_size=8",
                           "characterize.publish_dir=null"],
-    "eval_detector": ["data.datasets.test.n=8"],
+    "eval_detector": ["data.datasets.test.n=8", "task.publish_dir=null"],
     "fault_matrix": MC,
     "make_datasets": ["data.datasets.train.n=8", "data.datasets.test.n=4", "data.datasets.trajectory.n=8",
                       "data.datasets.characterization.n=8"],
@@ -30,6 +30,7 @@ OVERRIDES = {
                         "model.decoder_channels=[64,32,16,8,8]"],
     "train_detector": ["data.datasets.train.n=12", "trainer.max_epochs=1", "+trainer.limit_train_batches=2",
                        "+trainer.limit_val_batches=1", "task.batch_size=4"],
+    "tune_extraction": ["data.datasets.train.n=20"],
 }  # fmt: skip
 
 
