@@ -11,8 +11,8 @@ import cv2
 import numpy as np
 import torch
 
-from trn.detect.model import CraterDetector
 from trn.detect.extract import extract_craters
+from trn.detect.model import CraterDetector
 from trn.eval.hough import hough_craters
 
 MODELS = {
