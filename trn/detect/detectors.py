@@ -9,13 +9,14 @@ detections being DataFrames of x, y, a, b, theta_deg, score in pixels.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from trn.detect.extract import COLUMNS
+from trn.detect.extract import COLUMNS, extract_craters
 
 
 class CnnDetector:
@@ -23,10 +24,6 @@ class CnnDetector:
 
     def __init__(self, checkpoint: str | Path, rim_threshold: float = 0.5, center_threshold: float = 0.5,
                  batch_size: int = 8, extraction: dict | None = None):  # fmt: skip
-        import inspect
-
-        from trn.detect.extract import extract_craters
-
         self.checkpoint, self._model = Path(checkpoint), None  # loaded on first use
         self.thresholds = {"rim_threshold": rim_threshold, "center_threshold": center_threshold,
                            **dict(extraction or {})}  # fmt: skip

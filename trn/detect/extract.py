@@ -91,14 +91,12 @@ def extract_craters(
 
 
 def ellipse_distance(pts: np.ndarray, fit) -> np.ndarray:
-    """Approximate distance (px) of points (N, 2) from an ellipse ((cx, cy), (w, h), angle) of cv2, and
-    each point's angle around the ellipse's center."""
+    """Approximate distance (px) of points (N, 2) from an ellipse ((cx, cy), (w, h), angle) of cv2."""
     (cx, cy), (w, h), angle = fit
     t = np.deg2rad(angle)
     du, dv = pts[:, 0] - cx, pts[:, 1] - cy
     u, v = du * np.cos(t) + dv * np.sin(t), -du * np.sin(t) + dv * np.cos(t)
-    rho = np.hypot(u / (w / 2), v / (h / 2))
-    return np.abs(rho - 1.0) * np.sqrt(w * h) / 2, np.arctan2(v, u)
+    return np.abs(np.hypot(u / (w / 2), v / (h / 2)) - 1.0) * np.sqrt(w * h) / 2
 
 
 def refine_ring(pts: np.ndarray, fit, band_px: float = 3.5, iterations: int = 5):
@@ -107,7 +105,7 @@ def refine_ring(pts: np.ndarray, fit, band_px: float = 3.5, iterations: int = 5)
     touching this one (beyond the band) does not pull it. None if too few points or it degenerates."""
     pts = np.asarray(pts, np.float32)
     for _ in range(iterations):
-        d, _ = ellipse_distance(pts, fit)
+        d = ellipse_distance(pts, fit)
         near = pts[d <= band_px]
         if len(near) < 12:
             return None
