@@ -24,7 +24,7 @@ from omegaconf import DictConfig  # noqa: E402
 from trn.data.catalog import write_nasa_csv  # noqa: E402
 from trn.data.dataset_folder import read_dataset  # noqa: E402
 from trn.eval.hough import hough_craters  # noqa: E402
-from trn.eval.metrics import DIAMETER_BINS_PX, crater_table, metrics_from_table  # noqa: E402
+from trn.eval.metrics import DIAMETER_BINS_PX, crater_table, metrics_from_table, scored  # noqa: E402
 from trn.tasks.make_datasets import dataset_folder  # noqa: E402
 
 log = logging.getLogger(__name__)
@@ -63,11 +63,10 @@ def recall_figure(tables: dict[str, pd.DataFrame], min_diameter_px: float, min_r
     edges = [min_diameter_px, *[b for b in DIAMETER_BINS_PX if b > min_diameter_px][:-1], 160.0]
     relief_edges = np.linspace(0.0, 1.0, 11)
     for name, t in tables.items():
-        t = t[t["in_frame"]]
-        seen = t if min_relief is None else t[~(t["relief"] < min_relief)]
+        seen = t[scored(t, 0.0, min_relief, in_frame=True)]
         by_d = seen.groupby(pd.cut(seen["diameter_px"], edges), observed=False)["hit"].mean()
         axes[0].plot([np.sqrt(i.left * i.right) for i in by_d.index], by_d.to_numpy(), "o-", label=name)
-        big = t[t["diameter_px"] >= min_diameter_px]
+        big = t[scored(t, min_diameter_px, None, in_frame=True)]
         by_r = big.groupby(pd.cut(big["relief"], relief_edges), observed=False)["hit"].mean()
         axes[1].plot([i.mid for i in by_r.index], by_r.to_numpy(), "o-", label=name)
     axes[0].set(xscale="log", xlabel="crater diameter (px)", ylabel="recall", ylim=(0, 1.02),
