@@ -17,20 +17,36 @@ import numpy as np
 import pandas as pd
 
 from trn.detect.extract import COLUMNS, extract_craters
+from trn.detect.peaks import extract_peaks
+
+
+def _keywords(fn) -> set[str]:
+    return set(inspect.signature(fn).parameters)
+
+
+#: what each head's extractor takes besides its maps (and center_threshold / rim_threshold, set apart)
+EXTRACTION_KEYS = {
+    "masks": _keywords(extract_craters) - {"rim_prob", "center_prob", "rim_threshold", "center_threshold"},
+    "centernet": _keywords(extract_peaks) - {"heat", "log_radius", "center_threshold"},
+}
 
 
 class CnnDetector:
+    """A trained U-Net++ checkpoint of either head: `masks` (rim + center masks -> `extract_craters`) or
+    `centernet` (heatmap + log-radius -> `extract_peaks`); `extraction` holds the rest of the settings of
+    that head's extractor, checked by name at start-up and against the checkpoint's head when it loads."""
+
     needs_truth = False
 
     def __init__(self, checkpoint: str | Path, rim_threshold: float = 0.5, center_threshold: float = 0.5,
                  batch_size: int = 8, extraction: dict | None = None):  # fmt: skip
         self.checkpoint, self._model = Path(checkpoint), None  # loaded on first use
-        self.thresholds = {"rim_threshold": rim_threshold, "center_threshold": center_threshold,
-                           **dict(extraction or {})}  # fmt: skip
-        known = set(inspect.signature(extract_craters).parameters) - {"rim_prob", "center_prob"}
-        unknown = sorted(set(self.thresholds) - known)
+        self.rim_threshold, self.center_threshold = rim_threshold, center_threshold
+        self.extraction = dict(extraction or {})
+        unknown = sorted(set(self.extraction) - set().union(*EXTRACTION_KEYS.values()))
         if unknown:
-            raise ValueError(f"detector.extraction: unknown key(s) {unknown}; expected some of {sorted(known)}")
+            raise ValueError(f"detector.extraction: unknown key(s) {unknown}; expected some of "
+                             f"{sorted(set().union(*EXTRACTION_KEYS.values()))}")  # fmt: skip
         self.batch_size = batch_size
 
     @property
@@ -38,8 +54,22 @@ class CnnDetector:
         if self._model is None:
             from trn.detect.model import load_detector
 
-            self._model = load_detector(self.checkpoint)
+            model = load_detector(self.checkpoint)
+            wrong = sorted(set(self.extraction) - EXTRACTION_KEYS[model.head])
+            if wrong:
+                raise ValueError(f"detector.extraction: key(s) {wrong} do not apply to {self.checkpoint} (head "
+                                 f"{model.head!r}, whose extractor takes "
+                                 f"{sorted(EXTRACTION_KEYS[model.head])})")  # fmt: skip
+            self._model = model
         return self._model
+
+    @property
+    def thresholds(self) -> dict:
+        """The extractor's keyword arguments for the loaded checkpoint's head."""
+        base = {"center_threshold": self.center_threshold}
+        if self.model.head == "masks":
+            base["rim_threshold"] = self.rim_threshold
+        return {**base, **self.extraction}
 
     def detect(self, images: Sequence[np.ndarray], truths=None, keys=None) -> list[pd.DataFrame]:
         return self.model.detect(list(images), batch_size=self.batch_size, **self.thresholds)

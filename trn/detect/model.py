@@ -1,5 +1,10 @@
 """The LightningModule: U-Net++ rim/center segmentation trained with BCE-with-logits + Dice (equal
-weights, the paper's loss), Adam; and loading a saved detector back for inference."""
+weights, the paper's loss), Adam; and loading a saved detector back for inference.
+
+Two heads: `masks` (the paper's two outputs: rim and center masks, ellipses fitted by
+`trn.detect.extract`) and `centernet` (three outputs: the rim mask, a Gaussian centre heatmap trained with
+CenterNet's penalty-reduced focal loss, and the log-radius, read at heatmap peaks by `trn.detect.peaks`),
+the head trained on domain-randomised scenes (`trn.detect.scenes`) for real images."""
 
 from __future__ import annotations
 
@@ -14,6 +19,7 @@ import torch.nn.functional as F
 from trn.detect.datasets import to_tensors
 from trn.detect.extract import extract_craters
 from trn.detect.network import build_unetpp
+from trn.detect.peaks import extract_peaks
 
 
 def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = 1.0) -> torch.Tensor:
@@ -22,6 +28,32 @@ def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = 1.0) -> t
     inter = (p * target).sum(dim=(2, 3))
     denom = p.sum(dim=(2, 3)) + target.sum(dim=(2, 3))
     return (1.0 - (2.0 * inter + eps) / (denom + eps)).mean()
+
+
+def centernet_loss(
+    logits: torch.Tensor,
+    target: torch.Tensor,
+    alpha: float = 2.0,
+    beta: float = 4.0,
+    rim_weight: float = 1.0,
+    radius_weight: float = 1.0,
+) -> torch.Tensor:
+    """CenterNet's penalty-reduced focal loss on the heatmap (channel 1; positives: the pixel nearest each
+    centre, i.e. target local maxima above 0.5), normalised by the number of craters; BCE + Dice on the
+    rim (channel 0); L1 on log-radius (channel 2) weighted by the heat target. `target` is (B, 4, H, W):
+    rim, heat, log-radius, loss weight (0 around ambiguous craters)."""
+    rim_t, heat_t, logr_t, weight = target[:, 0:1], target[:, 1:2], target[:, 2:3], target[:, 3:4]
+    p = torch.sigmoid(logits[:, 1:2]).clamp(1e-4, 1 - 1e-4)
+    peak = (heat_t >= F.max_pool2d(heat_t, 3, stride=1, padding=1)) & (heat_t > 0.5)
+    pos = peak.float()
+    n_pos = pos.sum().clamp(min=1.0)
+    pos_loss = -((1 - p) ** alpha * torch.log(p) * pos).sum()
+    neg_loss = -((1 - heat_t) ** beta * p**alpha * torch.log(1 - p) * (1 - pos) * weight).sum()
+    focal = (pos_loss + neg_loss) / n_pos
+    rim = F.binary_cross_entropy_with_logits(logits[:, 0:1], rim_t) + dice_loss(logits[:, 0:1], rim_t)
+    w = heat_t * (heat_t > 0.2)
+    radius = (w * (logits[:, 2:3] - logr_t).abs()).sum() / w.sum().clamp(min=1.0)
+    return focal + rim_weight * rim + radius_weight * radius
 
 
 class CraterDetector(pl.LightningModule):
@@ -41,6 +73,7 @@ class CraterDetector(pl.LightningModule):
         weight_decay: float = 0.0,
         scheduler: str | None = None,
         plateau_patience: int = 5,
+        head: str = "masks",
     ):
         super().__init__()
         # Plain types only (not Hydra's ListConfig), so checkpoints load with torch.load(weights_only=True).
@@ -61,6 +94,7 @@ class CraterDetector(pl.LightningModule):
                 "weight_decay": float(weight_decay),
                 "scheduler": None if scheduler is None else str(scheduler),
                 "plateau_patience": int(plateau_patience),
+                "head": str(head),
             }  # fmt: skip
         )
         if center_loss not in ("dice", "smooth_l1"):
@@ -69,12 +103,17 @@ class CraterDetector(pl.LightningModule):
             raise ValueError(f"model.optimizer={optimizer!r}: expected 'adam' or 'adamw'")
         if scheduler not in (None, "cosine", "plateau"):
             raise ValueError(f"model.scheduler={scheduler!r}: expected null, 'cosine' or 'plateau'")
-        self.net = build_unetpp(encoder, decoder_channels, encoder_weights, allow_download)
+        if head not in ("masks", "centernet"):
+            raise ValueError(f"model.head={head!r}: expected 'masks' or 'centernet'")
+        classes = 3 if head == "centernet" else 2
+        self.net = build_unetpp(encoder, decoder_channels, encoder_weights, allow_download, classes=classes)
 
     def forward(self, image: torch.Tensor) -> torch.Tensor:
         return self.net(image)
 
     def loss(self, logits: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        if self.hparams.get("head", "masks") == "centernet":
+            return centernet_loss(logits, mask)
         if self.hparams.get("center_loss", "dice") == "smooth_l1":
             # The challenge variant: BCE on the rim edge, Smooth L1 on the center heatmap's probabilities.
             rim = F.binary_cross_entropy_with_logits(logits[:, :1], mask[:, :1])
@@ -110,16 +149,28 @@ class CraterDetector(pl.LightningModule):
         sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, steps))
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
 
+    @property
+    def head(self) -> str:
+        return self.hparams.get("head", "masks")
+
     @torch.no_grad()
     def probabilities(self, images: list[np.ndarray], batch_size: int = 8):
-        """Rim and center probability maps (2, H, W) float32 of each grey uint8 image, batch by batch."""
+        """Per grey uint8 image, batch by batch: rim and center probability maps (2, H, W) float32 (masks
+        head), or rim, centre heat and log-radius (3, H, W) (centernet head)."""
         self.eval()
         for start in range(0, len(images), batch_size):
             batch = torch.stack([to_tensors(im)["image"] for im in images[start : start + batch_size]])
-            yield from torch.sigmoid(self(batch.to(self.device))).cpu().numpy()
+            out = self(batch.to(self.device))
+            if self.head == "centernet":
+                out = torch.cat([torch.sigmoid(out[:, :2]), out[:, 2:]], dim=1)
+            else:
+                out = torch.sigmoid(out)
+            yield from out.cpu().numpy()
 
     def detect(self, images: list[np.ndarray], batch_size: int = 8, **extraction) -> list:
         """Detections (DataFrames of x, y, a, b, theta_deg, score) for grey uint8 images."""
+        if self.head == "centernet":
+            return [extract_peaks(p[1], p[2], **extraction) for p in self.probabilities(images, batch_size)]
         return [extract_craters(p[0], p[1], **extraction) for p in self.probabilities(images, batch_size)]
 
 

@@ -20,8 +20,9 @@ def build_unetpp(
     decoder_channels: Sequence[int] = (64, 32, 16, 8, 8),
     encoder_weights: str | None = None,
     allow_download: bool = False,
+    classes: int = 2,
 ) -> torch.nn.Module:
-    """U-Net++ with 3 input channels and 2 outputs (rim, center logits).
+    """U-Net++ with 3 input channels and `classes` outputs (2: rim, center logits; 3: + log-radius).
 
     `encoder_weights` (e.g. "imagenet") are loaded from the local Hugging Face / torch hub caches only,
     unless allow_download: trn never reaches for the network at run time, and says so instead of
@@ -29,7 +30,7 @@ def build_unetpp(
     """
     import segmentation_models_pytorch as smp
 
-    kwargs = dict(encoder_name=encoder, in_channels=3, classes=2, decoder_channels=tuple(decoder_channels))
+    kwargs = dict(encoder_name=encoder, in_channels=3, classes=classes, decoder_channels=tuple(decoder_channels))
     if encoder_weights is None:
         return smp.UnetPlusPlus(encoder_weights=None, **kwargs)
     import huggingface_hub.constants as hf_constants

@@ -13,8 +13,10 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig
 from pytorch_lightning.callbacks import ModelCheckpoint
 
+from trn.detect.callbacks import LabelledImageScore
 from trn.detect.datamodule import CraterDataModule
 from trn.detect.model import export_detector, load_detector
+from trn.detect.scenes import SceneDataModule, scene_bank_folder
 from trn.tasks.make_datasets import dataset_folder
 
 log = logging.getLogger(__name__)
@@ -32,13 +34,23 @@ def _logger(tracker):
 
 def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, val_fraction: float = 0.1,
         num_workers: int = 0, threads: int | None = None, init_from: str | None = None,
-        early_stopping_patience: int | None = None, resume_from: str | None = None) -> dict[str, float]:  # fmt: skip
+        early_stopping_patience: int | None = None, resume_from: str | None = None, data_source: str = "dataset",
+        scene_bank: dict | None = None, select_on_images: str | None = None, select_every_n_epochs: int = 1,
+        select_extraction: dict | None = None) -> dict[str, float]:  # fmt: skip
     if threads:
         torch.set_num_threads(int(threads))
-    folder, _ = dataset_folder(cfg, "train")
     model = instantiate(cfg.model)
-    data = CraterDataModule(folder, val_fraction, batch_size, crop, num_workers, seed=0,
-                            center_target=model.hparams.get("center_target", "disk"))  # fmt: skip
+    if data_source == "scenes":  # domain-randomised local scenes (trn.detect.scenes), for real images
+        if model.head != "centernet":
+            raise ValueError(f"task.data_source=scenes trains the centernet head; model.head={model.head!r}")
+        bank = scene_bank_folder(cfg, scene_bank or {})
+        data = SceneDataModule(bank, val_fraction, batch_size, num_workers)
+    elif data_source == "dataset":
+        folder, _ = dataset_folder(cfg, "train")
+        data = CraterDataModule(folder, val_fraction, batch_size, crop, num_workers, seed=0,
+                                center_target=model.hparams.get("center_target", "disk"))  # fmt: skip
+    else:
+        raise ValueError(f"task.data_source={data_source!r}: expected 'dataset' or 'scenes'")
     if init_from:  # fine-tune: start from a detector's weights (same architecture), e.g. full-size images last
         start_from = load_detector(init_from)
         if dict(start_from.hparams)["encoder"] != model.hparams.encoder:
@@ -47,7 +59,12 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         model.net.load_state_dict(start_from.net.state_dict())
     out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
     # best.ckpt by validation loss; last.ckpt after every epoch, for `task.resume_from` after an interruption
-    best = ModelCheckpoint(dirpath=out / "checkpoints", filename="best", monitor="val_loss", mode="min", save_top_k=1,
+    callbacks = []
+    monitor, mode = "val_loss", "min"
+    if select_on_images:  # model selection on labelled images (scored, never trained on)
+        callbacks.append(LabelledImageScore(select_on_images, select_every_n_epochs, extraction=select_extraction))
+        monitor, mode = "real_f1", "max"
+    best = ModelCheckpoint(dirpath=out / "checkpoints", filename="best", monitor=monitor, mode=mode, save_top_k=1,
                            save_last=True)  # fmt: skip
     ckpt_path = None
     if resume_from:
@@ -57,7 +74,7 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         if not ckpt_path.is_file():
             raise FileNotFoundError(f"task.resume_from={resume_from}: no checkpoint at {ckpt_path}")
         log.info("resuming training from %s", ckpt_path)
-    callbacks = [best]
+    callbacks.append(best)
     if early_stopping_patience:
         from pytorch_lightning.callbacks import EarlyStopping
 

@@ -89,6 +89,30 @@ REPORTS = [
             Row("Hough baseline: precision", "hough_precision", "", "{:.3f}"),
             Row("images per second (this run)", "cnn_images_per_s", "", "{:.1f}")],
            ["recall.png", "overlay.png"]),
+    Report("eval_real", "The crater detector on real LRO NAC images",
+           "Not in the paper (it scores on its own synthetic images): the shipped detector on 8 real LRO NAC images "
+           "near the Chang'e-4 site (../shared/data/real/nac_dev, CraterDANet labels, 8,412 craters; GPL-3.0, read in "
+           "place, never copied and never trained on), at the images' own scale. Rule (DeepMoon / PyCDA): a label "
+           "of radius r is found by a detection with centre within 0.5 r and radius within 50 %, one-to-one, largest "
+           "labels first; labels and detections with 6 <= r <= 60 px scored. The Hough baseline (the README's "
+           "settings) and the previous, synthetic-Moon-only detector (models/unetpp_cpu) run in the same job. "
+           "These 8 images were also used to select the checkpoint and the extraction threshold (model "
+           "selection, no gradient steps): other NAC observations of the region, kept apart, are the independent "
+           "check.",
+           "python -m trn.run +experiment=eval_real",
+           [Row("F1 (6 <= r <= 60 px)", "f1", ">= 0.60 (issue 15 target)", "{:.3f}"),
+            Row("precision", "precision", "", "{:.3f}"),
+            Row("recall", "recall", "", "{:.3f}"),
+            Row("recall, r 6-10 px", "recall_r6-10", ">= 0.50 (target)", "{:.3f}"),
+            Row("recall, r 10-20 px", "recall_r10-20", ">= 0.50 (target)", "{:.3f}"),
+            Row("recall, r 20-60 px", "recall_r20-60", ">= 0.50 (target)", "{:.3f}"),
+            Row("centre error of matches (px, mean)", "center_error_px_mean", "", "{:.2f}"),
+            Row("radius error of matches (relative, mean abs)", "radius_error_rel_abs_mean", "", "{:.3f}"),
+            Row("NASA challenge score (x 100)", "challenge_score", "", "{:.2f}"),
+            Row("Hough baseline: F1", "hough_f1", "0.153 (../shared README)", "{:.3f}"),
+            Row("previous detector: F1", "previous_f1", "0.079 (issue 15)", "{:.3f}"),
+            Row("labels scored", "labels", "", "{:,.0f}")],
+           ["by_size.png", "overlay_0.png", "overlay_1.png"]),
     Report("characterize_6500", "Global sensor characterization (6,500 images)",
            "Sec. IV-C: the detector on 6,500 images uniform over the sphere, matched to the catalog within 2 px "
            "(craters >= 10 px scored). Its per-axis sigma (sigma.json here) is the navigation experiments' "

@@ -1,0 +1,19 @@
+# @package _global_
+# The detector on real LRO NAC images it never trained on (../shared/data/real/nac_dev: 8 images, 8,412
+# labelled craters; GPL-3.0, read in place, never copied or trained on), with the Hough baseline and the
+# previous (synthetic-only, 2026-12-14) detector in the same run. Point score.images at your own labelled set.
+#   python -m trn.run +experiment=eval_real
+defaults:
+  - override /task: score
+
+name: eval_real
+
+score:
+  images: ${paths.root_dir}/../shared/data/real/nac_dev
+  compare:  # in the same run, scored alike (names of conf/detector options)
+    hough: {detector: hough_alt, scale: 1.0}
+    previous: {detector: cnn_synthetic, scale: 1.0}
+  references:
+    "previous detector, as measured in issue 15": "F1 0.079 (P 0.204, R 0.049)"
+    "PyCDA 0.1.16 'tiny' (../shared/data/real/README.md)": "F1 ~0.29"
+  publish_dir: ${paths.root_dir}/experiments/eval_real

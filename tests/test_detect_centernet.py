@@ -1,0 +1,102 @@
+"""The centernet head: peak extraction on constructed heatmaps, the detector's extraction checks, and a brief
+training on a tiny scene bank, end to end through the CLI."""
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from tests.conftest import run_trn
+from trn.detect.peaks import extract_peaks
+
+
+def _heatmap(centres, shape=(128, 128)):
+    heat = np.zeros(shape, np.float32)
+    logr = np.zeros(shape, np.float32)
+    v, u = np.mgrid[0 : shape[0], 0 : shape[1]]
+    for x, y, r in centres:
+        s = max(1.0, r / 5)
+        g = np.exp(-((u - x) ** 2 + (v - y) ** 2) / (2 * s * s)).astype(np.float32)
+        better = g > heat
+        heat[better], logr[better] = g[better], np.log(r)
+    return heat, logr
+
+
+def test_peaks_give_sub_pixel_centres_and_radii():
+    centres = [(30.3, 40.7, 6.0), (90.6, 30.2, 15.0), (64.1, 100.45, 4.0)]
+    det = extract_peaks(*_heatmap(centres), center_threshold=0.3).sort_values("x").reset_index(drop=True)
+    assert len(det) == 3
+    truth = pd.DataFrame(centres, columns=["x", "y", "r"]).sort_values("x").reset_index(drop=True)
+    assert np.abs(det["x"] - truth["x"]).max() < 0.05
+    assert np.abs(det["y"] - truth["y"]).max() < 0.05
+    assert np.allclose(det["a"], truth["r"], rtol=1e-5)
+
+
+def test_size_aware_suppression_keeps_a_small_crater_on_a_large_ones_rim():
+    heat, logr = _heatmap([(60.0, 60.0, 30.0)])
+    h2, l2 = _heatmap([(60.0, 35.0, 4.0)])
+    take = h2 > heat
+    heat[take], logr[take] = h2[take], l2[take]
+    det = extract_peaks(heat, logr, center_threshold=0.3)
+    assert len(det) == 2
+    # a duplicate peak of the same crater 2 px away is suppressed
+    dup, dl = _heatmap([(60.0, 60.0, 30.0)])
+    d2, _ = _heatmap([(62.0, 60.0, 30.0)])
+    assert len(extract_peaks(np.maximum(dup, 0.99 * d2), dl, center_threshold=0.3)) == 1
+
+
+def test_border_rule_and_threshold():
+    heat, logr = _heatmap([(3.0, 60.0, 8.0), (60.0, 60.0, 8.0)])
+    assert len(extract_peaks(heat, logr, drop_border=True)) == 1
+    assert len(extract_peaks(heat, logr, drop_border=False)) == 2
+    assert len(extract_peaks(heat * 0.2, logr, center_threshold=0.3)) == 0
+
+
+def test_cnn_detector_checks_extraction_keys_against_the_head(tmp_path):
+    from trn.detect.detectors import CnnDetector
+    from trn.detect.model import CraterDetector, export_detector
+
+    with pytest.raises(ValueError, match=r"unknown key\(s\) \['no_such'\]"):
+        CnnDetector(tmp_path / "x.ckpt", extraction={"no_such": 1})
+    ckpt = export_detector(CraterDetector(head="centernet"), tmp_path / "c.ckpt")
+    masks_only = CnnDetector(ckpt, extraction={"min_center_px": 4})
+    with pytest.raises(ValueError, match="do not apply.*head 'centernet'"):
+        masks_only.detect([np.zeros((64, 64), np.uint8)])
+    ok = CnnDetector(ckpt, center_threshold=0.99, extraction={"nms_radius_frac": 0.5})
+    out = ok.detect([np.zeros((64, 64), np.uint8)])
+    assert list(out[0].columns) == ["x", "y", "a", "b", "theta_deg", "score"]
+
+
+def test_centernet_loss_is_lower_for_the_right_answer():
+    from trn.detect.model import centernet_loss
+
+    heat, logr = _heatmap([(20.0, 20.0, 5.0), (40.0, 44.0, 8.0)], (64, 64))
+    rim = np.zeros_like(heat)
+    target = torch.from_numpy(np.stack([rim, heat, logr, np.ones_like(heat)]))[None]
+    p = torch.from_numpy(heat).clamp(1e-4, 1 - 1e-4)
+    good = torch.stack([torch.full_like(p, -8.0), torch.log(p / (1 - p)), torch.from_numpy(logr)])[None]
+    bad = good.clone()
+    bad[:, 1] = 0.0  # heat 0.5 everywhere
+    worse_r = good.clone()
+    worse_r[:, 2] += 0.5
+    assert centernet_loss(good, target) < centernet_loss(bad, target)
+    assert centernet_loss(good, target) < centernet_loss(worse_r, target)
+
+
+def test_brief_training_on_a_tiny_scene_bank(outdir, tmp_path):
+    """+experiment=train_detector_real, 2 steps on a 6-scene bank built on the fly, selected on val_loss;
+    the exported checkpoint loads as a centernet detector."""
+    res = run_trn("+experiment=train_detector_real", "logger=none", "task.scene_bank.n=6", "task.scene_bank.workers=1",
+                  "task.select_on_images=null", "task.batch_size=2", "task.num_workers=0", "task.val_fraction=0.34",
+                  "trainer.max_epochs=1", "+trainer.limit_train_batches=2", output_dir=outdir, timeout=500)  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    banks = list((outdir / "cache" / "scenes").glob("bank-*"))
+    assert len(banks) == 1 and (banks[0] / ".complete").is_file()
+    assert len(list(banks[0].glob("*.parquet"))) == 6
+    ckpt = next(outdir.glob("runs/*/*/detector.ckpt"))
+    from trn.detect.model import load_detector
+
+    model = load_detector(ckpt)
+    assert model.head == "centernet"
+    maps = next(model.probabilities([np.zeros((64, 64), np.uint8)]))
+    assert maps.shape == (3, 64, 64)

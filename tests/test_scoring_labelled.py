@@ -1,0 +1,141 @@
+"""The labelled-image scorer (trn.eval.labelled) on constructed cases, and the score task end to end."""
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pandas as pd
+import pytest
+
+from tests.conftest import run_trn
+from trn.eval.labelled import (
+    LabelFormatError,
+    challenge_image_score,
+    gaussian_angle,
+    match_craters,
+    pooled_metrics,
+    read_labels,
+    score_image,
+)
+
+
+def craters(rng, n=40, lo=6.0, hi=60.0, size=800):
+    r = np.exp(rng.uniform(np.log(lo), np.log(hi), n))
+    return pd.DataFrame({"x": rng.uniform(0, size, n), "y": rng.uniform(0, size, n), "a": r, "b": r, "theta_deg": 0.0})
+
+
+def test_perfect_detections_score_f1_one_and_challenge_100():
+    lab = craters(np.random.default_rng(0))
+    out, pairs = score_image(lab, lab.copy())
+    m = pooled_metrics(pd.DataFrame([out]), pairs)
+    assert m["precision"] == m["recall"] == m["f1"] == 1.0
+    assert m["center_error_px_mean"] == 0.0
+    assert m["challenge_score"] == pytest.approx(100.0)
+
+
+def test_shifted_or_wrong_size_detections_fail_the_rule():
+    lab = craters(np.random.default_rng(1))
+    r = lab["a"].to_numpy()
+    shifted = lab.assign(x=lab["x"] + 0.55 * r)  # just beyond 0.5 r
+    out, _ = score_image(lab, shifted)
+    assert out["tp"] == 0
+    nearly = lab.assign(x=lab["x"] + 0.45 * r)  # just inside
+    assert score_image(lab, nearly)[0]["tp"] == len(lab)
+    too_big = lab.assign(a=lab["a"] * 1.55, b=lab["b"] * 1.55)
+    in_window = (too_big["a"] <= 60).sum()
+    out, _ = score_image(lab, too_big)
+    assert out["tp"] == 0 and out["n_dets"] == in_window
+    # shifted ellipses also fail the challenge's chi-square test
+    assert challenge_image_score(lab, shifted) == 0.0
+
+
+def test_matching_is_one_to_one_largest_label_first():
+    lab = pd.DataFrame({"x": [100.0, 103.0], "y": [100.0, 100.0], "a": [20.0, 10.0], "b": [20.0, 10.0],
+                        "theta_deg": 0.0})  # fmt: skip
+    det = pd.DataFrame({"x": [101.0], "y": [100.0], "a": [14.0], "b": [14.0], "theta_deg": 0.0})
+    li, di = match_craters(lab, det)  # the detection qualifies for both; the larger label takes it
+    assert li.tolist() == [0] and di.tolist() == [0]
+
+
+def test_scored_window_filters_labels_and_detections():
+    lab = pd.DataFrame({"x": [50.0, 300.0], "y": [50.0, 300.0], "a": [3.0, 30.0], "b": [3.0, 30.0], "theta_deg": 0.0})
+    out, _ = score_image(lab, lab.copy())
+    assert out["n_labels"] == out["n_dets"] == out["tp"] == 1
+
+
+def test_gaussian_angle_zero_for_identical_and_grows_with_offset():
+    e = {"x": 10.0, "y": 20.0, "a": 8.0, "b": 5.0, "theta_deg": 30.0}
+    assert gaussian_angle(e, e) == pytest.approx(0.0, abs=1e-6)
+    d = [gaussian_angle(e, {**e, "x": 10.0 + s}) for s in (0.5, 1.0, 2.0, 4.0)]
+    assert all(np.diff(d) > 0) and d[-1] < np.pi / 2
+    rotated = gaussian_angle(e, {**e, "theta_deg": 120.0})
+    assert rotated > 0.1
+
+
+def test_both_label_formats_parse(tmp_path):
+    box = tmp_path / "a.txt"
+    box.write_text("ID,X,Y,W,H,C_X,CY\n0,10,20,8,12,14,26\n")
+    df = read_labels(box)
+    assert df.iloc[0][["x", "y", "a"]].tolist() == [14.0, 26.0, 5.0]
+    tab = tmp_path / "b.txt"
+    tab.write_text("ID\tX\tY\tW\tH\tC_X\tCY\n0\t10\t20\t8\t12\t14\t26\n")
+    assert read_labels(tab).iloc[0]["a"] == 5.0
+    nasa = tmp_path / "c.csv"
+    nasa.write_text("ellipseCenterX(px),ellipseCenterY(px),ellipseSemimajor(px),ellipseSemiminor(px),"
+                    "ellipseRotation(deg),inputImage,crater_classification\n5.5,6.5,9,7,45,img.png,4\n")  # fmt: skip
+    df = read_labels(nasa)
+    assert df.iloc[0][["x", "y", "a", "b", "theta_deg"]].tolist() == [5.5, 6.5, 9.0, 7.0, 45.0]
+    assert df.iloc[0]["image"] == "img.png"
+
+
+def test_bad_rows_and_headers_are_named(tmp_path):
+    bad = tmp_path / "bad.txt"
+    bad.write_text("ID,X,Y,W,H,C_X,CY\n0,10,20,8,12,14,26\n1,10,20,x,12,14,26\n")
+    with pytest.raises(LabelFormatError, match=r"bad.txt: line 3, column 'W'"):
+        read_labels(bad)
+    zero = tmp_path / "zero.txt"
+    zero.write_text("ID,X,Y,W,H,C_X,CY\n0,10,20,0,12,14,26\n")
+    with pytest.raises(LabelFormatError, match=r"zero.txt: line 2"):
+        read_labels(zero)
+    other = tmp_path / "other.csv"
+    other.write_text("lat,lon\n1,2\n")
+    with pytest.raises(LabelFormatError, match=r"other.csv: unknown label format"):
+        read_labels(other)
+
+
+def _labelled_folder(tmp_path: Path, rng) -> Path:
+    """Two 320 px images with dark disks, labelled as CraterDANet boxes."""
+    folder = tmp_path / "labelled"
+    folder.mkdir()
+    for k in range(2):
+        im = np.full((320, 320), 180, np.uint8)
+        rows = []
+        for i, (x, y, r) in enumerate([(80, 80, 20), (220, 100, 30), (120, 230, 25), (250, 250, 15)]):
+            cv2.circle(im, (x + 5 * k, y), r, 40, -1)
+            rows.append(f"{i},{x + 5 * k - r},{y - r},{2 * r},{2 * r},{x + 5 * k},{y}")
+        cv2.imwrite(str(folder / f"img{k}.png"), im)
+        (folder / f"img{k}.txt").write_text("ID,X,Y,W,H,C_X,CY\n" + "\n".join(rows) + "\n")
+    return folder
+
+
+def test_score_task_runs_detectors_and_writes_tables(tmp_path, outdir):
+    folder = _labelled_folder(tmp_path, np.random.default_rng(0))
+    out = tmp_path / "pub"
+    res = run_trn("task=score", f"score.images={folder}", "detector=hough_alt", f"score.publish_dir={out}",
+                  "+score.compare.hough2.detector=hough", "score.overlays=1", output_dir=outdir)  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    scores = pd.read_csv(out / "scores.csv", index_col=0)
+    assert list(scores.index) == ["trn", "hough2"]
+    assert scores.loc["trn", "recall"] > 0.5  # Hough finds dark disks on a flat field
+    assert scores.loc["trn", "labels"] == 8
+    assert (out / "overlay_0.png").is_file() and (out / "by_size.png").is_file()
+    per_image = pd.read_csv(out / "per_image.csv")
+    assert set(per_image["image"]) == {"img0.png", "img1.png"}
+    assert "f1" in res.stdout
+    assert not (Path.cwd() / "scores.csv").exists()  # job files go to the run folder
+
+
+def test_score_task_names_missing_folder(tmp_path, outdir):
+    res = run_trn("task=score", f"score.images={tmp_path / 'nope'}", "logger=none", output_dir=outdir)
+    assert res.returncode != 0
+    assert "score.images=" in res.stderr + res.stdout

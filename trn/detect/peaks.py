@@ -1,0 +1,61 @@
+"""Craters from the `centernet` head's maps: local maxima of the centre heatmap (CenterNet, Zhou et al. 2019,
+"Objects as points"), each with the radius read from the log-radius map at its peak.
+
+The centre is refined to sub-pixel precision by fitting a parabola to the log of the heatmap through the
+peak and its two neighbours on each axis (exact for the Gaussian the target is drawn as). Of two peaks
+closer than `nms_radius_frac` x the larger radius, the weaker is dropped (size-aware suppression: a large
+crater's broad peak must not hide a small crater on its rim, nor leave duplicates on its floor)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pandas as pd
+
+from trn.detect.extract import COLUMNS
+
+
+def _parabola_offset(lm: np.ndarray, l0: np.ndarray, lp: np.ndarray) -> np.ndarray:
+    den = lm - 2.0 * l0 + lp
+    with np.errstate(divide="ignore", invalid="ignore"):
+        off = np.where(den < -1e-9, 0.5 * (lm - lp) / den, 0.0)
+    return np.clip(off, -0.5, 0.5)
+
+
+def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: float = 0.3,
+                  min_radius_px: float = 2.0, nms_radius_frac: float = 0.6, drop_border: bool = False,
+                  max_detections: int = 2000) -> pd.DataFrame:  # fmt: skip
+    """Detections (x, y, a, b, theta_deg, score) from a heatmap in [0, 1] and a log-radius map (H, W).
+    Circles: a = b = the radius at the peak, theta 0; score = the peak's heat."""
+    H, W = heat.shape
+    local_max = heat >= cv2.dilate(heat, np.ones((3, 3), np.uint8))
+    iy, ix = np.nonzero(local_max & (heat >= center_threshold))
+    if len(ix) > max_detections:
+        keep = np.argsort(-heat[iy, ix])[:max_detections]
+        iy, ix = iy[keep], ix[keep]
+    if not len(ix):
+        return pd.DataFrame(columns=COLUMNS)
+    logh = np.log(np.clip(heat, 1e-6, None))
+    yp, xp = np.clip(iy, 1, H - 2), np.clip(ix, 1, W - 2)
+    dx = _parabola_offset(logh[yp, xp - 1], logh[yp, xp], logh[yp, xp + 1])
+    dy = _parabola_offset(logh[yp - 1, xp], logh[yp, xp], logh[yp + 1, xp])
+    dx = np.where((ix > 0) & (ix < W - 1), dx, 0.0)
+    dy = np.where((iy > 0) & (iy < H - 1), dy, 0.0)
+    x, y = ix + dx, iy + dy
+    r = np.exp(log_radius[iy, ix])
+    score = heat[iy, ix]
+    ok = r >= min_radius_px
+    if drop_border:  # a crater cut by the frame edge
+        ok &= (x - r >= 0) & (y - r >= 0) & (x + r <= W - 1) & (y + r <= H - 1)
+    x, y, r, score = x[ok], y[ok], r[ok], score[ok]
+    order = np.argsort(-score)
+    x, y, r, score = x[order], y[order], r[order], score[order]
+    kept = np.ones(len(x), bool)
+    for i in range(len(x)):
+        if not kept[i]:
+            continue
+        d = np.hypot(x[i + 1 :] - x[i], y[i + 1 :] - y[i])
+        close = d < nms_radius_frac * np.maximum(r[i + 1 :], r[i]) * (np.abs(np.log(r[i + 1 :] / r[i])) < 0.5)
+        kept[i + 1 :] &= ~close
+    return pd.DataFrame({"x": x[kept], "y": y[kept], "a": r[kept], "b": r[kept], "theta_deg": 0.0,
+                         "score": score[kept]})[COLUMNS]  # fmt: skip

@@ -1,0 +1,50 @@
+"""A camera's radiometric chain, from scene radiance to 8-bit counts: optics blur, photon shot noise,
+read noise, gain and offset, a gamma (companding) curve and quantisation.
+
+- Blur: a Gaussian point-spread function of sigma (px), the usual approximation of an imager's system MTF
+  (MTF(f) = exp(-2 pi^2 sigma^2 f^2)); the LROC cameras' measured MTFs at Nyquist (Robinson et al. 2010,
+  "Lunar Reconnaissance Orbiter Camera (LROC) instrument overview") correspond to sigma of about 0.5-1 px.
+- Noise: the photon-transfer model (Janesick 2007, "Photon Transfer"): signal S electrons has Poisson shot
+  noise of variance S, plus Gaussian read noise sigma_r electrons, then DN = offset + gain x electrons.
+- Companding: DN' = DN^gamma before quantising to `bits` (the NAC/WAC 12-to-8-bit companding tables are
+  square-root-like, gamma near 0.5; a processed product is closer to linear).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+
+def psf_blur(image: np.ndarray, sigma_px: float) -> np.ndarray:
+    """Gaussian point-spread function of sigma_px (no blur at 0)."""
+    if sigma_px <= 0:
+        return image.astype(np.float32)
+    return cv2.GaussianBlur(image.astype(np.float32), (0, 0), float(sigma_px), borderType=cv2.BORDER_REFLECT)
+
+
+def expose(radiance: np.ndarray, rng: np.random.Generator, full_well_e: float = 20000.0, fill_fraction: float = 0.7,
+           read_noise_e: float = 20.0, offset: float = 0.0, gamma: float = 1.0, bits: int = 8,
+           psf_sigma_px: float = 0.7) -> np.ndarray:  # fmt: skip
+    """8-bit (or `bits`) counts of a radiance image: its 99.5th percentile fills `fill_fraction` of the
+    full well; blur, shot and read noise, offset (fraction of full scale), gamma, quantisation."""
+    r = psf_blur(radiance, psf_sigma_px)
+    ref = float(np.percentile(r, 99.5)) or 1.0
+    electrons = np.clip(r / ref * fill_fraction * full_well_e, 0, None)
+    electrons = rng.poisson(electrons).astype(np.float32) + rng.normal(0, read_noise_e, r.shape).astype(np.float32)
+    v = np.clip(offset + electrons / full_well_e, 0.0, 1.0) ** gamma
+    top = (1 << bits) - 1
+    out = np.rint(v * top)
+    return out.astype(np.uint8 if bits <= 8 else np.uint16)
+
+
+def random_sensor(rng: np.random.Generator) -> dict:
+    """Domain-randomised sensor settings: blur, well depth, read noise, offset, gamma."""
+    return {
+        "psf_sigma_px": float(rng.uniform(0.3, 1.5)),
+        "full_well_e": float(np.exp(rng.uniform(np.log(2000), np.log(60000)))),
+        "fill_fraction": float(rng.uniform(0.3, 0.95)),
+        "read_noise_e": float(rng.uniform(2.0, 40.0)),
+        "offset": float(rng.uniform(0.0, 0.1)),
+        "gamma": float(rng.uniform(0.5, 1.3)),
+    }
