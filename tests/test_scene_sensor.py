@@ -95,3 +95,17 @@ def test_shading_and_targets_of_a_scene():
     r_at = np.exp(t["logr"][np.rint(inside.y).astype(int).clip(0, 255), np.rint(inside.x).astype(int).clip(0, 255)])
     assert np.median(np.abs(r_at / inside.r - 1)) < 0.05
     assert (t["weight"] == 0).any() and t["rim"].max() > 0.5
+
+
+def test_fresh_small_craters_are_added_and_labelled():
+    from trn.world.scene import add_fresh_small_craters
+
+    sc = make_scene(np.random.default_rng(6), mare=True, diffusion_px=8.0)
+    young = add_fresh_small_craters(sc, np.random.default_rng(7), density=2.0)
+    new = young.craters[young.craters.epoch == -1]
+    inside = new[_inside(new)]
+    expected = 2.0 * EQUILIBRIUM_K * 256 * 256 * (4.0**-2 - 14.0**-2)  # recorded from 4 px up
+    assert abs(len(inside) - expected) < 5 * np.sqrt(expected)
+    assert (new.relief >= 0.35).mean() > 0.5  # crisp: most keep their relief
+    assert np.abs(young.height - sc.height).max() > 0.1
+    assert len(young.craters) >= len(sc.craters)

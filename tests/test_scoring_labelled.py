@@ -139,3 +139,28 @@ def test_score_task_names_missing_folder(tmp_path, outdir):
     res = run_trn("task=score", f"score.images={tmp_path / 'nope'}", "logger=none", output_dir=outdir)
     assert res.returncode != 0
     assert "score.images=" in res.stderr + res.stdout
+
+
+def test_report_fills_generated_sections_from_the_published_run(tmp_path, outdir):
+    from mlflow.tracking import MlflowClient
+
+    from tests.conftest import sqlite_uri
+    from trn.workflow.report import fill_generated_sections
+
+    folder = _labelled_folder(tmp_path, np.random.default_rng(0))
+    res = run_trn("task=score", "name=eval_real", f"score.images={folder}", "detector=hough_alt",
+                  f"score.publish_dir={tmp_path / 'pub'}", "score.compare={}", output_dir=outdir)  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    doc = tmp_path / "CARD.md"
+    doc.write_text("# card\nprose stays\n<!-- trn-report: eval_real -->\nstale\n<!-- /trn-report -->\ntail stays\n")
+    client = MlflowClient(tracking_uri=sqlite_uri(outdir))
+    assert fill_generated_sections(doc, client)
+    text = doc.read_text()
+    (run,) = client.search_runs([client.get_experiment_by_name("eval_real").experiment_id])
+    assert run.info.run_id in text and "stale" not in text
+    assert f"| F1 (6 <= r <= 60 px) | {run.data.metrics['f1']:.3f} |" in text
+    assert text.startswith("# card\nprose stays\n") and text.endswith("<!-- /trn-report -->\ntail stays\n")
+    assert not fill_generated_sections(doc, client)  # idempotent
+    doc.write_text("<!-- trn-report: nope -->\n<!-- /trn-report -->\n")
+    with pytest.raises(ValueError, match="unknown report 'nope'"):
+        fill_generated_sections(doc, client)

@@ -6,6 +6,7 @@ without its rim-only circles, all on 256x256 images."""
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -19,6 +20,10 @@ MODELS = {
     "unetpp_cpu": {"encoder": "tu-mobilenetv3_small_100", "decoder_channels": (64, 32, 16, 8, 8)},
     "unetpp_r50_paper": {"encoder": "resnet50", "decoder_channels": (256, 128, 64, 32, 16)},
 }
+
+
+SHIPPED = Path(__file__).resolve().parents[2] / "models" / "unetpp_real_cpu" / "detector.ckpt"
+SHIPPED_THRESHOLD = 0.3
 
 
 def _rate(fn, n_images: int, repeats: int) -> float:
@@ -84,4 +89,22 @@ def run(batch: int = 8) -> dict[str, float]:
         f"({plain / full:.1f}x the cost)"
     )
     out["extract_centers_img_s"], out["extract_full_img_s"] = plain, full
+    if SHIPPED.is_file():  # the shipped detector end to end: network + its extraction, on lunar-looking scenes
+        from trn.data.maps import normalize_percentile
+        from trn.detect.detectors import CnnDetector
+        from trn.world.scene import make_scene, shade_scene
+        from trn.world.sensor import expose
+
+        scenes = []
+        for _ in range(4):
+            sc = make_scene(rng, mare=False)
+            counts = expose(shade_scene(sc, rng.uniform(0, 360), 20.0), rng)
+            scenes.append(normalize_percentile(counts.astype(np.float32)))
+        detector = CnnDetector(SHIPPED, center_threshold=SHIPPED_THRESHOLD)
+        shipped = _rate(lambda: detector.detect(scenes * 4), 16, 2)
+        print(
+            f"  shipped detector ({SHIPPED.parent.name}), network + extraction: {shipped:7.1f} img/s "
+            f"(target >= 20 img/s on 2 cores; {shipped / 20.0:.2f}x)"
+        )
+        out["shipped_detect_img_s"] = shipped
     return out

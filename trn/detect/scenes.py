@@ -27,7 +27,7 @@ from tqdm import tqdm
 
 from trn.data.maps import normalize_percentile
 from trn.detect.datasets import to_tensors
-from trn.world.scene import make_scene, shade_scene
+from trn.world.scene import add_fresh_small_craters, make_scene, shade_scene
 from trn.world.sensor import expose, random_sensor
 
 
@@ -137,13 +137,13 @@ class SceneDataset(Dataset):
 
     def __init__(self, folder: str | Path, files: list[str] | None = None, elevation_deg: tuple = (5.0, 55.0),
                  min_relief: float = 0.35, ignore_relief: float = 0.15, seed: int = 0,
-                 fixed: bool = False):  # fmt: skip
+                 fixed: bool = False, fresh_probability: float = 0.8):  # fmt: skip
         self.folder = Path(folder)
         self.files = sorted(p.stem for p in self.folder.glob("*.parquet")) if files is None else list(files)
         if not self.files:
             raise FileNotFoundError(f"{self.folder}: no scenes (build the bank with build_scene_bank)")
         self.elevation_deg, self.min_relief, self.ignore_relief = elevation_deg, min_relief, ignore_relief
-        self.seed, self.fixed, self._draws = seed, fixed, 0
+        self.seed, self.fixed, self.fresh_probability = seed, fixed, fresh_probability
 
     def __len__(self) -> int:
         return len(self.files)
@@ -156,6 +156,8 @@ class SceneDataset(Dataset):
 
         sc = Scene(arrays["height"], arrays["albedo"].astype(np.float32), craters, float(craters["scale_m"].iloc[0])
                    if len(craters) else 100.0)  # fmt: skip
+        if rng.uniform() < self.fresh_probability:  # young small craters, drawn anew at each rendering
+            sc = add_fresh_small_craters(sc, rng, density=float(np.exp(rng.uniform(np.log(0.5), np.log(4.0)))))
         lo, hi = self.elevation_deg
         el = lo + (hi - lo) * rng.uniform() ** 1.3  # low sun more often: the craters' strongest cue
         radiance, shadow = shade_scene(sc, rng.uniform(0, 360), el, fill=rng.uniform(0.01, 0.12),

@@ -200,12 +200,12 @@ def _bright_ejecta(rng, x: np.ndarray, dx: np.ndarray, dy: np.ndarray) -> np.nda
     return (boost * halo).astype(np.float32)
 
 
-def _stamp_small(h: np.ndarray, pop: np.ndarray, scale_m: float) -> list[tuple]:
+def _stamp_small(h: np.ndarray, pop: np.ndarray, scale_m: float, max_px: float = SMALL_CRATER_PX) -> list[tuple]:
     """Add the small craters of an epoch (rows x, y, D) as one kernel per size class placed by convolution
     at whole pixels; returns their (x, y, D, fresh relief) as placed."""
     if not len(pop):
         return []
-    edges = np.geomspace(pop[:, 2].min(), SMALL_CRATER_PX, 7)
+    edges = np.geomspace(pop[:, 2].min(), max(max_px, pop[:, 2].max() * 1.0001), 7)
     cls = np.clip(np.digitize(pop[:, 2], edges) - 1, 0, len(edges) - 2)
     n = h.shape[0]
     placed = []
@@ -268,3 +268,29 @@ def shade_scene(scene: Scene, sun_azimuth_deg: float, sun_elevation_deg: float, 
     ambient = fill * float(lit.mean())
     radiance = (lit * (1.0 - soft) + ambient * soft).astype(np.float32)
     return (radiance, shadow) if return_shadow else radiance
+
+
+def add_fresh_small_craters(scene: Scene, rng: np.random.Generator, density: float, d_min: float = 2.0,
+                            d_max: float = 14.0) -> Scene:  # fmt: skip
+    """The scene with a young population of small, crisp craters on top (density x equilibrium, diameters
+    d_min-d_max px): the fresh pits that dominate real images at every scale, since small craters form far more
+    often than large ones and the youngest have not yet degraded. Cheap (convolution), so it is drawn anew at
+    each rendering."""
+    n = scene.height.shape[0]
+    d = sample_diameters(rng, float(n * n), d_min, d_max, density)
+    pop = np.c_[rng.uniform(0, n, (len(d), 2)), d]
+    h = scene.height.copy()
+    placed = []
+    for lo, hi in ((d_min, SMALL_CRATER_PX), (SMALL_CRATER_PX, d_max)):
+        sel = pop[(pop[:, 2] >= lo) & (pop[:, 2] < hi)]
+        if len(sel):
+            placed += _stamp_small(h, sel, scene.scale_m, max_px=hi)
+    new = pd.DataFrame(placed, columns=["x", "y", "d", "fresh_relief"])
+    new = new.assign(r=new.pop("d") / 2.0, epoch=-1)
+    new["relief"] = surviving_relief(h, new) if len(new) else []
+    # an older crater under a fresh one keeps its record; its relief is re-measured on the new surface
+    old = scene.craters.copy()
+    if len(old):
+        old["relief"] = np.minimum(old["relief"], surviving_relief(h, old))
+    craters = pd.concat([old, new[old.columns.intersection(new.columns)]], ignore_index=True)
+    return Scene(h, scene.albedo, craters, scene.scale_m)

@@ -41,7 +41,7 @@ def expose(radiance: np.ndarray, rng: np.random.Generator, full_well_e: float = 
 def random_sensor(rng: np.random.Generator) -> dict:
     """Domain-randomised sensor settings: blur, well depth, read noise, offset, gamma."""
     return {
-        "psf_sigma_px": float(rng.uniform(0.3, 1.5)),
+        "psf_sigma_px": float(rng.uniform(0.3, 1.1)),
         "full_well_e": float(np.exp(rng.uniform(np.log(2000), np.log(60000)))),
         "fill_fraction": float(rng.uniform(0.3, 0.95)),
         "read_noise_e": float(rng.uniform(2.0, 40.0)),

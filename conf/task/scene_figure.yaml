@@ -1,0 +1,9 @@
+# Training scenes beside real labelled crops at matched crater sizes -> experiments/world/real_vs_synthetic.png
+_target_: trn.tasks.scene_figure.run
+_partial_: true
+images: ${paths.root_dir}/../shared/data/real/nac_dev
+scene_bank: {n: 3000, seed: 0, size: 256, workers: 2, folder: null}
+n: 4
+crop: 256
+seed: 0
+output: null  # default: experiments/world/real_vs_synthetic.png
