@@ -9,3 +9,4 @@ allow_download: false
 lr: 1.0e-3
 cosine: false
 head: centernet
+heat_loss: bce_dice

@@ -30,30 +30,29 @@ def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = 1.0) -> t
     return (1.0 - (2.0 * inter + eps) / (denom + eps)).mean()
 
 
-def centernet_loss(
-    logits: torch.Tensor,
-    target: torch.Tensor,
-    alpha: float = 2.0,
-    beta: float = 4.0,
-    rim_weight: float = 1.0,
-    radius_weight: float = 1.0,
-) -> torch.Tensor:
-    """CenterNet's penalty-reduced focal loss on the heatmap (channel 1; positives: the pixel nearest each
-    centre, i.e. target local maxima above 0.5), normalised by the number of craters; BCE + Dice on the
-    rim (channel 0); L1 on log-radius (channel 2) weighted by the heat target. `target` is (B, 4, H, W):
-    rim, heat, log-radius, loss weight (0 around ambiguous craters)."""
+def centernet_loss(logits: torch.Tensor, target: torch.Tensor, heat_loss: str = "bce_dice", alpha: float = 2.0,
+                   beta: float = 4.0, rim_weight: float = 1.0, radius_weight: float = 1.0) -> torch.Tensor:
+    """Loss of the centernet head. `target` is (B, 4, H, W): rim, heat, log-radius, loss weight (0 around
+    ambiguous craters). Heat (channel 1): `bce_dice` -- BCE-with-logits (x10, weighted) + Dice against the
+    Gaussian target, the paper's loss pair, which on these scenes sharpens peaks several times faster than
+    -- `focal`: CenterNet's penalty-reduced focal loss (positives: target local maxima above 0.5, normalised
+    by their number). Rim (channel 0): BCE + Dice. Log-radius (channel 2): L1 weighted by the heat target."""
     rim_t, heat_t, logr_t, weight = target[:, 0:1], target[:, 1:2], target[:, 2:3], target[:, 3:4]
-    p = torch.sigmoid(logits[:, 1:2]).clamp(1e-4, 1 - 1e-4)
-    peak = (heat_t >= F.max_pool2d(heat_t, 3, stride=1, padding=1)) & (heat_t > 0.5)
-    pos = peak.float()
-    n_pos = pos.sum().clamp(min=1.0)
-    pos_loss = -((1 - p) ** alpha * torch.log(p) * pos).sum()
-    neg_loss = -((1 - heat_t) ** beta * p**alpha * torch.log(1 - p) * (1 - pos) * weight).sum()
-    focal = (pos_loss + neg_loss) / n_pos
+    if heat_loss == "focal":
+        p = torch.sigmoid(logits[:, 1:2]).clamp(1e-4, 1 - 1e-4)
+        pos = ((heat_t >= F.max_pool2d(heat_t, 3, stride=1, padding=1)) & (heat_t > 0.5)).float()
+        pos_loss = -((1 - p) ** alpha * torch.log(p) * pos).sum()
+        neg_loss = -((1 - heat_t) ** beta * p**alpha * torch.log(1 - p) * (1 - pos) * weight).sum()
+        heat = (pos_loss + neg_loss) / pos.sum().clamp(min=1.0)
+    elif heat_loss == "bce_dice":
+        bce = F.binary_cross_entropy_with_logits(logits[:, 1:2], heat_t, reduction="none")
+        heat = 10.0 * (bce * weight).mean() + dice_loss(logits[:, 1:2], heat_t)
+    else:
+        raise ValueError(f"model.heat_loss={heat_loss!r}: expected 'bce_dice' or 'focal'")
     rim = F.binary_cross_entropy_with_logits(logits[:, 0:1], rim_t) + dice_loss(logits[:, 0:1], rim_t)
     w = heat_t * (heat_t > 0.2)
     radius = (w * (logits[:, 2:3] - logr_t).abs()).sum() / w.sum().clamp(min=1.0)
-    return focal + rim_weight * rim + radius_weight * radius
+    return heat + rim_weight * rim + radius_weight * radius
 
 
 class CraterDetector(pl.LightningModule):
@@ -74,6 +73,7 @@ class CraterDetector(pl.LightningModule):
         scheduler: str | None = None,
         plateau_patience: int = 5,
         head: str = "masks",
+        heat_loss: str = "bce_dice",
     ):
         super().__init__()
         # Plain types only (not Hydra's ListConfig), so checkpoints load with torch.load(weights_only=True).
@@ -95,6 +95,7 @@ class CraterDetector(pl.LightningModule):
                 "scheduler": None if scheduler is None else str(scheduler),
                 "plateau_patience": int(plateau_patience),
                 "head": str(head),
+                "heat_loss": str(heat_loss),
             }  # fmt: skip
         )
         if center_loss not in ("dice", "smooth_l1"):
@@ -107,13 +108,16 @@ class CraterDetector(pl.LightningModule):
             raise ValueError(f"model.head={head!r}: expected 'masks' or 'centernet'")
         classes = 3 if head == "centernet" else 2
         self.net = build_unetpp(encoder, decoder_channels, encoder_weights, allow_download, classes=classes)
+        if head == "centernet":  # heat starts at p = 0.1 (CenterNet's prior), not 0.5: background dominates
+            with torch.no_grad():
+                self.net.segmentation_head[0].bias[1] = -2.19
 
     def forward(self, image: torch.Tensor) -> torch.Tensor:
         return self.net(image)
 
     def loss(self, logits: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         if self.hparams.get("head", "masks") == "centernet":
-            return centernet_loss(logits, mask)
+            return centernet_loss(logits, mask, self.hparams.get("heat_loss", "focal"))
         if self.hparams.get("center_loss", "dice") == "smooth_l1":
             # The challenge variant: BCE on the rim edge, Smooth L1 on the center heatmap's probabilities.
             rim = F.binary_cross_entropy_with_logits(logits[:, :1], mask[:, :1])

@@ -1,0 +1,9 @@
+# The real-image U-Net++ (centernet head, trained on domain-randomised scenes): models/unetpp_real_cpu.
+_target_: trn.detect.detectors.CnnDetector
+checkpoint: ${paths.root_dir}/models/unetpp_real_cpu/detector.ckpt
+center_threshold: 0.3  # heatmap peak threshold (chosen on nac_dev with the checkpoint: see its model card)
+batch_size: 16
+extraction:  # the rest of trn.detect.peaks.extract_peaks
+  min_radius_px: 2.0
+  nms_radius_frac: 0.6
+  drop_border: false
