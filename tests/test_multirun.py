@@ -71,3 +71,49 @@ def test_submitit_local_launcher_runs_a_two_job_sweep(outdir: Path, client):
     assert len(children) == 2 and all(c.info.status == "FINISHED" for c in children)
     assert sorted(c.data.params["seed"] for c in children) == ["1", "2"]
     assert all(c.data.tags["trn.launcher"] == "submitit_local" for c in runs if "mlflow.parentRunId" not in c.data.tags)
+
+
+TINY_MC = ["+experiment=mc_5km", "measurement=simulated", "world=synthetic_tiny", "task.publish_dir=null",
+           "task.progress=false"]  # fmt: skip
+
+
+def test_joblib_sweep_of_the_monte_carlo_runs_its_process_pools(outdir: Path, client):
+    # Each job runs in a loky worker and starts its own pool of 2 spawned processes for its trials.
+    proc = run_trn("-m", *TINY_MC, "task.n_trials=2", "task.n_jobs=2", "task.frames=30", "hydra/launcher=joblib",
+                   "hydra.launcher.n_jobs=2", "filter.r_scale=1,2", output_dir=outdir, timeout=400)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "cannot find context" not in proc.stderr
+    runs = all_runs(client())
+    parents = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
+    children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
+    assert len(parents) == 1 and parents[0].info.status == "FINISHED"
+    assert len(children) == 2 and all(c.info.status == "FINISHED" for c in children)
+    assert {c.data.tags["mlflow.parentRunId"] for c in children} == {parents[0].info.run_id}
+    assert all(c.data.metrics["trials_run"] == 2 and c.data.metrics["trials"] == 2 for c in children)
+
+
+def test_sigterm_of_a_running_joblib_sweep_marks_its_parent_killed(outdir: Path, client):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from tests.conftest import REPO, trn_env
+
+    args = [*TINY_MC, "task.n_trials=40", "task.n_jobs=1", "task.frames=150", "hydra/launcher=joblib",
+            "hydra.launcher.n_jobs=2", "filter.r_scale=1,2"]  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-m", "trn.run", "-m", *args], cwd=REPO, env=trn_env(outdir),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and not list(outdir.glob("cache/mc/*/trial_*.parquet")):
+        assert proc.poll() is None, proc.communicate()[1][-3000:]
+        time.sleep(0.2)
+    assert proc.poll() is None, "the sweep ended before it could be killed"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode != 0, err[-3000:]
+    runs = all_runs(client())
+    (parent,) = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
+    children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
+    assert parent.info.status == "KILLED"
+    assert children and all(c.info.status == "KILLED" for c in children)

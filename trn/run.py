@@ -9,9 +9,7 @@ MLflow run and returns the configured objective, so any Hydra sweeper can optimi
 from __future__ import annotations
 
 import importlib.util
-import signal
 import sys
-import threading
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -23,7 +21,7 @@ from omegaconf import DictConfig
 
 from trn.config import register_resolvers
 from trn.config_check import check_config, check_targets
-from trn.tracking.base import numeric_metrics, write_metrics
+from trn.tracking.base import numeric_metrics, raise_on_sigterm, write_metrics
 
 register_resolvers()
 
@@ -39,18 +37,11 @@ LAUNCHER_PLUGINS = {
 }
 
 
-def _terminate(signum, _frame):
-    raise SystemExit(f"terminated by signal {signal.Signals(signum).name}")
-
-
 @hydra.main(version_base="1.3", config_path="../conf", config_name="run")
 def main(cfg: DictConfig) -> float | None:
     check_targets(cfg)  # before anything is built, the tracker included: only allowed packages' callables
     output_dir = HydraConfig.get().runtime.output_dir
-    # SIGTERM (a scheduler's kill, `kill PID`) unwinds like Ctrl-C: the MLflow run is marked KILLED with the
-    # reason, and results already saved (trials, shards, checkpoints) stay for the restart.
-    if threading.current_thread() is threading.main_thread():  # (a launcher may run jobs in threads)
-        signal.signal(signal.SIGTERM, _terminate)
+    raise_on_sigterm()  # the MLflow run is marked KILLED, saved results stay
     tracking = instantiate(cfg.logger)
     with tracking.job_run(cfg, output_dir) as tracker:
         check_config(cfg)  # a wrong key or type is refused by name before anything runs

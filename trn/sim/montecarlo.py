@@ -9,10 +9,10 @@ missing trials and gives the same statistics as an uninterrupted run.
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -121,6 +121,16 @@ def _work(trial: int) -> pd.DataFrame:
     return _WORKER.run_trial(trial)
 
 
+def spawn_context():
+    """The `spawn` context, usable in any launcher's worker. A spawned child re-applies its parent's global
+    start method before anything else; inside a joblib (loky) worker that method is `loky`, which a plain
+    child cannot find (`ValueError: cannot find context for 'loky'`), so the pool's workers died and the
+    job waited on them. The worker's global method is set back to the standard library's `spawn` first."""
+    if multiprocessing.get_start_method(allow_none=True) not in (None, "fork", "spawn", "forkserver"):
+        multiprocessing.set_start_method("spawn", force=True)
+    return multiprocessing.get_context("spawn")
+
+
 def trial_path(folder: Path, trial: int) -> Path:
     return folder / f"trial_{trial:05d}.parquet"
 
@@ -150,7 +160,7 @@ def run_trials(
                 _save(folder, mc.run_trial(i))
                 bar.update()
         elif todo:
-            pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_init_worker,
+            pool = ProcessPoolExecutor(workers, mp_context=spawn_context(), initializer=_init_worker,
                                        initargs=(mc,))  # fmt: skip
             try:
                 for fut in as_completed([pool.submit(_work, i) for i in todo]):

@@ -10,7 +10,9 @@ from __future__ import annotations
 import json
 import logging
 import math
+import signal
 import sys
+import threading
 import traceback
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
@@ -20,6 +22,28 @@ from typing import Any, Protocol
 from omegaconf import DictConfig
 
 log = logging.getLogger(__name__)
+
+
+_TERMINATED: list[str] = []  # the signals that ended this process, for the sweep's parent run
+
+
+def _terminate(signum, _frame):
+    name = signal.Signals(signum).name
+    _TERMINATED.append(name)
+    raise SystemExit(f"terminated by signal {name}")
+
+
+def raise_on_sigterm() -> None:
+    """SIGTERM (a scheduler's kill, `kill PID`) unwinds like Ctrl-C: runs are marked KILLED with the reason,
+    and results already saved (trials, shards, checkpoints) stay for the restart. Only the main thread can
+    set a handler (a launcher may run jobs in threads)."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
+
+
+def terminated() -> bool:
+    """Whether a signal handled by `raise_on_sigterm` is ending this process."""
+    return bool(_TERMINATED)
 
 
 class Tracker(Protocol):
@@ -81,8 +105,8 @@ class Tracking:
     def start_sweep(self, config: DictConfig) -> None:
         """Called once in the process that launches a multirun."""
 
-    def end_sweep(self, config: DictConfig) -> None:
-        """Called once when a multirun ends, successfully or not."""
+    def end_sweep(self, config: DictConfig, killed: bool = False) -> None:
+        """Called once when a multirun ends, successfully or not (`killed`: by a signal)."""
 
     @contextmanager
     def job_run(self, cfg: DictConfig, output_dir: str | Path) -> Iterator[Any]:

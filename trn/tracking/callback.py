@@ -10,6 +10,8 @@ from hydra.experimental.callback import Callback
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
+from trn.tracking.base import raise_on_sigterm, terminated
+
 log = logging.getLogger(__name__)
 
 
@@ -22,6 +24,7 @@ class MlflowSweepCallback(Callback):
         tracking = instantiate(config.logger)
         tracking.start_sweep(config)
         self._tracking, self._config = tracking, config
+        raise_on_sigterm()  # a SIGTERM of the launching process unwinds, so the parent is closed as KILLED
         # Hydra skips on_multirun_end when a job fails; close the parent on the way out regardless.
         atexit.register(self._close)
 
@@ -34,6 +37,6 @@ class MlflowSweepCallback(Callback):
         tracking, config, self._tracking = self._tracking, self._config, None
         atexit.unregister(self._close)
         try:
-            tracking.end_sweep(config)
+            tracking.end_sweep(config, killed=terminated())
         except Exception as exc:
             log.warning("could not close the sweep's parent MLflow run: %s", exc)

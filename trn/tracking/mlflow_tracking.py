@@ -85,7 +85,7 @@ class MlflowTracking(Tracking):
         tmp.replace(sweep_dir / SWEEP_FILE)
         log.info("MLflow parent run %s for sweep %s", run.info.run_id, sweep_dir)
 
-    def end_sweep(self, config: DictConfig) -> None:
+    def end_sweep(self, config: DictConfig, killed: bool = False) -> None:
         sweep_dir = Path(str(config.hydra.sweep.dir))
         info = _load_sweep(sweep_dir)
         if info is None:
@@ -99,14 +99,18 @@ class MlflowTracking(Tracking):
             filter_string=f"tags.`{PARENT_TAG}` = '{info['run_id']}'",
             max_results=50000,
         )
-        failed = sum(r.info.status in ("FAILED", "KILLED") for r in children)
-        unfinished = sum(r.info.status == "RUNNING" for r in children)
+        killed = killed or any(r.info.status == "KILLED" for r in children)
+        unfinished = [r for r in children if r.info.status == "RUNNING"]
+        if killed:  # the jobs a killed launcher leaves behind ran with it (a job finishing later still says so)
+            for r in unfinished:
+                client.set_terminated(r.info.run_id, status="KILLED")
+        failed = sum(r.info.status in ("FAILED", "KILLED") for r in children) + (len(unfinished) if killed else 0)
         client.log_metric(info["run_id"], "n_jobs", len(children))
         client.log_metric(info["run_id"], "n_failed", failed)
         multirun_yaml = sweep_dir / "multirun.yaml"
         if multirun_yaml.is_file():
             client.log_artifact(info["run_id"], str(multirun_yaml), artifact_path="hydra")
-        status = "FINISHED" if children and not failed and not unfinished else "FAILED"
+        status = "KILLED" if killed else "FINISHED" if children and not failed and not unfinished else "FAILED"
         client.set_terminated(info["run_id"], status=status)
 
 
