@@ -95,11 +95,6 @@ class GeoTiffMap:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    @property
-    def ground_resolution_m(self) -> float:
-        """Metres per pixel along the equator."""
-        return abs(self.xres) * (2 * np.pi * self.radius) / self.period
-
     def pixel_coords(self, lat_deg: np.ndarray, lon_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Fractional (col, row) of each point, with pixel centers at integers."""
         x, y = self.to_map.transform(np.asarray(lon_deg, float), np.asarray(lat_deg, float))

@@ -6,3 +6,5 @@ R_MOON = 1_737_400.0
 GM_MOON = 4.902800066e12
 #: Sidereal rotation rate of the Moon, rad/s (27.321661 days).
 OMEGA_MOON = 2.661699e-6
+#: The Moon's geographic CRS (IAU 2015 sphere, degrees), the CRS trn writes its lunar GeoTIFFs in.
+MOON_GEOGRAPHIC = "IAU_2015:30100"

@@ -11,7 +11,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import chi2
 
 
 @dataclass
@@ -49,11 +48,6 @@ def update(x: np.ndarray, P: np.ndarray, z: np.ndarray, hx: np.ndarray, H: np.nd
     IKH = np.eye(len(x)) - K @ H
     P = IKH @ P @ IKH.T + K @ R @ K.T
     return x, symmetrize(P), inn
-
-
-def chi2_gate(nis: float, dof: int, probability: float) -> bool:
-    """True when the innovation is consistent at the given probability (e.g. 0.9999)."""
-    return nis <= chi2.ppf(probability, dof)
 
 
 def symmetrize(P: np.ndarray) -> np.ndarray:

@@ -41,7 +41,7 @@ class InitialError:
 
     def __post_init__(self):
         if self.mode not in ("fixed", "gaussian"):
-            raise ValueError(f"mc.initial_error.mode={self.mode!r}: expected 'fixed' or 'gaussian'")
+            raise ValueError(f"task.initial_error.mode={self.mode!r}: expected 'fixed' or 'gaussian'")
 
     @property
     def position_sigma_m(self) -> float:

@@ -1,4 +1,4 @@
-"""Map sources shipped with trn, turned into the GeoTIFFs the pipeline reads."""
+"""Map sources shipped with trn (config group `map`), turned into the GeoTIFFs the pipeline reads."""
 
 from __future__ import annotations
 
@@ -9,8 +9,7 @@ import rasterio
 from rasterio.transform import from_origin
 
 from trn.data.maps import GeoTiffMap, MapError
-
-MOON_GEOGRAPHIC = "IAU_2015:30100"
+from trn.geo.constants import MOON_GEOGRAPHIC
 
 
 def lroc_color_map(jpeg: str | Path, cache_dir: str | Path) -> GeoTiffMap:
