@@ -84,6 +84,8 @@ smoke: $(STAMP) ## every experiment in conf/experiment on the tiny world with ti
 
 ui: $(STAMP) ## MLflow UI on the project store at http://127.0.0.1:5000 (UI_PORT=... to change)
 	@mkdir -p $(OUTPUT_DIR)
+	@# MLflow 3 opens on its GenAI pages unless asked for the model-training ones (its workflowType switch).
+	@echo "trn: the runs: http://127.0.0.1:$(UI_PORT)/#/experiments?workflowType=machine_learning"
 	$(VENV)/bin/mlflow server --backend-store-uri $(UI_STORE) --host 127.0.0.1 --port $(UI_PORT) --workers 1
 
 clean: ## remove run folders and caches of tools (keeps the MLflow store and outputs/cache)

@@ -83,7 +83,7 @@ def mlflow_server(store_uri: str, log_path: Path, timeout: float = 120) -> Itera
                 try:
                     if requests.get(f"{base}/health", timeout=2).ok:
                         break
-                except requests.ConnectionError:
+                except (requests.ConnectionError, requests.Timeout):  # not up yet, or slow on a loaded machine
                     pass
                 assert time.monotonic() < deadline, f"mlflow server did not come up: {log_path.read_text()}"
                 time.sleep(0.5)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import shutil
 
+import pandas as pd
 import pytest
 from omegaconf import OmegaConf
 
@@ -33,7 +34,13 @@ def test_perfect_detector_has_zero_error_and_noise_is_recovered(tiny_out):
     m = _metrics(tiny_out)
     assert m["matches"] > 200 and m["recall"] == 1.0 and m["false_alarms"] == 0
     assert m["radial_mean_px"] == 0.0 and m["sigma_px"] == 0.0
-    assert "80,293" in p.stdout or "80293" in p.stdout  # the paper's numbers are printed beside
+    # The summary table puts this run's numbers beside the paper's, row by row.
+    run_dir = sorted(tiny_out.glob("runs/*/*characterize_6500"))[-1]
+    table = pd.read_csv(run_dir / "summary.csv").set_index("quantity")
+    matches = table.loc["matches (craters >= min size, within tau)"]
+    assert float(matches["trn"]) == m["matches"] and float(matches["paper"]) == 80293
+    assert float(table.loc["std of radial error (px)", "paper"]) == 0.4285
+    assert f"{m['matches']:,.0f}" in p.stdout and "80,293" in p.stdout
     p = run_trn(*TINY, "detector.sigma_px=0.5", output_dir=tiny_out)
     assert p.returncode == 0, p.stderr[-3000:]
     m = _metrics(tiny_out)

@@ -68,6 +68,7 @@ def test_rescaled_copies_are_detected_as_well_as_the_original(scene):
     base = _detect(out, folder / "x1.png")  # native scale = the training scale
     r0, e0 = _recall(base, truth, 2.0, 16.0)
     assert r0 > 0.5, f"the shipped detector finds only {r0:.0%} of the craters >= 16 px on a rendered patch"
+    recall_at = {}
     for factor in (2.0, 0.5):
         size = int(256 * factor)
         cv2.imwrite(str(folder / f"x{factor:g}.png"), cv2.resize(image, (size, size), interpolation=cv2.INTER_CUBIC
@@ -76,10 +77,11 @@ def test_rescaled_copies_are_detected_as_well_as_the_original(scene):
         scaled_truth = truth.assign(x=(truth["x"] + 0.5) * factor - 0.5, y=(truth["y"] + 0.5) * factor - 0.5,
                                     d=truth["d"])  # fmt: skip
         r, e = _recall(det, scaled_truth, 2.0 * factor, 16.0)
+        recall_at[factor] = r
         assert r >= r0 - 0.15, f"x{factor}: recall {r:.2f} vs {r0:.2f} at native scale"
         assert e / factor <= 2 * e0 + 0.3, f"x{factor}: median center error {e / factor:.2f} px vs {e0:.2f}"
-    # Without the scale the 2x image is seen at the wrong size: the run says so, and does no better (the
-    # rim-map circles find large craters too, so it need not do much worse).
+    # Without the scale the 2x image is seen at the wrong size: the run says so, and finds fewer craters than
+    # the run given the scale (the rim-map circles find large craters too, so not far fewer).
     dest = out / "det_x2_noscale"
     p = run_trn("task=detect", f"detect.input={folder / 'x2.png'}", f"detect.output={dest}", "logger=none",
                 output_dir=out / "outputs")  # fmt: skip
@@ -87,7 +89,7 @@ def test_rescaled_copies_are_detected_as_well_as_the_original(scene):
     assert "detect.gsd_m not given" in p.stdout + p.stderr
     det = read_nasa_csv(dest / "detections.csv")
     r_wrong, _ = _recall(det, truth.assign(x=(truth["x"] + 0.5) * 2 - 0.5, y=(truth["y"] + 0.5) * 2 - 0.5), 4.0, 16.0)
-    assert r_wrong <= r0
+    assert r_wrong < recall_at[2.0], f"without the scale: recall {r_wrong:.2f}, with it {recall_at[2.0]:.2f}"
 
 
 def test_tiling_a_large_image_finds_border_craters_once_and_round_trips_the_csv(scene):

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import functools
+import inspect
+import typing
 from pathlib import Path
 
 import pytest
 from hydra import compose, initialize_config_dir
 from hydra.core.hydra_config import HydraConfig
-from hydra.utils import instantiate
+from hydra.utils import get_object, instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from trn.config import register_resolvers
@@ -52,6 +55,17 @@ def test_experiment_composes_and_instantiates(name: str, tmp_path: Path):
     assert any(path == "task" for path, _ in nodes), "an experiment must pick a task"
     for path, node in nodes:
         obj = instantiate(node)
-        assert obj is not None, f"{name}: {path} built nothing"
+        target = get_object(node._target_)
+        settings = {k for k in node if not str(k).startswith("_")}
+        if node.get("_partial_"):  # a task or a filter: the callable with every setting bound
+            assert isinstance(obj, functools.partial) and obj.func is target, f"{name}: {path}"
+            assert set(obj.keywords) == settings, f"{name}: {path} binds {sorted(obj.keywords)}"
+        elif inspect.isclass(target):
+            assert isinstance(obj, target), f"{name}: {path} built a {type(obj).__name__}, not a {target.__name__}"
+        else:  # a factory (e.g. trn.world.world_map): what it says it returns
+            returns = typing.get_type_hints(target).get("return")
+            assert obj is not None, f"{name}: {path} built nothing"
+            if inspect.isclass(returns):
+                assert isinstance(obj, returns), f"{name}: {path} built a {type(obj).__name__}, not a {returns}"
         if path == "task":
             assert callable(obj)

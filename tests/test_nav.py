@@ -19,9 +19,9 @@ from trn.nav import dynamics
 from trn.nav.measurements import CraterMeasurement
 from trn.nav.navigator import CraterNavigator
 from trn.sim.montecarlo import InitialError, MonteCarlo, run_trials
-from trn.sim.sources import SimulatedSource
+from trn.sim.setup import truth_states
+from trn.sim.sources import SimulatedSource, truth_in_view
 from trn.sim.summary import nees_band, per_frame
-from trn.tasks.monte_carlo import truth_states
 
 
 def _state(lat=0.3, lon=2.8, alt=100e3, speed=1633.0):
@@ -114,7 +114,7 @@ def _monte_carlo(sigma_px, r_scale=1.0, adaptive=True, sigma_acc=3e-3, n=200, ma
     x_true, t, C = truth_states(_model_truth(n))
     index = _random_catalog(x_true)
     src = SimulatedSource(sigma_px=sigma_px, min_diameter_px=10.0, **source)
-    src.prepare(index, camera, x_true[:, 3:])
+    src.prepare(truth_in_view(index, camera, x_true[:, 3:]))
     nav = CraterNavigator(camera, index, matcher or HungarianMatcher(), dt=1.0, sigma_px=filter_sigma_px or sigma_px,
                           r_scale=r_scale, sigma_acc=sigma_acc, adaptive_r=adaptive, altimeter_sigma_m=1.0)  # fmt: skip
     return MonteCarlo(nav, src, x_true, t, C, InitialError("fixed", 5.0, 10.0), altimeter_sigma_m=1.0, seed=3)
@@ -169,7 +169,9 @@ def test_quadrant_spread_picks_four_spread_fixes_and_rejects_an_outlier():
     worst = m.det[0]
     det["x"][worst] += 6.0  # now no catalog crater lies within tau of it
     m2 = QuadrantMatcher(tau_px=3.0).match(det, pred)
-    assert worst not in m2.det[m2.det == m2.cat]
+    # The moved one is left out, not paired with a wrong crater; four correct fixes are still found.
+    assert worst not in m2.det
+    assert len(m2) == 4 and (m2.det == m2.cat).all()
 
 
 def test_monte_carlo_resumes_only_the_missing_trials(tmp_path):
@@ -187,9 +189,105 @@ def test_mc_5km_runs_end_to_end_in_simulated_mode(outdir):
     proc = run_trn("+experiment=mc_5km", "measurement=simulated", "world=synthetic_tiny", "task.n_trials=3",
                    "task.frames=40", "task.n_jobs=2", "task.publish_dir=null", output_dir=outdir)  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert "final 3D position error" in proc.stdout and "a few hundred m" in proc.stdout
+    run_dir = next(outdir.glob("runs/*/*/metrics.json")).parent
+    table = pd.read_csv(run_dir / "summary.csv").set_index("quantity")
+    final = table.loc["final 3D position error (m, mean)"]
+    assert final["paper"] == "a few hundred m" and "a few hundred m" in proc.stdout
     metrics = json.loads(next(outdir.glob("runs/*/*/metrics.json")).read_text())
     assert metrics["trials"] == 3 and metrics["frames"] == 40
     assert metrics["final_pos_mean_m"] < metrics["initial_pos_mean_m"]
-    run_dir = next(outdir.glob("runs/*/*/metrics.json")).parent
+    assert float(final["trn"]) == pytest.approx(metrics["final_pos_mean_m"])
+    assert float(table.loc["initial 3D position error (m, mean)", "trn"]) == pytest.approx(
+        metrics["initial_pos_mean_m"]
+    )
     assert (run_dir / "per_frame.csv").is_file() and (run_dir / "summary.csv").is_file()
+
+
+def test_adaptive_r_inflates_r_by_the_excess_nis_and_only_when_asked():
+    from trn.nav.ekf import update
+
+    x, P, H = np.zeros(2), np.eye(2), np.eye(2)
+    R = np.eye(2) * 0.5
+    z = np.array([6.0, 0.0])  # NIS = 36 / 1.5 = 24 over 2 measurements: 12x its expectation
+    _, _, plain = update(x, P, z, H @ x, H, R)
+    x_a, P_a, adapted = update(x, P, z, H @ x, H, R, adaptive=True)
+    assert plain.scale == 1.0 and adapted.scale == pytest.approx(plain.nis / 2) == pytest.approx(12.0)
+    # The gain is the one of R * scale: K = P (P + 6 I)^-1 = I / 7.
+    np.testing.assert_allclose(x_a, z / 7.0)
+    np.testing.assert_allclose(P_a, np.eye(2) * (6 / 7), atol=1e-12)
+    _, _, small = update(x, P, np.array([0.5, 0.0]), H @ x, H, R, adaptive=True)
+    assert small.scale == 1.0  # an innovation within its spread leaves R alone
+
+
+def _overconfident_frame(adaptive: bool, outlier_px: float = 0.0):
+    """Frame 0 seen from 2 km off the truth by a filter whose P claims 1 m: a common residual of ~5 px."""
+    from trn.nav.navigator import Frame
+
+    mc = _monte_carlo(sigma_px=0.3, adaptive=adaptive, n=3)
+    det = {k: v.copy() for k, v in mc.source.true_detections(0).items()}
+    det["x"] = det["x"] + outlier_px * (np.arange(len(det["x"])) == 0)
+    r = mc.x_true[0, 3:]
+    east = np.cross([0.0, 0.0, 1.0], r)
+    x = mc.x_true[0] + np.concatenate([np.zeros(3), 2e3 * east / np.linalg.norm(east)])  # horizontal: seen
+    P = np.diag([1.0] * 6)
+    x_new, P_new, info = mc.navigator.update(x, P, Frame(detections=det, C=mc.C[0]), 0)
+    return mc, det, x, x_new, info
+
+
+def test_an_overconfident_filter_regates_on_the_common_residual_and_absorbs_it_with_adaptive_r():
+    # One detection 2 px off the common shift: the matcher keeps its pair, the relative gate does not.
+    mc, det, x, x_new, info = _overconfident_frame(adaptive=True, outlier_px=2.0)
+    assert info.matched == len(det["x"]) >= 10 and info.regated
+    assert info.used == info.matched - 1 and info.correct == info.used
+    assert info.r_scale > 10 and not info.rejected_update
+    err = lambda s: np.linalg.norm(s[3:] - mc.x_true[0, 3:])  # noqa: E731
+    assert err(x_new) < err(x)  # pulled toward the truth, not away
+
+
+def test_without_adaptive_r_an_inconsistent_update_is_refused():
+    _, _, x, x_new, info = _overconfident_frame(adaptive=False)
+    assert info.regated and info.used > 0 and info.rejected_update and info.r_scale == 1.0
+    np.testing.assert_array_equal(x_new, x)
+
+
+def _trial_table(errors: dict[int, list[float]], n: int) -> pd.DataFrame:
+    """Monte Carlo rows as `MonteCarlo.run_trial` writes them: a trial that stopped has NaN rows after."""
+    from trn.sim.montecarlo import COLUMNS
+
+    rows = []
+    for trial, errs in errors.items():
+        for k in range(n):
+            row = dict.fromkeys(COLUMNS, np.nan) | {"trial": trial, "frame": k, "t": float(k)}
+            if k < len(errs):
+                e = errs[k]
+                row |= {"err_pos_prior": e + 1, "err_pos": e, "err_horiz": e * 0.6, "err_alt": -e * 0.8,
+                        "err_vel": e / 100, "sig3_pos": 3 * e, "sig3_horiz": 2 * e, "sig3_alt": 2 * e,
+                        "sig3_vel": 0.03 * e, "nees": 6.0, "matched": 10, "used": 8, "correct": 6}  # fmt: skip
+            rows.append(row)
+    return pd.DataFrame(rows, columns=COLUMNS)
+
+
+def test_summarize_counts_a_stopped_trial_where_it_stopped():
+    from trn.sim.summary import summarize
+
+    n = 10
+    table = _trial_table(
+        {
+            0: [1000.0 - 100 * k for k in range(n)],  # converges to 100 m
+            1: [50.0] * n,  # converged from the start
+            2: [3000.0, 9000.0, 250e3],
+        },
+        n,
+    )  # fmt: skip  (diverged at frame 2)
+    stats = per_frame(table)
+    m = summarize(table, stats, steady_fraction=0.2, converged_m=500.0)
+    assert m["trials"] == 3 and m["frames"] == n
+    assert m["initial_pos_mean_m"] == pytest.approx((1001 + 51 + 3001) / 3)
+    assert m["final_pos_mean_m"] == pytest.approx((100 + 50 + 250e3) / 3)  # the diverged one counts
+    assert m["final_alt_mean_m"] == pytest.approx(0.8 * (100 + 50 + 250e3) / 3)
+    assert m["diverged_trials"] == 1 and m["converged_fraction"] == pytest.approx(2 / 3)
+    # Steady state: the last 20 % of the frames (8 and 9), over the trials still running there.
+    assert m["steady_pos_mean_m"] == pytest.approx(np.mean([(200 + 50) / 2, (100 + 50) / 2]))
+    assert m["matches_per_frame"] == 8 and m["correct_match_fraction"] == pytest.approx(0.75)
+    lo, hi = nees_band(3)
+    assert lo < 6 < hi and m["nees_in_band_fraction"] == 1.0  # frames where all three trials ran: 0 and 1

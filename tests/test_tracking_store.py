@@ -47,7 +47,7 @@ def test_uid_is_stable_within_a_config_and_differs_between_configs():
     register_resolvers()
     a = OmegaConf.create({"x": "${trn.uid:}", "y": "${trn.uid:}"})
     b = OmegaConf.create({"x": "${trn.uid:}"})
-    assert a.x == a.y == a.x
+    assert a.x == a.y and len(a.x) == 6 and int(a.x, 16) >= 0  # one stamp per config: six hex digits
     assert a.x != b.x
 
 

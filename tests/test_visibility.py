@@ -11,10 +11,10 @@ import pytest
 from trn.data.catalog import CraterIndex
 from trn.data.labels import CENTER, RIM, crater_labels, crater_relief
 from trn.detect.extract import extract_craters, refine_ring
+from trn.eval.extraction_grid import grid_points, sweep
 from trn.eval.metrics import crater_table, metrics_from_table, score_images, scored
 from trn.geo.cameras import OrthoCamera, nadir_pose
 from trn.geo.frames import latlonalt_to_xyz
-from trn.tasks.tune_extraction import grid_points, sweep
 from trn.world.morphology import profile
 
 CAMERA = OrthoCamera()  # 256 px over 100 km: 390.625 m/px
@@ -154,17 +154,21 @@ def test_the_extraction_sweep_ranks_the_rim_only_rule_first_where_centers_are_mi
 def test_the_relief_dem_is_the_worlds_own_or_none_and_a_typo_is_named():
     from omegaconf import OmegaConf
 
-    from trn.tasks.make_datasets import terrain_heights
+    from trn.data.splits import terrain_heights
 
     class Mosaic:  # a plain GeoTIFF mosaic: no DEM of its own
         pass
 
-    class WorldShaded:
-        world = object()
+    class WorldShaded:  # a layer of a world (WorldMap's signature): the relief comes from its dem layer
+        def __init__(self, world, layer="shaded"):
+            self.world, self.layer = world, layer
 
     cfg = lambda dem: OmegaConf.create({"data": {"dem": dem}})  # noqa: E731
     assert terrain_heights(cfg("auto"), Mosaic()) is None
-    assert terrain_heights(cfg(None), WorldShaded()) is None
+    world = object()
+    assert terrain_heights(cfg(None), WorldShaded(world)) is None
+    dem = terrain_heights(cfg("auto"), WorldShaded(world))
+    assert isinstance(dem, WorldShaded) and dem.world is world and dem.layer == "dem"
     sun = type("DemSun", (), {"dem": "the world's dem layer"})()
     assert terrain_heights(cfg("auto"), sun) == "the world's dem layer"
     with pytest.raises(ValueError, match=r"data.dem='lola'"):

@@ -32,9 +32,23 @@ def test_a_2x2_sweep_compares_with_its_overrides_and_shows_in_the_server(sweep, 
     pairs = set(zip(table["matcher"], table["filter.r_scale"].astype(float), strict=True))
     assert pairs == {("hungarian", 1.0), ("hungarian", 2.0), ("quadrant", 1.0), ("quadrant", 2.0)}
     assert table["final_pos_mean_m"].notna().all() and "quadrant" in p.stdout
+    # The terminal gets the varying overrides and the short headline set; the CSV keeps every metric.
+    header = next(line for line in p.stdout.splitlines() if line.lstrip().startswith("job"))
+    assert header.split() == ["job", "filter.r_scale", "matcher", "status", "final_pos_mean_m", "steady_pos_mean_m",
+                              "steady_vel_mean_mps", "pcrb_steady_pos_m", "converged_fraction",
+                              "nees_in_band_fraction", "matches_per_frame"]  # fmt: skip
+    assert {"final_horiz_mean_m", "steady_nees_mean", "trials_run"} <= set(table.columns)
+    p = run_trn("task=compare", "logger=none", "compare.metrics=[final_horiz_mean_m]", f"task.output={csv}",
+                output_dir=sweep)  # fmt: skip
+    assert p.returncode == 0, p.stderr[-3000:]
+    header = next(line for line in p.stdout.splitlines() if line.lstrip().startswith("job"))
+    assert header.split()[-2:] == ["status", "final_horiz_mean_m"]
 
     runs = all_runs(MlflowClient(tracking_uri=sqlite_uri(sweep)))
     (parent,) = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
+    # MLflow 3's UI shows a model-training experiment's runs, not its GenAI trace pages.
+    exp = MlflowClient(tracking_uri=sqlite_uri(sweep)).get_experiment(parent.info.experiment_id)
+    assert exp.tags["mlflow.experimentKind"] == "custom_model_development"
     import requests
 
     with mlflow_server(sqlite_uri(sweep), tmp_path / "server.log") as base:
@@ -75,13 +89,28 @@ def test_notebooks_execute_against_runs_made_here(sweep, tmp_path, monkeypatch):
     assert p.returncode == 0, p.stderr[-3000:]
     monkeypatch.setenv("TRN_TRACKING_URI", sqlite_uri(out))
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    import re
+
+    from mlflow.tracking import MlflowClient
+
+    printed = {}
     for name in ("monte_carlo_envelopes.ipynb", "characterization.ipynb"):
         nb = nbformat.read(REPO / "notebooks" / name, as_version=4)
         NotebookClient(
             nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
         ).execute()
-        outputs = "".join(o.get("text", "") for c in nb.cells for o in c.get("outputs", []))
-        assert "run " in outputs or "quantity" in outputs
+        printed[name] = "".join(o.get("text", "") for c in nb.cells for o in c.get("outputs", []))
+    # The Monte Carlo notebook names a run of this store and prints that run's own numbers.
+    client = MlflowClient(tracking_uri=sqlite_uri(out))
+    run_id = re.search(r"run (\w+): (\d+) trials x (\d+) frames", printed["monte_carlo_envelopes.ipynb"])
+    assert run_id, printed["monte_carlo_envelopes.ipynb"]
+    m = client.get_run(run_id.group(1)).data.metrics
+    assert (int(run_id.group(2)), int(run_id.group(3))) == (int(m["trials"]), int(m["frames"])) == (2, 30)
+    assert f"final 3D error {m['final_pos_mean_m']:.1f} m (mean)" in printed["monte_carlo_envelopes.ipynb"]
+    # The characterization notebook shows the summary of the 20-image run made above.
+    assert re.search(r"^\s*images\s+20(\.0+)?\s", printed["characterization.ipynb"], re.M), printed[
+        "characterization.ipynb"
+    ]
 
 
 @pytest.mark.slow

@@ -1,8 +1,10 @@
-"""OmegaConf resolvers used by the configs; registered once, on import of ``trn.run``."""
+"""OmegaConf resolvers used by the configs (registered once, on import of ``trn.run``), and the one place
+that reads Hydra's job state (``HydraConfig``): the job's folder and its group choices."""
 
 from __future__ import annotations
 
 import secrets
+from pathlib import Path
 
 from omegaconf import OmegaConf
 
@@ -16,17 +18,34 @@ def _unique_stamp() -> str:
     return secrets.token_hex(3)
 
 
+def hydra_config():
+    """The running job's Hydra config (mode, sweep dir, overrides, choices), or None outside a Hydra job
+    (tests, notebooks)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    return HydraConfig.get() if HydraConfig.initialized() else None
+
+
+def job_dir() -> Path:
+    """The job's own folder (outputs/runs/... or a multirun's job folder); the working directory outside
+    a Hydra job."""
+    hc = hydra_config()
+    return Path(hc.runtime.output_dir) if hc is not None else Path.cwd()
+
+
+def group_choice(group: str, default: str | None = None) -> str | None:
+    """Which option of a config group the job picked (e.g. `detector` -> `cnn`); `default` outside a job."""
+    hc = hydra_config()
+    choice = hc.runtime.choices.get(group) if hc is not None else None
+    return default if choice is None else str(choice)
+
+
 def _choice(group: str, *, _root_) -> str | None:
     # Which option of a config group was picked. Read from the config's own hydra node when it has
     # one (the launching process of a multirun, before HydraConfig is set), else from HydraConfig
     # (inside a job, where the hydra node has been removed from the task's config).
     choice = OmegaConf.select(_root_, f"hydra.runtime.choices.{group}", default=None)
-    if choice is None:
-        from hydra.core.hydra_config import HydraConfig
-
-        if HydraConfig.initialized():
-            choice = HydraConfig.get().runtime.choices.get(group)
-    return None if choice is None else str(choice)
+    return group_choice(group) if choice is None else str(choice)
 
 
 def _calibrated(path: str, key: str = "sigma_px", default: float | None = None) -> float:

@@ -15,15 +15,16 @@ from pathlib import Path
 from typing import Any
 
 import hydra
-from hydra.core.hydra_config import HydraConfig
+import matplotlib
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
-from trn.config import register_resolvers
+from trn.config import job_dir, register_resolvers
 from trn.config_check import check_config, check_targets
 from trn.tracking.base import numeric_metrics, raise_on_sigterm, write_metrics
 
 register_resolvers()
+matplotlib.use("Agg")  # jobs are headless: figures go to files and MLflow (the one place the backend is set)
 
 # Launchers that come from optional plugins: the module to find and the extra that installs it.
 LAUNCHER_PLUGINS = {
@@ -40,7 +41,7 @@ LAUNCHER_PLUGINS = {
 @hydra.main(version_base="1.3", config_path="../conf", config_name="run")
 def main(cfg: DictConfig) -> float | None:
     check_targets(cfg)  # before anything is built, the tracker included: only allowed packages' callables
-    output_dir = HydraConfig.get().runtime.output_dir
+    output_dir = job_dir()
     raise_on_sigterm()  # the MLflow run is marked KILLED, saved results stay
     tracking = instantiate(cfg.logger)
     with tracking.job_run(cfg, output_dir) as tracker:

@@ -1,10 +1,13 @@
 # Score `detector` (and the Hough baseline beside it) on the held-out `test` dataset.
+defaults:
+  - /detector@baseline: hough  # the baseline scored beside `detector`: conf/detector/hough.yaml (null: none)
+  - _self_
+
 _target_: trn.tasks.eval_detector.run
 _partial_: true
 split: test
 tau_px: 2.0
 min_diameter_px: 10.0
-baseline: true
 # The headline score counts the craters an image can show: whole rim in the frame (the challenge's "fully
 # observable" rule) and relief >= min_relief of a fresh crater's (as the labels). null / false: all.
 min_relief: ${data.labels.min_relief}

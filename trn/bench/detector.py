@@ -12,8 +12,8 @@ import numpy as np
 import torch
 
 from trn.detect.extract import extract_craters
+from trn.detect.hough import hough_craters
 from trn.detect.model import CraterDetector
-from trn.eval.hough import hough_craters
 
 MODELS = {
     "unetpp_cpu": {"encoder": "tu-mobilenetv3_small_100", "decoder_channels": (64, 32, 16, 8, 8)},

@@ -57,11 +57,11 @@ def _compose(overrides: list[str]):
 
 def run(n_trials: int = 6, full_trials: int = 500) -> dict[str, float]:
     from trn.sim.montecarlo import run_trials
-    from trn.tasks.monte_carlo import build_monte_carlo
+    from trn.sim.setup import build_monte_carlo, setup_of
 
     cfg = _compose(["+experiment=mc_1km_500", "measurement=simulated", "logger=none"])
-    mc, _ = build_monte_carlo(cfg)
-    mc_ref, _ = build_monte_carlo(cfg, navigator_cls=FilterpyNavigator)
+    mc, _ = build_monte_carlo(cfg, **setup_of(cfg.task))
+    mc_ref, _ = build_monte_carlo(cfg, **setup_of(cfg.task), navigator_cls=FilterpyNavigator)
     mc.run_trial(0), mc_ref.run_trial(0)  # warm-up (imports, caches)
     rates, finals = {}, {}
     for name, m in (("trn", mc), ("filterpy", mc_ref)):

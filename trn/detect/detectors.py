@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from trn.detect.extract import COLUMNS, extract_craters
+from trn.detect.hough import hough_craters
 
 
 class CnnDetector:
@@ -52,8 +53,6 @@ class HoughDetector:
         self.params = params
 
     def detect(self, images: Sequence[np.ndarray], truths=None, keys=None) -> list[pd.DataFrame]:
-        from trn.eval.hough import hough_craters
-
         return [hough_craters(im, **self.params) for im in images]
 
 
@@ -66,7 +65,7 @@ def simulate_detections(truth, rng: np.random.Generator, sigma_px: float = 0.428
     + N(0, sigma_px) per axis; Poisson(false_alarm_rate x craters) false alarms fall uniformly over the
     image. Other columns (e.g. the catalog row) are kept on true detections and are -1 on false alarms.
     Returns a dict of column arrays (cheap in the filter's loop; `pd.DataFrame(...)` of it for a table)."""
-    cols = {k: np.asarray(v) for k, v in (truth.items() if isinstance(truth, dict) else truth.items())}
+    cols = {k: np.asarray(v) for k, v in truth.items()}
     n = len(cols["x"])
     keep = (2 * cols["a"] >= min_diameter_px) & (rng.uniform(size=n) >= miss_rate)
     m = int(keep.sum())

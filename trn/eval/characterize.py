@@ -14,14 +14,11 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from trn.eval.metrics import crater_table, metrics_from_table  # noqa: E402
+from trn.eval.metrics import crater_table, metrics_from_table
 
 LAT_BANDS_DEG = (-90, -60, -30, 0, 30, 60, 90)
 DIAMETER_BINS_PX = (10, 15, 20, 30, 40, 60, 80, np.inf)

@@ -3,6 +3,9 @@
 Images depend only on the truth, so a source computes what it can once -- the true craters in view of
 every frame (`simulated`), or the rendered frames and their CNN detections (`cnn`, cached on disk) --
 and each Monte Carlo trial only draws its own noise.
+
+One protocol: `kind` (`needs_images`: the frames must be rendered and detected first), one set-up call
+`prepare(truth, detections)`, then `detections(k, rng)` per trial and `true_detections(k)` for the bound.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ class SimulatedSource:
     another catalog crater's projection shifted into the image: a planted wrong association)."""
 
     kind = "simulated"
+    needs_images = False
 
     def __init__(self, sigma_px: float = 0.4285, miss_rate: float = 0.0, false_alarm_rate: float = 0.0,
                  min_diameter_px: float = 10.0, bias_px: tuple[float, float] = (0.0, 0.0),
@@ -46,8 +50,9 @@ class SimulatedSource:
         self.size = (int(width), int(height))
         self.truth: list[dict] = []
 
-    def prepare(self, index: CraterIndex, camera: Camera, r: np.ndarray) -> None:
-        self.truth = truth_in_view(index, camera, r)
+    def prepare(self, truth: list[dict], detections: list[pd.DataFrame] | None = None) -> None:
+        """`truth`: the craters in view per frame (`truth_in_view`); the detections are drawn from it."""
+        self.truth = truth
 
     def dropped(self, k: int) -> bool:
         return any(s <= k < s + n for s, n in self.dropouts)
@@ -85,6 +90,7 @@ class CnnSource:
     Cramer-Rao bound; `catalog_row` of each detection is the true crater within `truth_tol_px` (or -1)."""
 
     kind = "cnn"
+    needs_images = True
 
     def __init__(self, sigma_px: float = 0.4285, truth_tol_px: float = 2.0, min_diameter_px: float = 10.0):
         self.sigma_px, self.truth_tol_px, self.min_diameter_px = (
@@ -95,8 +101,11 @@ class CnnSource:
         self.frames: list[dict] = []
         self.truth: list[dict] = []
 
-    def set_detections(self, detections: list[pd.DataFrame], truth: list[dict]) -> None:
-        """Detections per frame and the true craters in view (with `catalog_row`); labels each detection."""
+    def prepare(self, truth: list[dict], detections: list[pd.DataFrame] | None = None) -> None:
+        """The true craters in view per frame (with `catalog_row`) and the detector's detections per frame;
+        labels each detection with the true crater it found."""
+        if detections is None:
+            raise ValueError("measurement=cnn needs the detector's detections of the rendered frames")
         self.truth, self.frames = truth, []
         for det, tru in zip(detections, truth, strict=True):
             det = {c: det[c].to_numpy() for c in det.columns}

@@ -3,15 +3,10 @@ chi-square band, the Cramer-Rao bound on the same axes, and a one-line-per-metri
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from scipy.stats import chi2  # noqa: E402
-
-from trn.nav.pcrb import pcrb  # noqa: E402,F401  (re-exported for callers building the bound)
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from scipy.stats import chi2
 
 
 def bound_curves(B: np.ndarray, x_true: np.ndarray) -> pd.DataFrame:
@@ -55,10 +50,19 @@ def nees_band(n_trials: int, dof: int = 6, probability: float = 0.95) -> tuple[f
     return chi2.ppf(a, dof * n_trials) / n_trials, chi2.ppf(1 - a, dof * n_trials) / n_trials
 
 
+def last_rows(table: pd.DataFrame) -> pd.DataFrame:
+    """Each trial's last computed frame: the final one, or where a diverged or unhealthy trial stopped
+    (its later rows are NaN)."""
+    return table.dropna(subset=["err_pos"]).sort_values("frame").groupby("trial").tail(1)
+
+
 def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float = 0.2,
               converged_m: float = 500.0) -> dict[str, float]:  # fmt: skip
+    """The Monte Carlo's headline numbers. `final_*` are over each trial's last computed frame (a trial that
+    stopped counts with the error it stopped at); `converged_fraction`: trials that reached the last frame
+    under `converged_m`; the steady state is the last `steady_fraction` of the frames."""
     n_trials = int(table["trial"].nunique())
-    last = table.sort_values("frame").groupby("trial").tail(1)
+    last = last_rows(table)
     first = table[table["frame"] == 0]
     n = len(stats)
     steady = stats.iloc[int(n * (1 - steady_fraction)) :]
@@ -78,7 +82,7 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         "steady_alt_mean_m": float(steady["mean_alt"].mean()),
         "steady_vel_mean_mps": float(steady["mean_vel"].mean()),
         "steady_sig3_pos_m": float(steady["sig3_pos"].mean()),
-        "converged_fraction": float((last["err_pos"] < converged_m).mean() * (last["frame"] == n - 1).mean()),
+        "converged_fraction": float(((last["err_pos"] < converged_m) & (last["frame"] == n - 1)).mean()),
         "diverged_trials": float((last["frame"] < n - 1).sum()),
         "nees_in_band_fraction": float(((stats["nees"] >= lo) & (stats["nees"] <= hi))[valid].mean()),
         "steady_nees_mean": float(steady["nees"].mean()),

@@ -7,22 +7,19 @@ import logging
 import time
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from hydra.utils import instantiate
+from omegaconf import DictConfig
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from hydra.utils import instantiate  # noqa: E402
-from omegaconf import DictConfig  # noqa: E402
-
-from trn.data.catalog import CraterIndex  # noqa: E402
-from trn.data.dem_sun import DemSunMap  # noqa: E402
-from trn.data.labels import CENTER, RIM, crater_labels  # noqa: E402
-from trn.data.maps import normalize_percentile  # noqa: E402
-from trn.geo.cameras import nadir_pose  # noqa: E402
-from trn.geo.frames import latlonalt_to_xyz  # noqa: E402
-from trn.world import World, WorldMap, world_catalog  # noqa: E402
-from trn.world.tiles import peak_rss_mb  # noqa: E402
+from trn.data.catalog import CraterIndex
+from trn.data.dem_sun import DemSunMap
+from trn.data.labels import CENTER, RIM, crater_labels
+from trn.data.maps import normalize_percentile
+from trn.geo.cameras import nadir_pose
+from trn.geo.frames import latlonalt_to_xyz
+from trn.world import World, WorldMap, world_catalog
+from trn.world.tiles import peak_rss_mb
 
 log = logging.getLogger(__name__)
 

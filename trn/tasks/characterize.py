@@ -9,17 +9,17 @@ import time
 from pathlib import Path
 
 import cv2
-import matplotlib.pyplot as plt
 import pandas as pd
-from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from trn.config import group_choice
 from trn.data.cache import config_hash, file_digest
 from trn.data.dataset_folder import read_dataset
+from trn.data.splits import dataset_folder
 from trn.eval import characterize as ch
-from trn.tasks.make_datasets import dataset_folder
+from trn.workflow.publish import publish
 
 log = logging.getLogger(__name__)
 PAPER = {"matches": 80293, "radial_mean_px": 0.8163, "radial_std_px": 0.4285}
@@ -96,7 +96,7 @@ def run(cfg: DictConfig, tracker, shard: int | None = None, num_shards: int = 1)
     metrics = ch.statistics(craters, images, min_d)
     metrics["seconds"] = seconds
     table = _table(metrics, seconds)
-    which = HydraConfig.get().runtime.choices.get("detector") if HydraConfig.initialized() else "detector"
+    which = group_choice("detector", "detector")
     print(f"\ncharacterization: {len(frames)} images, detector={which}, match within {c.tau_px} px, "
           f"craters >= {min_d:g} px")  # fmt: skip
     print(table.to_string(index=False, float_format=lambda v: f"{v:.4f}" if abs(v) < 100 else f"{v:,.0f}"))
@@ -104,23 +104,11 @@ def run(cfg: DictConfig, tracker, shard: int | None = None, num_shards: int = 1)
     for name, df in parts.items():
         print(f"\nby {name}:\n" + df.to_string(float_format=lambda v: f"{v:.4f}"))
     fig = ch.error_figure(craters, min_d, f"sensor characterization: {len(frames):,} images")
-    out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
     sigma = {"sigma_px": metrics["sigma_px"], "radial_mean_px": metrics["radial_mean_px"],
              "radial_std_px": metrics["radial_std_px"], "matches": int(metrics["matches"]),
              "images": int(metrics["images"]), "tau_px": float(c.tau_px), "min_diameter_px": min_d,
              "mlflow_run_id": tracker.run_id, "work": work.name}  # fmt: skip
-    files = {"summary.csv": table, **{f"by_{n}.csv": df for n, df in parts.items()}}
-    targets = [out] + ([Path(c.publish_dir)] if c.publish_dir else [])
-    for target in targets:
-        target.mkdir(parents=True, exist_ok=True)
-        for fname, df in files.items():
-            df.to_csv(target / fname, index=fname != "summary.csv")
-        (target / "sigma.json").write_text(json.dumps(sigma, indent=2) + "\n")
-        fig.savefig(target / "errors.png", dpi=110)
-    if c.publish_dir:
-        tracker.set_tags({"trn.published": "1", "trn.publish_dir": str(c.publish_dir)})
-    for fname in [*files, "sigma.json"]:
-        tracker.log_artifact(out / fname)
-    tracker.log_figure(fig, "errors.png")
-    plt.close(fig)
+    files = {"summary.csv": table, **{f"by_{n}.csv": (df, {"index": True}) for n, df in parts.items()},
+             "sigma.json": json.dumps(sigma, indent=2) + "\n", "errors.png": fig}  # fmt: skip
+    publish(tracker, c.publish_dir, files)
     return metrics

@@ -1,15 +1,15 @@
-"""``python -m trn.run task=compare compare.parent=<run id>`` (``make compare``): a sweep's child runs in one
-table -- the overrides that vary, status and key metrics -- printed and saved as CSV."""
+"""``python -m trn.run task=compare parent=<run id>`` (``make compare``): a sweep's child runs in one table --
+the overrides that vary, status and the headline metrics (`compare.metrics`) printed, every metric saved as CSV."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+from trn.config import job_dir
 from trn.tracking import store
-from trn.workflow.compare import latest_sweep, sweep_table
+from trn.workflow.compare import latest_sweep, shown_columns, sweep_table
 
 
 def run(cfg: DictConfig, tracker, parent: str | None = "latest", metrics: list[str] | None = None,
@@ -17,11 +17,15 @@ def run(cfg: DictConfig, tracker, parent: str | None = "latest", metrics: list[s
     client = store.client_for(store.resolve_uri(tracking_uri or cfg.logger.get("tracking_uri")
                                                 or f"sqlite:///{cfg.paths.output_dir}/mlflow.db"))  # fmt: skip
     parent_id = latest_sweep(client) if parent in (None, "latest") else str(parent)
-    table = sweep_table(client, parent_id, list(metrics) if metrics else None)
+    chosen = list(metrics) if metrics else None
+    table = sweep_table(client, parent_id, chosen)
+    shown = shown_columns(table, chosen)
     print(f"sweep {parent_id}: {len(table)} runs")
-    print(table.drop(columns="run_id").to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-    out = Path(output) if output else (Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized()
-                                       else Path.cwd()) / "compare.csv"  # fmt: skip
+    print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    hidden = len(table.columns) - len(shown) - 1  # run_id
+    if hidden:
+        print(f"({hidden} more columns in the CSV; `compare.metrics=[a,b]` picks what is printed)")
+    out = Path(output) if output else job_dir() / "compare.csv"  # fmt: skip
     out.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(out, index=False)
     print(f"-> {out}")

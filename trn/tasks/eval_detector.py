@@ -8,24 +8,21 @@ from __future__ import annotations
 
 import logging
 import time
-from pathlib import Path
 
 import cv2
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from hydra.utils import instantiate
+from omegaconf import DictConfig
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from hydra.core.hydra_config import HydraConfig  # noqa: E402
-from hydra.utils import instantiate  # noqa: E402
-from omegaconf import DictConfig  # noqa: E402
-
-from trn.data.catalog import write_nasa_csv  # noqa: E402
-from trn.data.dataset_folder import read_dataset  # noqa: E402
-from trn.eval.hough import hough_craters  # noqa: E402
-from trn.eval.metrics import DIAMETER_BINS_PX, crater_table, metrics_from_table, scored  # noqa: E402
-from trn.tasks.make_datasets import dataset_folder  # noqa: E402
+from trn.config import group_choice
+from trn.data.catalog import write_nasa_csv
+from trn.data.dataset_folder import read_dataset
+from trn.data.splits import dataset_folder
+from trn.detect.detectors import HoughDetector
+from trn.eval.metrics import DIAMETER_BINS_PX, crater_table, metrics_from_table, scored
+from trn.workflow.publish import publish
 
 log = logging.getLogger(__name__)
 PAPER = {"radial_mean_px": 0.8163, "radial_std_px": 0.4285}
@@ -83,9 +80,9 @@ def recall_figure(tables: dict[str, pd.DataFrame], min_diameter_px: float, min_r
     return fig
 
 
-def run(cfg: DictConfig, tracker, split: str = "test", tau_px: float = 2.0, min_diameter_px: float = 10.0,
-        baseline: bool = True, min_relief: float | None = 0.2, in_frame: bool = True,
-        publish_dir: str | None = None) -> dict[str, float]:  # fmt: skip
+def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: float, baseline: HoughDetector | None,
+        min_relief: float | None, in_frame: bool, publish_dir: str | None) -> dict[str, float]:  # fmt: skip
+    # The settings and their defaults: conf/task/eval_detector.yaml; `baseline` is conf/detector/hough.yaml.
     folder, _ = dataset_folder(cfg, split)
     frames, truth = read_dataset(folder)
     images = [cv2.imread(str(folder / p), cv2.IMREAD_GRAYSCALE) for p in frames["image"]]
@@ -99,13 +96,11 @@ def run(cfg: DictConfig, tracker, split: str = "test", tau_px: float = 2.0, min_
     if min_relief is not None and "relief" in truth and truth["relief"].isna().all():
         log.warning("%s: no crater relief in the labels (no DEM): every crater >= %g px is scored", folder,
                     min_diameter_px)  # fmt: skip
-    name = (
-        str(HydraConfig.get().runtime.choices.get("detector", "detector")) if HydraConfig.initialized() else "detector"
-    )
+    name = group_choice("detector", "detector")
     runs = {name: (dict(zip(frames["frame"].astype(int), dets, strict=True)), seconds)}
-    if baseline and name != "hough":
+    if baseline is not None and name != "hough":
         start = time.perf_counter()
-        hough = {int(f): hough_craters(im) for f, im in zip(frames["frame"], images, strict=True)}
+        hough = dict(zip(frames["frame"].astype(int), baseline.detect(images, None), strict=True))
         runs["hough"] = (hough, time.perf_counter() - start)
     results, by_size, tables = {}, {}, {}
     for who, (by_frame, secs) in runs.items():
@@ -126,22 +121,12 @@ def run(cfg: DictConfig, tracker, split: str = "test", tau_px: float = 2.0, min_
     print(f"paper: radial mean {PAPER['radial_mean_px']} px, std {PAPER['radial_std_px']} px; "
           "targets: recall >= 0.90, precision >= 0.90, std <= 0.43 px")  # fmt: skip
     print(f"\n{name} recall by diameter (px):\n" + by_size[name].to_string(float_format=lambda v: f"{v:.3f}"))
-    out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
     k = int(np.argmax(frames["n_craters"].to_numpy()))
-    figures = {"overlay.png": overlay(images[k], truth[truth["frame"] == frames["frame"].iloc[k]], dets[k]),
-               "recall.png": recall_figure(tables, min_diameter_px, min_relief)}  # fmt: skip
-    targets = [out] + ([Path(publish_dir)] if publish_dir else [])
-    for folder_out in targets:
-        folder_out.mkdir(parents=True, exist_ok=True)
-        table.to_csv(folder_out / "scores.csv", index_label="detector")
-        pd.concat(by_size, names=["detector"]).to_csv(folder_out / "recall_by_size.csv")
-        for fname, fig in figures.items():
-            fig.savefig(folder_out / fname, dpi=110)
-    for fname, fig in figures.items():
-        tracker.log_figure(fig, fname)
-        plt.close(fig)
-    if publish_dir:
-        tracker.set_tags({"trn.published": "1", "trn.publish_dir": str(publish_dir)})
+    files = {"scores.csv": (table, {"index_label": "detector"}),
+             "recall_by_size.csv": (pd.concat(by_size, names=["detector"]), {}),
+             "overlay.png": overlay(images[k], truth[truth["frame"] == frames["frame"].iloc[k]], dets[k]),
+             "recall.png": recall_figure(tables, min_diameter_px, min_relief)}  # fmt: skip
+    out = publish(tracker, publish_dir, files)
     named = [d.assign(image=n) for d, n in zip(dets, frames["image"], strict=True)]
     tracker.log_artifact(write_nasa_csv(pd.concat(named, ignore_index=True), out / "detections.csv"))
     metrics = {f"{who}_{k}": v for who, res in results.items() for k, v in res.items()}

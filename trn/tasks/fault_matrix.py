@@ -5,44 +5,43 @@ beside the fault-free baseline: does gating + adaptive R keep the filter bounded
 from __future__ import annotations
 
 import logging
-from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import pandas as pd
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
-from hydra.core.hydra_config import HydraConfig  # noqa: E402
-from omegaconf import DictConfig, OmegaConf  # noqa: E402
-
-from trn.sim import summary  # noqa: E402
-from trn.sim.montecarlo import run_trials  # noqa: E402
-from trn.tasks.monte_carlo import _trial_folder, build_monte_carlo  # noqa: E402
+from trn.sim import summary
+from trn.sim.montecarlo import run_trials
+from trn.sim.setup import build_monte_carlo, trial_folder
+from trn.workflow.publish import publish
 
 log = logging.getLogger(__name__)
 
 
-def run(cfg: DictConfig, tracker, cases: dict, diverged_factor: float = 3.0, n_trials: int = 20, n_jobs: int = -1,
-        publish_dir: str | None = None, progress: bool = True, **_mc) -> dict[str, float]:  # fmt: skip
-    if cfg.measurement.get("_target_", "") != "trn.sim.sources.SimulatedSource":
+def run(cfg: DictConfig, tracker, cases: dict, diverged_factor: float, n_trials: int, n_jobs: int, seed: int,
+        frames: int | None, initial_error: dict, altimeter_sigma_m: float | None, steady_fraction: float,
+        converged_m: float, publish_dir: str | None, progress: bool, paper: dict) -> dict[str, float]:  # fmt: skip
+    # The settings and their defaults: conf/task/fault_matrix.yaml (and monte_carlo.yaml under it).
+    if instantiate(cfg.measurement).needs_images:
         raise ValueError("fault_matrix injects faults into the simulated detector: use measurement=simulated")
+    setup = {"seed": seed, "frames": frames, "initial_error": initial_error, "altimeter_sigma_m": altimeter_sigma_m}
     rows, curves = [], {}
     for name, faults in cases.items():
         case = cfg.copy()
         OmegaConf.set_struct(case, False)
         case.measurement = OmegaConf.merge(cfg.measurement, faults or {})
-        mc, _ = build_monte_carlo(case)
-        table, _ = run_trials(mc, int(n_trials), _trial_folder(case, OmegaConf.to_container(
-            case.data.datasets.trajectory, resolve=True), f"fault_matrix-{name}"), n_jobs, progress)  # fmt: skip
+        mc, _ = build_monte_carlo(case, **setup)
+        table, _ = run_trials(mc, int(n_trials), trial_folder(case, setup, f"fault_matrix-{name}"), n_jobs, progress)
         stats = summary.per_frame(table)
-        last = table.sort_values("frame").groupby("trial").tail(1)
+        m = summary.summarize(table, stats, steady_fraction, converged_m)
+        last = summary.last_rows(table)
         rows.append({"case": name, "faults": OmegaConf.to_container(faults) if faults else {},
-                     "final_pos_mean_m": last["err_pos"].mean(), "final_pos_max_m": last["err_pos"].max(),
+                     "final_pos_mean_m": m["final_pos_mean_m"], "final_pos_max_m": last["err_pos"].max(),
                      "peak_pos_mean_m": table.groupby("trial")["err_pos"].max().mean(),
-                     "steady_pos_mean_m": stats["mean_pos"].iloc[int(len(stats) * 0.8):].mean(),
-                     "matches_per_frame": table["used"].mean(),
-                     "correct_match_fraction": table["correct"].clip(lower=0).sum() / max(1.0, table["used"].sum()),
-                     "unhealthy_trials": int((last["frame"] < len(stats) - 1).sum())})  # fmt: skip
+                     "steady_pos_mean_m": m["steady_pos_mean_m"], "matches_per_frame": m["matches_per_frame"],
+                     "correct_match_fraction": m["correct_match_fraction"],
+                     "unhealthy_trials": int(m["diverged_trials"])})  # fmt: skip
         curves[name] = stats
         log.info("fault case %s: final 3D error %.1f m", name, rows[-1]["final_pos_mean_m"])
     df = pd.DataFrame(rows)
@@ -62,16 +61,7 @@ def run(cfg: DictConfig, tracker, cases: dict, diverged_factor: float = 3.0, n_t
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
     fig.tight_layout()
-    out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
-    for target in [out] + ([Path(publish_dir)] if publish_dir else []):
-        target.mkdir(parents=True, exist_ok=True)
-        df.to_csv(target / "table.csv", index=False)
-        fig.savefig(target / "errors.png", dpi=110)
-    if publish_dir:
-        tracker.set_tags({"trn.published": "1", "trn.publish_dir": str(publish_dir)})
-    tracker.log_artifact(out / "table.csv")
-    tracker.log_figure(fig, "errors.png")
-    plt.close(fig)
+    publish(tracker, publish_dir, {"table.csv": df, "errors.png": fig})
     metrics = {f"{r['case']}_final_pos_mean_m": float(r["final_pos_mean_m"]) for r in rows}
     metrics["bounded_cases"] = float(df["bounded"].sum())
     metrics["cases"] = float(len(df))

@@ -67,11 +67,11 @@ def check_imports(modules: Sequence[str]) -> dict[str, float]:
 
 
 def config_summary(cfg: DictConfig) -> dict[str, Any]:
-    from hydra.core.hydra_config import HydraConfig
+    from trn.config import hydra_config
 
     summary: dict[str, Any] = {"name": cfg.name, "output_dir": cfg.paths.output_dir}
-    if HydraConfig.initialized():
-        hc = HydraConfig.get()
+    hc = hydra_config()
+    if hc is not None:
         summary["job_dir"] = hc.runtime.output_dir
         summary["choices"] = {k: v for k, v in hc.runtime.choices.items() if not str(k).startswith("hydra/")}
         summary["launcher"] = hc.runtime.choices.get("hydra/launcher")

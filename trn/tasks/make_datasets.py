@@ -7,34 +7,16 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from hydra.utils import instantiate
+from omegaconf import DictConfig
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from hydra.utils import instantiate  # noqa: E402
-from omegaconf import DictConfig, OmegaConf  # noqa: E402
-
-from trn.data.cache import cached_folder  # noqa: E402
-from trn.data.catalog.index import CraterIndex  # noqa: E402
-from trn.data.dataset_folder import read_dataset, write_dataset  # noqa: E402
+from trn.data.catalog.index import CraterIndex
+from trn.data.dataset_folder import read_dataset
+from trn.data.splits import dataset_folder  # (also imported from here by train_detector)
 
 log = logging.getLogger(__name__)
-
-
-def dataset_key(cfg: DictConfig, split: str) -> dict:
-    """Everything that decides a dataset's content; its hash names the cache folder."""
-    pick = lambda node: OmegaConf.to_container(node, resolve=True)  # noqa: E731
-    return {
-        "split": split,
-        "frames": pick(cfg.data.datasets[split]),
-        "camera": pick(cfg.camera),
-        "map": pick(cfg.map),
-        "catalog": pick(cfg.catalog),
-        "labels": pick(cfg.data.labels),
-        "dem": pick(cfg.data.dem) if isinstance(cfg.data.get("dem"), DictConfig) else cfg.data.get("dem"),
-        "normalize": pick(cfg.data.normalize),
-    }
 
 
 def preview(folder: Path, n: int = 4):
@@ -58,44 +40,6 @@ def preview(folder: Path, n: int = 4):
         ax.axis("off")
     fig.tight_layout()
     return fig
-
-
-def terrain_heights(cfg: DictConfig, world_map):
-    """The DEM the labels measure crater relief on (`data.dem`): `auto` -- the world's own DEM when the map
-    is a synthetic world, else none; null -- none (every catalog crater labelled); or a map config, e.g. a
-    LOLA DEM GeoTIFF beside the real WAC mosaic."""
-    spec = cfg.data.get("dem", "auto")
-    if spec is None:
-        return None
-    if spec == "auto":
-        if hasattr(world_map, "dem"):  # shaded from the world's DEM per patch (map=world_dem_sun)
-            return world_map.dem
-        if getattr(world_map, "world", None) is not None:  # the world's shaded mosaic (map=world_shaded)
-            from trn.world import world_map as layer_of
-
-            return layer_of(world_map.world, "dem")
-        return None
-    if isinstance(spec, str):
-        raise ValueError(f"data.dem={spec!r}: expected auto, null or a map config (_target_: ...)")
-    return instantiate(spec)
-
-
-def dataset_folder(cfg: DictConfig, split: str, world_map=None, index=None, camera=None) -> tuple[Path, bool]:
-    """The cached folder of a dataset split, built first if absent (the maps and catalog are opened only
-    then, unless given). Returns (folder, was_cached)."""
-    if split not in cfg.data.datasets:
-        raise KeyError(f"dataset split {split!r} is not in data.datasets: {list(cfg.data.datasets)}")
-
-    def build(tmp: Path) -> None:
-        m = world_map if world_map is not None else instantiate(cfg.map)
-        idx = index if index is not None else CraterIndex(instantiate(cfg.catalog))
-        cam = camera if camera is not None else instantiate(cfg.camera)
-        frames = instantiate(cfg.data.datasets[split])
-        dem = terrain_heights(cfg, m)
-        write_dataset(tmp, frames, m, idx, cam, dict(cfg.data.labels), dict(cfg.data.normalize), desc=split,
-                      dem_map=dem)  # fmt: skip
-
-    return cached_folder(Path(cfg.paths.cache_dir) / "datasets", split, dataset_key(cfg, split), build)
 
 
 def run(cfg: DictConfig, tracker, splits: Sequence[str] = ("train", "test", "trajectory", "characterization")) -> dict:

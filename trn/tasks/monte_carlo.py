@@ -3,115 +3,25 @@
 Truth trajectory (`data.datasets.trajectory`) -> measurement source (`measurement=cnn`: the rendered
 frames through the detector, once; `measurement=simulated`: truth + noise) -> N filter trials (`filter`,
 `matcher`) -> per-frame statistics, the Cramer-Rao bound, figures, and a summary beside the paper's claims.
+The set-up is built by ``trn.sim.setup``.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import time
-from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from hydra.core.hydra_config import HydraConfig  # noqa: E402
-from hydra.utils import instantiate  # noqa: E402
-from omegaconf import DictConfig, OmegaConf  # noqa: E402
-
-from trn.data.cache import config_hash, file_digest  # noqa: E402
-from trn.data.catalog.index import CraterIndex  # noqa: E402
-from trn.data.dataset_folder import read_dataset  # noqa: E402
-from trn.geo.cameras import nadir_pose  # noqa: E402
-from trn.nav.measurements import altitude_H  # noqa: E402
-from trn.nav.pcrb import pcrb  # noqa: E402
-from trn.sim import summary  # noqa: E402
-from trn.sim.montecarlo import InitialError, MonteCarlo, run_trials  # noqa: E402
-from trn.sim.sources import truth_in_view  # noqa: E402
-from trn.tasks.make_datasets import dataset_folder  # noqa: E402
+from trn.sim import summary
+from trn.sim.montecarlo import run_trials
+from trn.sim.setup import build_monte_carlo, trial_folder
+from trn.workflow.publish import publish
 
 log = logging.getLogger(__name__)
-
-
-def _pick(node) -> object:
-    return OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else node
-
-
-def code_digest() -> str:
-    """Hash of the code that decides a trial's numbers (filter, matchers, sources, dynamics): cached
-    trials are reused only by the code that made them."""
-    import trn
-
-    root = Path(trn.__file__).parent
-    h = hashlib.sha256()
-    for sub in ("nav", "match", "sim", "geo", "detect/detectors.py"):
-        for f in sorted((root / sub).rglob("*.py")) if (root / sub).is_dir() else [root / sub]:
-            h.update(f.read_bytes())
-    return h.hexdigest()[:16]
-
-
-def truth_states(frames: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """[v, r] per frame, times, and the true nadir attitudes."""
-    r = frames[["x", "y", "z"]].to_numpy(float)
-    v = frames[["vx", "vy", "vz"]].to_numpy(float)
-    C = np.stack([nadir_pose(rk).C for rk in r])
-    return np.hstack([v, r]), frames["t"].to_numpy(float), C
-
-
-def restrict_catalog(index: CraterIndex, camera, r: np.ndarray, min_diameter_px: float, margin: float = 1.6):
-    """The craters a filter could ever look for along this trajectory (a wide cone around every frame,
-    large enough to be seen): a small catalog to ship to the worker processes."""
-    keep = np.zeros(len(index), bool)
-    ppm = 0.0
-    for rk in r[:: max(1, len(r) // 200)].tolist() + [r[-1].tolist()]:
-        pose = nadir_pose(np.asarray(rk))
-        center, angle = camera.footprint_radius(pose)
-        keep[index.query_cone(center, angle * margin)] = True
-        ppm = max(ppm, float(camera.pixels_per_metre(pose, (center * index.radius)[None])[0]))
-    keep &= index.diameter_m * ppm >= 0.5 * min_diameter_px
-    return CraterIndex(index.catalog[keep].reset_index(drop=True), index.radius)
-
-
-def cnn_detections(cfg: DictConfig, folder: Path, frames: pd.DataFrame) -> list[pd.DataFrame]:
-    """The detector on every rendered trajectory frame, cached beside the frames (keyed by the detector's
-    config and the checkpoint's bytes): trials and re-runs reuse it."""
-    import cv2
-
-    det_cfg = _pick(cfg.detector)
-    key = {"detector": det_cfg}
-    if "checkpoint" in det_cfg:
-        key["checkpoint_sha256"] = file_digest(Path(det_cfg["checkpoint"]))
-    path = folder / f"detections-{config_hash(key)}.parquet"
-    if path.exists():
-        table = pd.read_parquet(path)
-    else:
-        detector = instantiate(cfg.detector)
-        images = [cv2.imread(str(folder / p), cv2.IMREAD_GRAYSCALE) for p in frames["image"]]
-        log.info("detecting craters on %d trajectory frames (once; cached in %s)", len(images), path)
-        start = time.perf_counter()
-        dets = detector.detect(images, None)
-        log.info("detector: %.1f images/s", len(images) / (time.perf_counter() - start))
-        table = pd.concat([d.assign(frame=int(f)) for d, f in zip(dets, frames["frame"], strict=True)],
-                          ignore_index=True)  # fmt: skip
-        tmp = path.with_suffix(".tmp")
-        table.to_parquet(tmp, index=False)
-        tmp.replace(path)
-    return [table[table["frame"] == f].drop(columns="frame").reset_index(drop=True) for f in frames["frame"]]
-
-
-def _trial_folder(cfg: DictConfig, frames_cfg, name: str) -> Path:
-    key = {k: _pick(cfg[k]) for k in ("camera", "catalog", "filter", "matcher", "measurement")}
-    key["trajectory"] = frames_cfg
-    key["code"] = code_digest()
-    key["task"] = {k: _pick(cfg.task[k]) for k in ("seed", "frames", "initial_error", "altimeter_sigma_m")}
-    if cfg.measurement.get("_target_", "").endswith("CnnSource"):
-        key["detector"] = _pick(cfg.detector)
-        key["map"] = _pick(cfg.map)
-    return Path(cfg.paths.cache_dir) / "mc" / f"{name}-{config_hash(key)}"
 
 
 def _print_table(metrics: dict, paper: dict) -> pd.DataFrame:
@@ -138,74 +48,15 @@ def _print_table(metrics: dict, paper: dict) -> pd.DataFrame:
     return table
 
 
-def build_monte_carlo(cfg: DictConfig, navigator_cls=None) -> tuple[MonteCarlo, pd.DataFrame]:
-    """Everything a Monte Carlo needs from the config: the truth, the measurement source (rendered and
-    detected once in `cnn` mode), the catalog near the track, the filter; and the Cramer-Rao bound for
-    the same geometry. Returns (monte_carlo, bound curves per frame)."""
-    task = cfg.task
-    altimeter_sigma_m = task.altimeter_sigma_m
-    camera = instantiate(cfg.camera)
-    source = instantiate(cfg.measurement)
-    if source.kind == "cnn":  # render the truth frames once (cached), detect once (cached)
-        folder, _ = dataset_folder(cfg, "trajectory")
-        traj, _ = read_dataset(folder)
-    else:
-        traj = instantiate(cfg.data.datasets.trajectory)
-    if task.frames:
-        traj = traj.iloc[: int(task.frames)].reset_index(drop=True)
-    x_true, t, C = truth_states(traj)
-    dts = np.diff(t)
-    if len(dts) and not np.allclose(dts, dts[0]):
-        raise ValueError("data.datasets.trajectory: the filter expects a constant time step")
-    dt = float(dts[0]) if len(dts) else 1.0
-
-    full = CraterIndex(instantiate(cfg.catalog))
-    min_d = float(min(cfg.filter.min_diameter_px, source.min_diameter_px))
-    index = restrict_catalog(full, camera, x_true[:, 3:], min_d)
-    log.info("catalog: %d craters, %d near the trajectory", len(full), len(index))
-    if source.kind == "cnn":
-        source.set_detections(cnn_detections(cfg, folder, traj), truth_in_view(index, camera, x_true[:, 3:]))
-    else:
-        source.prepare(index, camera, x_true[:, 3:])
-
-    matcher = instantiate(cfg.matcher)
-    filt = instantiate(cfg.filter)  # a partial: the settings; the rest is known only here
-    nav = (navigator_cls or filt.func)(*filt.args, **filt.keywords, camera=camera, index=index, matcher=matcher,
-                                       dt=dt, altimeter_sigma_m=altimeter_sigma_m)  # fmt: skip
-    init = InitialError(**_pick(task.initial_error))
-    mc = MonteCarlo(nav, source, x_true, t, C, init, altimeter_sigma_m, int(task.seed))
-
-    # The bound for the same geometry: the craters the source really detects, matched at the truth.
-    sigma_true = float(source.sigma_px)
-
-    def information(k: int, x: np.ndarray) -> np.ndarray:
-        det = source.true_detections(k)
-        pred = nav.predicted_craters(x, C[k])
-        pairs = matcher.match(det, pred, 10**9)
-        J = np.zeros((6, 6))
-        if len(pairs):
-            pts = index.unit[pred["catalog_row"][pairs.cat]] * index.radius
-            H = nav.model.H(x, pts, C[k])
-            J += H.T @ H / sigma_true**2 * getattr(source, "detection_probability", 1.0)
-        if altimeter_sigma_m:
-            Ha = altitude_H(x)
-            J += Ha.T @ Ha / altimeter_sigma_m**2
-        return J
-
-    bound = summary.bound_curves(pcrb(x_true, init.P0(), nav.F, nav.Q, information), x_true)
-    return mc, bound
-
-
-def run(cfg: DictConfig, tracker, n_trials: int = 50, n_jobs: int = -1, seed: int = 0, frames: int | None = None,
-        initial_error: dict | None = None, altimeter_sigma_m: float | None = 1.0, steady_fraction: float = 0.2,
-        converged_m: float = 500.0, publish_dir: str | None = None, paper: dict | None = None,
-        progress: bool = True) -> dict[str, float]:  # fmt: skip
-    # seed, frames, initial_error and altimeter_sigma_m are read from cfg.task by build_monte_carlo.
+def run(cfg: DictConfig, tracker, n_trials: int, n_jobs: int, seed: int, frames: int | None, initial_error: dict,
+        altimeter_sigma_m: float | None, steady_fraction: float, converged_m: float, publish_dir: str | None,
+        paper: dict, progress: bool) -> dict[str, float]:  # fmt: skip
+    # The settings and their defaults: conf/task/monte_carlo.yaml.
     name = str(cfg.get("name", "monte_carlo"))
-    mc, bound = build_monte_carlo(cfg)
+    setup = {"seed": seed, "frames": frames, "initial_error": initial_error, "altimeter_sigma_m": altimeter_sigma_m}
+    mc, bound = build_monte_carlo(cfg, **setup)
     source, matcher, traj_frames = mc.source, mc.navigator.matcher, len(mc.x_true)
-    frames_cfg = _pick(cfg.data.datasets.trajectory)
-    folder_trials = _trial_folder(cfg, frames_cfg, name)
+    folder_trials = trial_folder(cfg, setup, name)
     start = time.perf_counter()
     table, ran = run_trials(mc, int(n_trials), folder_trials, n_jobs, progress)
     seconds = time.perf_counter() - start
@@ -220,23 +71,9 @@ def run(cfg: DictConfig, tracker, n_trials: int = 50, n_jobs: int = -1, seed: in
           f"  ({ran} run now in {seconds:.1f} s, {int(n_trials) - ran} reused from {folder_trials})")  # fmt: skip
     table_summary = _print_table(metrics, dict(paper or {}))
 
-    figs = {"errors.png": summary.error_figure(table, stats, name),
-            "consistency.png": summary.consistency_figure(stats, int(n_trials), name)}  # fmt: skip
-    out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
-    stats.to_csv(out / "per_frame.csv", index=False)
-    table_summary.to_csv(out / "summary.csv", index=False)
-    tracker.log_artifact(out / "per_frame.csv")
-    tracker.log_artifact(out / "summary.csv")
-    for fname, fig in figs.items():
-        tracker.log_figure(fig, fname)
-    if publish_dir:  # the experiment's folder in the repo: figures and tables a README can cite
-        pub = Path(publish_dir)
-        pub.mkdir(parents=True, exist_ok=True)
-        for fname, fig in figs.items():
-            fig.savefig(pub / fname, dpi=110)
-        table_summary.to_csv(pub / "summary.csv", index=False)
-        (pub / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-        tracker.set_tags({"trn.published": "1", "trn.publish_dir": str(pub)})
-    for fig in figs.values():
-        plt.close(fig)
+    files = {"errors.png": summary.error_figure(table, stats, name),
+             "consistency.png": summary.consistency_figure(stats, int(n_trials), name),
+             "summary.csv": table_summary, "per_frame.csv": stats,
+             "metrics.json": json.dumps(metrics, indent=2, sort_keys=True) + "\n"}  # fmt: skip
+    publish(tracker, publish_dir, files, job_only={"per_frame.csv"}, publish_only={"metrics.json"})
     return metrics

@@ -5,45 +5,21 @@ rim-only ring rules of ``trn.detect.extract``) on the training set's validation 
 
 from __future__ import annotations
 
-import itertools
 import logging
-from pathlib import Path
 
 import cv2
-import pandas as pd
-from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from trn.config import job_dir
 from trn.data.dataset_folder import read_dataset
+from trn.data.splits import dataset_folder
 from trn.detect.datamodule import holdout_split
-from trn.detect.extract import extract_craters
-from trn.eval.metrics import score_images
-from trn.tasks.make_datasets import dataset_folder
+from trn.eval.extraction_grid import grid_points, sweep
 
 log = logging.getLogger(__name__)
 TOP_LEVEL = ("rim_threshold", "center_threshold")  # detector.<key>; the rest are detector.extraction.<key>
-
-
-def grid_points(grid: dict) -> list[dict]:
-    """Every combination of the grid's values ({key: [values]}) as dicts."""
-    keys = list(grid)
-    return [dict(zip(keys, values, strict=True)) for values in itertools.product(*(list(grid[k]) for k in keys))]
-
-
-def sweep(probabilities: list, truth: pd.DataFrame, frames: list[int], base: dict, grid: dict, tau_px: float,
-          min_diameter_px: float, min_relief: float | None, in_frame: bool) -> pd.DataFrame:  # fmt: skip
-    """One row per grid point: its parameters and the score of the detections they extract."""
-    rows = []
-    for k, point in enumerate(tqdm(grid_points(grid), desc="extraction grid", unit="point")):
-        params = {**base, **point}
-        dets = {f: extract_craters(p[0], p[1], **params) for f, p in zip(frames, probabilities, strict=True)}
-        size = (probabilities[0].shape[2], probabilities[0].shape[1]) if probabilities else (256, 256)
-        m, _ = score_images(dets, truth, tau_px, min_diameter_px, min_relief, in_frame, size)
-        scores = {s: m[s] for s in ("recall", "precision", "f1", "radial_std_px", "false_alarms")}
-        rows.append({"point": k, **{key: "null" if v is None else v for key, v in point.items()}, **scores})
-    return pd.DataFrame(rows).sort_values("f1", ascending=False, ignore_index=True)
 
 
 def run(cfg: DictConfig, tracker, grid: dict, split: str = "train", val_fraction: float = 0.1, tau_px: float = 2.0,
@@ -74,7 +50,7 @@ def run(cfg: DictConfig, tracker, grid: dict, split: str = "train", val_fraction
     overrides = [f"detector.{k}={value(v)}" if k in TOP_LEVEL else f"detector.extraction.{k}={value(v)}"
                  for k, v in point.items()]  # fmt: skip
     print("best: " + " ".join(overrides))
-    out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
+    out = job_dir()
     table.to_csv(out / "extraction_grid.csv", index=False)
     tracker.log_artifact(out / "extraction_grid.csv")
     return {f"best_{k}": float(best[k]) for k in ("recall", "precision", "f1", "radial_std_px")}

@@ -13,6 +13,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
+from trn.config import hydra_config
 from trn.tracking import store
 from trn.tracking.base import Tracking, numeric_metrics
 
@@ -21,7 +22,6 @@ log = logging.getLogger(__name__)
 #: Written by the sweep's parent process into the sweep folder; read by every job of the sweep,
 #: wherever the launcher runs it (a loky worker, a SLURM node with the same filesystem).
 SWEEP_FILE = ".mlflow_sweep.json"
-PARENT_TAG = "mlflow.parentRunId"
 
 
 class NoTracking(Tracking):
@@ -39,7 +39,7 @@ class MlflowTracking(Tracking):
         from mlflow.entities import Param
 
         client = store.client_for(self.uri)
-        hydra = _hydra_config()
+        hydra = hydra_config()
         sweep = _read_sweep_file(hydra)
         if sweep is not None:
             exp_id, parent = sweep["experiment_id"], sweep["run_id"]
@@ -51,7 +51,7 @@ class MlflowTracking(Tracking):
 
         tags = _job_tags(cfg, hydra, output_dir)
         if parent is not None:
-            tags[PARENT_TAG] = parent
+            tags[store.PARENT_TAG] = parent
         run = client.create_run(exp_id, tags=tags, run_name=tags.pop("mlflow.runName"))
         run_id = run.info.run_id
 
@@ -96,7 +96,7 @@ class MlflowTracking(Tracking):
             return
         children = client.search_runs(
             [info["experiment_id"]],
-            filter_string=f"tags.`{PARENT_TAG}` = '{info['run_id']}'",
+            filter_string=f"tags.`{store.PARENT_TAG}` = '{info['run_id']}'",
             max_results=50000,
         )
         killed = killed or any(r.info.status == "KILLED" for r in children)
@@ -154,12 +154,6 @@ class MlflowJobTracker:
         if traceback_file is not None and traceback_file.is_file():
             self.client.log_artifact(self.run_id, str(traceback_file))
         self.client.set_terminated(self.run_id, status=status)
-
-
-def _hydra_config():
-    from hydra.core.hydra_config import HydraConfig
-
-    return HydraConfig.get() if HydraConfig.initialized() else None
 
 
 def _load_sweep(sweep_dir: Path) -> dict | None:

@@ -63,8 +63,15 @@ def client_for(uri: str):
     return client
 
 
+#: The tag of a child run naming its parent (a sweep's run), MLflow's own.
+PARENT_TAG = "mlflow.parentRunId"
+#: MLflow 3's UI opens an experiment on the pages of its kind: trn's are model training (runs, metrics,
+#: charts), not GenAI traces. The UI's own values: `custom_model_development` | `genai_development`.
+EXPERIMENT_KIND_TAG, EXPERIMENT_KIND = "mlflow.experimentKind", "custom_model_development"
+
+
 def experiment_id(client, uri: str, name: str, artifact_location: str | None) -> str:
-    """Get or create the experiment; a concurrent creator is not an error."""
+    """Get or create the experiment, of MLflow's model-training kind; a concurrent creator is not an error."""
     from mlflow.exceptions import MlflowException
 
     with store_lock(uri):
@@ -75,12 +82,15 @@ def experiment_id(client, uri: str, name: str, artifact_location: str | None) ->
                     f"MLflow experiment '{name}' is deleted in {uri}; restore it "
                     f"(mlflow experiments restore) or choose another `name=`"
                 )
+            if EXPERIMENT_KIND_TAG not in exp.tags:  # made before trn set the kind
+                client.set_experiment_tag(exp.experiment_id, EXPERIMENT_KIND_TAG, EXPERIMENT_KIND)
             return exp.experiment_id
         location = None
         if artifact_location and not is_remote(uri):
             location = (Path(artifact_location).expanduser().resolve() / _safe(name)).as_uri()
         try:
-            return client.create_experiment(name, artifact_location=location)
+            return client.create_experiment(name, artifact_location=location,
+                                            tags={EXPERIMENT_KIND_TAG: EXPERIMENT_KIND})  # fmt: skip
         except MlflowException:
             exp = client.get_experiment_by_name(name)
             if exp is None:

@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import pandas as pd
 
-PARENT_TAG = "mlflow.parentRunId"
+from trn.tracking.store import PARENT_TAG
+
+
+def shown_columns(table: pd.DataFrame, metrics: list[str] | None) -> list[str]:
+    """The columns to print: job, the varying overrides, status and the chosen metrics the table has (all
+    of its metrics when none is chosen or none of the chosen ones is there)."""
+    cols = list(table.columns)
+    fixed, rest = cols[: cols.index("status") + 1], [c for c in cols[cols.index("status") + 1 :] if c != "run_id"]
+    chosen = [m for m in (metrics or []) if m in rest]
+    return fixed + (chosen or rest)
 
 
 def latest_sweep(client) -> str:
@@ -33,15 +42,14 @@ def _overrides(run) -> dict[str, str]:
 
 def sweep_table(client, parent: str, metrics: list[str] | None = None) -> pd.DataFrame:
     """One row per child: job number, the overrides that differ between children, status, metrics
-    (the given ones, else those every child has)."""
+    (the given ones first, then every other metric all children have)."""
     runs = children(client, parent)
     if not runs:
         raise LookupError(f"run {parent} has no child runs: is it a sweep's parent run?")
     over = [_overrides(r) for r in runs]
     varying = sorted({k for o in over for k in o if len({oo.get(k) for oo in over}) > 1})
-    if metrics is None:
-        common = set.intersection(*(set(r.data.metrics) for r in runs))
-        metrics = sorted(common)
+    common = set.intersection(*(set(r.data.metrics) for r in runs))
+    metrics = list(dict.fromkeys([*(metrics or []), *sorted(common)]))
     rows = []
     for r, o in zip(runs, over, strict=True):
         row = {"job": int(r.data.tags.get("trn.job_num", -1))}
