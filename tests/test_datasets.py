@@ -12,10 +12,11 @@ import pytest
 from tests.conftest import run_trn
 from trn.data.catalog import CraterIndex
 from trn.data.labels import CENTER, RIM, crater_labels
-from trn.data.samplers import circular_orbit, uniform_sphere
+from trn.data.samplers import uniform_sphere
 from trn.geo.cameras import OrthoCamera, PinholeCamera, nadir_pose
 from trn.geo.constants import GM_MOON, R_MOON
 from trn.geo.frames import latlonalt_to_xyz
+from trn.nav.dynamics import truth_orbit
 
 
 def test_uniform_sphere_does_not_cluster_at_the_poles():
@@ -26,8 +27,8 @@ def test_uniform_sphere_does_not_cluster_at_the_poles():
     assert band["lat"].between(-30, 10).all() and np.allclose(band["alt_km"], 100.0)
 
 
-def test_circular_orbit_keeps_altitude_and_speed():
-    frames = circular_orbit(200, dt_s=2.0, altitude_km=100.0, moon_rotation=False)
+def test_the_truth_orbit_keeps_altitude_and_speed_and_its_velocity_is_the_positions_derivative():
+    frames = truth_orbit(200, dt_s=2.0, altitude_km=100.0, moon_rotation=False)
     assert np.allclose(frames["alt_km"], 100.0) and np.allclose(np.diff(frames["t"]), 2.0)
     speed = np.linalg.norm(frames[["vx", "vy", "vz"]].to_numpy(), axis=1)
     assert np.allclose(speed, np.sqrt(GM_MOON / (R_MOON + 1e5)))
@@ -35,7 +36,7 @@ def test_circular_orbit_keeps_altitude_and_speed():
     r = frames[["x", "y", "z"]].to_numpy()
     v_fd = (r[2:] - r[:-2]) / 4.0
     np.testing.assert_allclose(v_fd, frames[["vx", "vy", "vz"]].to_numpy()[1:-1], rtol=1e-4)
-    rot = circular_orbit(200, dt_s=2.0, moon_rotation=True)
+    rot = truth_orbit(200, dt_s=2.0, moon_rotation=True)
     r = rot[["x", "y", "z"]].to_numpy()
     np.testing.assert_allclose((r[2:] - r[:-2]) / 4.0, rot[["vx", "vy", "vz"]].to_numpy()[1:-1], rtol=1e-4)
 

@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 
 from tests.conftest import run_trn
+from tests.orbits import circular_orbit
 from trn.data.catalog.index import CraterIndex
-from trn.data.samplers import circular_orbit
 from trn.geo.cameras import OrthoCamera, PinholeCamera, nadir_pose
 from trn.geo.constants import R_MOON
 from trn.geo.frames import latlon_to_unit, unit_to_latlon
