@@ -97,3 +97,22 @@ def test_a_job_logs_to_a_postgresql_tracking_store(outdir):
     finally:
         subprocess.run([*as_pg, f"{bindir}/pg_ctl", "-D", data, "-m", "fast", "stop"], capture_output=True)
         shutil.rmtree(data, ignore_errors=True)
+
+
+def test_a_group_placed_at_another_package_is_logged_as_a_valid_param(tmp_path):
+    # eval_detector's `/detector@baseline: hough` shows in Hydra's choices as `detector@task.baseline`.
+    from mlflow.entities import Param
+    from mlflow.tracking import MlflowClient
+
+    from trn.tracking.mlflow_tracking import _config_params
+
+    choices = {"detector@task.baseline": "hough", "task": "eval_detector", "hydra/launcher": "basic",
+               "hydra/output": "default"}  # fmt: skip
+    hydra = OmegaConf.create({"runtime": {"choices": choices}})
+    params = dict(_config_params(OmegaConf.create({"name": "x"}), hydra))
+    assert params["choice.detector:task.baseline"] == "hough" and params["choice.task"] == "eval_detector"
+    assert "choice.hydra/output" not in params and params["choice.hydra/launcher"] == "basic"
+    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
+    run = client.create_run(client.create_experiment("x"))
+    client.log_batch(run.info.run_id, params=[Param(k, v) for k, v in params.items()])  # MLflow refuses a bad key
+    assert client.get_run(run.info.run_id).data.params["choice.detector:task.baseline"] == "hough"

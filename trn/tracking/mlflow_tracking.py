@@ -203,5 +203,7 @@ def _config_params(cfg: DictConfig, hydra) -> list[tuple[str, str]]:
     if hydra is not None:
         for group, choice in hydra.runtime.choices.items():
             if not str(group).startswith("hydra/") or group in ("hydra/launcher", "hydra/sweeper"):
-                params[f"choice.{group}"[: store.MAX_KEY]] = store.param_value(choice)
+                # A group placed elsewhere (`/detector@baseline: hough` in a task) is keyed `detector@task.baseline`;
+                # MLflow allows no `@` in a key.
+                params[f"choice.{str(group).replace('@', ':')}"[: store.MAX_KEY]] = store.param_value(choice)
     return sorted(params.items())
