@@ -14,6 +14,7 @@ from hydra.utils import get_object, instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from trn.config import register_resolvers
+from trn.config_check import check_config
 
 CONF = Path(__file__).resolve().parent.parent / "conf"
 EXPERIMENTS = sorted(p.stem for p in (CONF / "experiment").glob("*.yaml"))
@@ -51,6 +52,7 @@ def test_experiment_composes_and_instantiates(name: str, tmp_path: Path):
     assert str(cfg.hydra.run.dir).startswith(str(tmp_path))
     job_cfg = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
     OmegaConf.resolve(job_cfg)  # every interpolation resolves
+    check_config(job_cfg)  # every setting fits the signature of what it configures (a null where null is allowed)
     nodes = list(target_nodes(job_cfg))
     assert any(path == "task" for path, _ in nodes), "an experiment must pick a task"
     for path, node in nodes:

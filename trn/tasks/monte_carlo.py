@@ -50,7 +50,7 @@ def _print_table(metrics: dict, paper: dict) -> pd.DataFrame:
 
 def run(cfg: DictConfig, tracker, n_trials: int, n_jobs: int, seed: int, frames: int | None, initial_error: dict,
         altimeter_sigma_m: float | None, steady_fraction: float, converged_m: float, publish_dir: str | None,
-        paper: dict, progress: bool) -> dict[str, float]:  # fmt: skip
+        paper: dict | None, progress: bool) -> dict[str, float]:  # fmt: skip
     # The settings and their defaults: conf/task/monte_carlo.yaml.
     name = str(cfg.get("name", "monte_carlo"))
     setup = {"seed": seed, "frames": frames, "initial_error": initial_error, "altimeter_sigma_m": altimeter_sigma_m}
