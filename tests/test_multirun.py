@@ -78,16 +78,18 @@ TINY_MC = ["+experiment=mc_5km", "measurement=simulated", "world=synthetic_tiny"
 
 
 def test_joblib_sweep_of_the_monte_carlo_runs_its_process_pools(outdir: Path, client):
-    # Each job runs in a loky worker and starts its own pool of 2 spawned processes for its trials.
+    # The README's first sweep, tiny: 4 jobs on 2 loky workers (each reused once), each job starting its own
+    # pool of 2 spawned processes for its trials.
     proc = run_trn("-m", *TINY_MC, "task.n_trials=2", "task.n_jobs=2", "task.frames=30", "hydra/launcher=joblib",
-                   "hydra.launcher.n_jobs=2", "filter.r_scale=1,2", output_dir=outdir, timeout=400)  # fmt: skip
+                   "hydra.launcher.n_jobs=2", "matcher=hungarian,quadrant", "filter.r_scale=1,2", output_dir=outdir,
+                   timeout=900)  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "cannot find context" not in proc.stderr
     runs = all_runs(client())
     parents = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
     children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
     assert len(parents) == 1 and parents[0].info.status == "FINISHED"
-    assert len(children) == 2 and all(c.info.status == "FINISHED" for c in children)
+    assert len(children) == 4 and all(c.info.status == "FINISHED" for c in children)
     assert {c.data.tags["mlflow.parentRunId"] for c in children} == {parents[0].info.run_id}
     assert all(c.data.metrics["trials_run"] == 2 and c.data.metrics["trials"] == 2 for c in children)
 
