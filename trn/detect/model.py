@@ -30,8 +30,15 @@ def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = 1.0) -> t
     return (1.0 - (2.0 * inter + eps) / (denom + eps)).mean()
 
 
-def centernet_loss(logits: torch.Tensor, target: torch.Tensor, heat_loss: str = "bce_dice", alpha: float = 2.0,
-                   beta: float = 4.0, rim_weight: float = 1.0, radius_weight: float = 1.0) -> torch.Tensor:
+def centernet_loss(
+    logits: torch.Tensor,
+    target: torch.Tensor,
+    heat_loss: str = "bce_dice",
+    alpha: float = 2.0,
+    beta: float = 4.0,
+    rim_weight: float = 1.0,
+    radius_weight: float = 1.0,
+) -> torch.Tensor:
     """Loss of the centernet head. `target` is (B, 4, H, W): rim, heat, log-radius, loss weight (0 around
     ambiguous craters). Heat (channel 1): `bce_dice` -- BCE-with-logits (x10, weighted) + Dice against the
     Gaussian target, the paper's loss pair, which on these scenes sharpens peaks several times faster than

@@ -16,10 +16,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pandas as pd
-from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
+from trn.config import job_dir
 from trn.data.catalog import write_nasa_csv
 from trn.eval.labelled import labelled_images, radius, read_labels, score_folder
 
@@ -110,7 +110,7 @@ def run(cfg: DictConfig, tracker, images: str | None = None, detections: str | N
                                         progress=True, **kw)  # fmt: skip
         results[who], dets[who] = m, det
         per_image.append(table.assign(detector=who))
-    out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
+    out = job_dir()
     targets = [out] + ([Path(publish_dir)] if publish_dir else [])
     pooled = pd.DataFrame(results).T
     per_image_table = pd.concat(per_image, ignore_index=True)

@@ -8,16 +8,16 @@ import time
 from pathlib import Path
 
 import torch
-from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 from pytorch_lightning.callbacks import ModelCheckpoint
 
-from trn.detect.callbacks import LabelledImageScore
+from trn.config import job_dir
+from trn.data.splits import dataset_folder
 from trn.detect.datamodule import CraterDataModule
 from trn.detect.model import export_detector, load_detector
 from trn.detect.scenes import SceneDataModule, scene_bank_folder
-from trn.tasks.make_datasets import dataset_folder
+from trn.eval.callbacks import LabelledImageScore
 
 log = logging.getLogger(__name__)
 
@@ -57,7 +57,7 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
             raise ValueError(f"task.init_from={init_from}: encoder {start_from.hparams['encoder']!r} is not "
                              f"model.encoder={model.hparams.encoder!r}")  # fmt: skip
         model.net.load_state_dict(start_from.net.state_dict())
-    out = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else Path.cwd()
+    out = job_dir()
     # best.ckpt by validation loss; last.ckpt after every epoch, for `task.resume_from` after an interruption
     callbacks = []
     monitor, mode = "val_loss", "min"

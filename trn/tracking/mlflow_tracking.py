@@ -13,6 +13,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
+from trn.config import hydra_config
 from trn.tracking import store
 from trn.tracking.base import Tracking, numeric_metrics
 
@@ -21,7 +22,6 @@ log = logging.getLogger(__name__)
 #: Written by the sweep's parent process into the sweep folder; read by every job of the sweep,
 #: wherever the launcher runs it (a loky worker, a SLURM node with the same filesystem).
 SWEEP_FILE = ".mlflow_sweep.json"
-PARENT_TAG = "mlflow.parentRunId"
 
 
 class NoTracking(Tracking):
@@ -39,7 +39,7 @@ class MlflowTracking(Tracking):
         from mlflow.entities import Param
 
         client = store.client_for(self.uri)
-        hydra = _hydra_config()
+        hydra = hydra_config()
         sweep = _read_sweep_file(hydra)
         if sweep is not None:
             exp_id, parent = sweep["experiment_id"], sweep["run_id"]
@@ -51,7 +51,7 @@ class MlflowTracking(Tracking):
 
         tags = _job_tags(cfg, hydra, output_dir)
         if parent is not None:
-            tags[PARENT_TAG] = parent
+            tags[store.PARENT_TAG] = parent
         run = client.create_run(exp_id, tags=tags, run_name=tags.pop("mlflow.runName"))
         run_id = run.info.run_id
 
@@ -85,7 +85,7 @@ class MlflowTracking(Tracking):
         tmp.replace(sweep_dir / SWEEP_FILE)
         log.info("MLflow parent run %s for sweep %s", run.info.run_id, sweep_dir)
 
-    def end_sweep(self, config: DictConfig) -> None:
+    def end_sweep(self, config: DictConfig, killed: bool = False) -> None:
         sweep_dir = Path(str(config.hydra.sweep.dir))
         info = _load_sweep(sweep_dir)
         if info is None:
@@ -96,17 +96,21 @@ class MlflowTracking(Tracking):
             return
         children = client.search_runs(
             [info["experiment_id"]],
-            filter_string=f"tags.`{PARENT_TAG}` = '{info['run_id']}'",
+            filter_string=f"tags.`{store.PARENT_TAG}` = '{info['run_id']}'",
             max_results=50000,
         )
-        failed = sum(r.info.status in ("FAILED", "KILLED") for r in children)
-        unfinished = sum(r.info.status == "RUNNING" for r in children)
+        killed = killed or any(r.info.status == "KILLED" for r in children)
+        unfinished = [r for r in children if r.info.status == "RUNNING"]
+        if killed:  # the jobs a killed launcher leaves behind ran with it (a job finishing later still says so)
+            for r in unfinished:
+                client.set_terminated(r.info.run_id, status="KILLED")
+        failed = sum(r.info.status in ("FAILED", "KILLED") for r in children) + (len(unfinished) if killed else 0)
         client.log_metric(info["run_id"], "n_jobs", len(children))
         client.log_metric(info["run_id"], "n_failed", failed)
         multirun_yaml = sweep_dir / "multirun.yaml"
         if multirun_yaml.is_file():
             client.log_artifact(info["run_id"], str(multirun_yaml), artifact_path="hydra")
-        status = "FINISHED" if children and not failed and not unfinished else "FAILED"
+        status = "KILLED" if killed else "FINISHED" if children and not failed and not unfinished else "FAILED"
         client.set_terminated(info["run_id"], status=status)
 
 
@@ -150,12 +154,6 @@ class MlflowJobTracker:
         if traceback_file is not None and traceback_file.is_file():
             self.client.log_artifact(self.run_id, str(traceback_file))
         self.client.set_terminated(self.run_id, status=status)
-
-
-def _hydra_config():
-    from hydra.core.hydra_config import HydraConfig
-
-    return HydraConfig.get() if HydraConfig.initialized() else None
 
 
 def _load_sweep(sweep_dir: Path) -> dict | None:
@@ -205,5 +203,7 @@ def _config_params(cfg: DictConfig, hydra) -> list[tuple[str, str]]:
     if hydra is not None:
         for group, choice in hydra.runtime.choices.items():
             if not str(group).startswith("hydra/") or group in ("hydra/launcher", "hydra/sweeper"):
-                params[f"choice.{group}"[: store.MAX_KEY]] = store.param_value(choice)
+                # A group placed elsewhere (`/detector@baseline: hough` in a task) is keyed `detector@task.baseline`;
+                # MLflow allows no `@` in a key.
+                params[f"choice.{str(group).replace('@', ':')}"[: store.MAX_KEY]] = store.param_value(choice)
     return sorted(params.items())

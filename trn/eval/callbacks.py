@@ -1,4 +1,4 @@
-"""Lightning callbacks of detector training."""
+"""Lightning callbacks that score a model while it trains (scoring only: no gradient step sees the images)."""
 
 from __future__ import annotations
 
