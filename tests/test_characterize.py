@@ -40,7 +40,8 @@ def test_perfect_detector_has_zero_error_and_noise_is_recovered(tiny_out):
     matches = table.loc["matches (craters >= min size, within tau)"]
     assert float(matches["trn"]) == m["matches"] and float(matches["paper"]) == 80293
     assert float(table.loc["std of radial error (px)", "paper"]) == 0.4285
-    assert f"{m['matches']:,.0f}" in p.stdout and "80,293" in p.stdout
+    printed = p.stdout.replace(",", "")  # the paper column mixes numbers and blanks: printed without separators
+    assert f"{m['matches']:.0f}" in printed and "80293" in printed
     p = run_trn(*TINY, "detector.sigma_px=0.5", output_dir=tiny_out)
     assert p.returncode == 0, p.stderr[-3000:]
     m = _metrics(tiny_out)
