@@ -18,9 +18,10 @@ from trn.match import HungarianMatcher, QuadrantMatcher
 from trn.nav import dynamics
 from trn.nav.measurements import CraterMeasurement
 from trn.nav.navigator import CraterNavigator
+from trn.sim.bound import simulated_system_bound
 from trn.sim.montecarlo import InitialError, MonteCarlo, run_trials
 from trn.sim.sources import SimulatedSource
-from trn.sim.summary import nees_band, per_frame
+from trn.sim.summary import bound_curves, nees_band, per_frame
 from trn.tasks.monte_carlo import truth_states
 
 
@@ -32,16 +33,32 @@ def _state(lat=0.3, lon=2.8, alt=100e3, speed=1633.0):
 
 def test_transition_jacobian_matches_finite_differences():
     x = _state()
-    for omega in (0.0, dynamics.OMEGA_MOON):
-        F = dynamics.transition_jacobian(x, 1.0, omega=omega)
+    for omega, integrator in [(0.0, "kinematic"), (dynamics.OMEGA_MOON, "kinematic"), (dynamics.OMEGA_MOON, "rk4")]:
+        F = dynamics.transition_jacobian(x, 1.0, omega=omega, integrator=integrator)
+        f = lambda s, w=omega, m=integrator: dynamics.propagate(s, 1.0, omega=w, integrator=m)  # noqa: E731
         num = np.zeros((6, 6))
         for j in range(6):
             h = 1.0  # f is linear in v; in r, 1 m is small against 1,800 km
             d = np.zeros(6)
             d[j] = h
-            f_plus, f_minus = dynamics.propagate(x + d, 1.0, omega=omega), dynamics.propagate(x - d, 1.0, omega=omega)
-            num[:, j] = (f_plus - f_minus) / (2 * h)
+            num[:, j] = (f(x + d) - f(x - d)) / (2 * h)
         np.testing.assert_allclose(F, num, rtol=1e-6, atol=1e-9)
+
+
+def test_rk4_step_follows_the_truth_and_the_kinematic_step_drifts_along_track():
+    truth = dynamics.truth_orbit(n=50, inclination_deg=85.0, raan_deg=165.0)
+    x, _, _ = truth_states(truth)
+    for integrator, max_dv in (("rk4", 1e-9), ("kinematic", 1e-3)):
+        dv = np.array([dynamics.propagate(x[k], 1.0, integrator=integrator) - x[k + 1] for k in range(49)])[:, :3]
+        assert np.abs(dv).max() < max_dv
+    along = (dv * x[:-1, :3]).sum(axis=1) / np.linalg.norm(x[:-1, :3], axis=1)
+    assert along.mean() == pytest.approx(6.45e-4, rel=0.02)  # |da/dt| dt^2 / 2 = omega_orbit^2 |v| / 2, every step
+    Phi = dynamics.truth_transition(x[:3], 1.0)
+    d = np.zeros(6)
+    d[3] = 10.0  # 10 m off the truth: the (rk4 ~ exact) flow moves by the transition matrix, to second order
+    np.testing.assert_allclose(
+        dynamics.propagate(x[0] + d, 1.0) - dynamics.propagate(x[0], 1.0), Phi[0] @ d, rtol=1e-6, atol=1e-9
+    )
 
 
 def test_truth_orbit_matches_the_analytic_circular_orbit_and_descends_when_asked():
@@ -109,14 +126,15 @@ def _model_truth(n: int = 200) -> pd.DataFrame:
 
 
 def _monte_carlo(sigma_px, r_scale=1.0, adaptive=True, sigma_acc=3e-3, n=200, matcher=None, filter_sigma_px=None,
-                 **source):  # fmt: skip
+                 truth=None, integrator="rk4", **source):  # fmt: skip
     camera = OrthoCamera()
-    x_true, t, C = truth_states(_model_truth(n))
+    x_true, t, C = truth_states(_model_truth(n) if truth is None else truth)
     index = _random_catalog(x_true)
     src = SimulatedSource(sigma_px=sigma_px, min_diameter_px=10.0, **source)
     src.prepare(index, camera, x_true[:, 3:])
     nav = CraterNavigator(camera, index, matcher or HungarianMatcher(), dt=1.0, sigma_px=filter_sigma_px or sigma_px,
-                          r_scale=r_scale, sigma_acc=sigma_acc, adaptive_r=adaptive, altimeter_sigma_m=1.0)  # fmt: skip
+                          r_scale=r_scale, sigma_acc=sigma_acc, adaptive_r=adaptive, altimeter_sigma_m=1.0,
+                          integrator=integrator)  # fmt: skip
     return MonteCarlo(nav, src, x_true, t, C, InitialError("fixed", 5.0, 10.0), altimeter_sigma_m=1.0, seed=3)
 
 
@@ -137,6 +155,24 @@ def test_nees_stays_inside_its_95_percent_band(tmp_path):
     inside = ((stats["nees"] >= lo) & (stats["nees"] <= hi)).mean()
     assert inside >= 0.85, f"mean NEES inside its band on {inside:.0%} of frames"
     assert 4.5 < stats["nees"].iloc[20:].mean() < 7.5
+
+
+def test_nees_in_band_and_error_at_the_bound_on_the_true_orbit(tmp_path):
+    """The truth integrated accurately (not the filter's model), no process noise: the rk4 filter with a
+    small Q is consistent and its error reaches the truth-dynamics bound."""
+    truth = dynamics.truth_orbit(n=120, inclination_deg=85.0, raan_deg=165.0)
+    n_trials = 16
+    mc = _monte_carlo(sigma_px=0.5, sigma_acc=1e-5, adaptive=False, truth=truth)
+    table, _ = run_trials(mc, n_trials, tmp_path / "trials", n_jobs=1, progress=False)
+    stats = per_frame(table)
+    lo, hi = nees_band(n_trials)
+    inside = ((stats["nees"] >= lo) & (stats["nees"] <= hi)).mean()
+    assert inside >= 0.85, f"mean NEES inside its band on {inside:.0%} of frames"
+    bound = bound_curves(simulated_system_bound(mc, 0.5, dynamics.OMEGA_MOON), mc.x_true)
+    steady = slice(80, None)
+    ratio = np.sqrt((stats["rms_pos"][steady] ** 2).mean() / (bound["pcrb_pos"][steady] ** 2).mean())
+    # ~2 horizontal axes x 16 trials of slowly varying error: the RMS is known to ~12%; 3 sigma below 1
+    assert 0.65 < ratio < 1.25, f"steady RMS error / bound = {ratio:.2f}"
 
 
 def _constructed_frame(seed=0, shift=(12.0, -7.0)):
@@ -185,11 +221,15 @@ def test_monte_carlo_resumes_only_the_missing_trials(tmp_path):
 
 def test_mc_5km_runs_end_to_end_in_simulated_mode(outdir):
     proc = run_trn("+experiment=mc_5km", "measurement=simulated", "world=synthetic_tiny", "task.n_trials=3",
-                   "task.frames=40", "task.n_jobs=2", "task.publish_dir=null", output_dir=outdir)  # fmt: skip
+                   "task.frames=40", "task.n_jobs=2", "task.publish_dir=null", "task.error_correlation_time_s=5",
+                   output_dir=outdir)  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "final 3D position error" in proc.stdout and "a few hundred m" in proc.stdout
     metrics = json.loads(next(outdir.glob("runs/*/*/metrics.json")).read_text())
     assert metrics["trials"] == 3 and metrics["frames"] == 40
     assert metrics["final_pos_mean_m"] < metrics["initial_pos_mean_m"]
+    assert 0 <= metrics["nees_in_band_fraction"] <= 1 and 0 <= metrics["inside_3sigma_fraction"] <= 1
+    # AR(1) errors of a 5 s correlation time carry less information than white ones: a higher bound
+    assert metrics["pcrb_correlated_steady_pos_m"] > 1.5 * metrics["pcrb_steady_pos_m"] > 0
     run_dir = next(outdir.glob("runs/*/*/metrics.json")).parent
     assert (run_dir / "per_frame.csv").is_file() and (run_dir / "summary.csv").is_file()

@@ -4,10 +4,11 @@ _target_: trn.nav.navigator.CraterNavigator
 _partial_: true
 sigma_px: ${measurement.sigma_px}  # per-axis pixel sigma of R ...
 r_scale: 1.0                       # ... times this (the paper's mc_1km_500: 2, the 2-sigma bound)
-sigma_acc: 3.0e-3                  # white acceleration noise in Q, m/s^2/sqrt(Hz): covers the kinematic model's error
+sigma_acc: 1.0e-5                  # white acceleration noise in Q, m/s^2/sqrt(Hz): the truth has none; rk4 leaves ~1e-11 m/s per step
 attitude: nadir                    # nadir (of the estimate; the orthographic patch) | known (star tracker)
 jacobian: numerical                # numerical (the paper's central differences) | analytic
 gate_probability: 0.9999           # per-crater image-plane gate (chi-square, 2 dof)
 adaptive_r: true                   # scale R by max(1, NIS/m) when innovations exceed their spread
 min_diameter_px: 8.0               # catalog craters smaller than this in the image are not predicted
 frame_rotation: true               # Coriolis + centrifugal terms of the rotating frame (false: the paper's)
+integrator: rk4                    # rk4 | kinematic (the paper's one-step update: a systematic 6.5e-4 m/s per step along track)

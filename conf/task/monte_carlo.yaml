@@ -15,3 +15,4 @@ converged_m: 500.0        # a run has converged if its final 3D error is below t
 publish_dir: null         # also write figures + summary here (the experiment folder in the repo)
 paper: {}                 # the paper's claims, printed beside trn's numbers
 progress: true
+error_correlation_time_s: null  # a number: also the bound for AR(1) pixel errors of this correlation time (s)

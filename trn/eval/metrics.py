@@ -119,3 +119,26 @@ def score_images(
     detections per frame have x, y."""
     table, counts = crater_table(detections, truth, tau_px, size)
     return metrics_from_table(table, counts, min_diameter_px, min_relief, in_frame)
+
+
+def ar1_fit(errors: pd.DataFrame, value: str = "dx", track: str = "catalog_row", time: str = "frame",
+            dt: float = 1.0) -> dict[str, float]:  # fmt: skip
+    """An AR(1) (first-order Gauss-Markov) model of measurement errors along tracks: e_k+1 = rho e_k + w.
+
+    `errors` has one row per observation: the track it belongs to (e.g. the catalog crater), its time
+    index and the error `value`. rho is the pooled lag-1 least-squares coefficient over pairs of
+    observations one step apart on the same track (gaps break a pair, never bridge it); sigma is the
+    errors' RMS (the stationary standard deviation), tau = -dt / ln(rho) the correlation time (0 for
+    rho <= 0, inf for rho >= 1). Returns rho, sigma, tau_s and the number of pairs used."""
+    missing = [c for c in (value, track, time) if c not in errors]
+    if missing:
+        raise KeyError(f"ar1_fit: the error table has no column(s) {missing}; it has {list(errors.columns)}")
+    e = errors[[track, time, value]].dropna().sort_values([track, time])
+    same = (e[track].to_numpy()[1:] == e[track].to_numpy()[:-1]) & (np.diff(e[time].to_numpy()) == 1)
+    prev, nxt = e[value].to_numpy()[:-1][same], e[value].to_numpy()[1:][same]
+    if len(prev) < 2:
+        raise ValueError(f"ar1_fit: {len(prev)} consecutive pairs in `{value}` along `{track}`: need at least 2")
+    rho = float(prev @ nxt / (prev @ prev))
+    tau = 0.0 if rho <= 0 else (np.inf if rho >= 1 else float(-dt / np.log(rho)))
+    return {"rho": rho, "sigma": float(np.sqrt(np.mean(e[value].to_numpy() ** 2))), "tau_s": tau,
+            "pairs": float(len(prev))}  # fmt: skip

@@ -1,12 +1,13 @@
 """Motion models in the Moon-fixed (LCLF) frame, state x = [v, r] (m/s, m) as in the paper.
 
-- `propagate` / `transition_jacobian`: the filter's model -- the paper's discrete kinematic step with
-  point-mass gravity evaluated at the current estimate (plus, by default, the rotating frame's Coriolis
-  and centrifugal terms, which a Moon-fixed filter otherwise has to absorb as process noise);
+- `propagate` / `transition_jacobian`: the filter's model -- point-mass gravity (plus, by default, the
+  rotating frame's Coriolis and centrifugal terms, which a Moon-fixed filter otherwise has to absorb as
+  process noise), stepped by RK4 (default) or by the paper's discrete kinematic step (a evaluated at the
+  current estimate), whose along-track velocity error is systematic and no white Q describes it;
 - `process_noise`: Q of white acceleration noise;
 - `truth_orbit`: the truth, integrated accurately (`solve_ivp`, DOP853, tight tolerances): a circular
-  orbit, or a descent coast from apolune toward a lower perilune. Deliberately a better model than the
-  filter's, as in the paper.
+  orbit, or a descent coast from apolune toward a lower perilune; `truth_transition`: its state-transition
+  matrices along the trajectory (for the Cramer-Rao bound).
 """
 
 from __future__ import annotations
@@ -33,27 +34,68 @@ def acceleration(r: np.ndarray, v: np.ndarray, mu: float = GM_MOON, omega: float
     return a
 
 
-def propagate(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEGA_MOON) -> np.ndarray:
-    """f(x): v_k = v + a dt, r_k = r + v dt + a dt^2 / 2 with a evaluated at the previous state."""
-    v, r = x[:3], x[3:]
-    a = acceleration(r, v, mu, omega)
-    return np.concatenate([v + a * dt, r + v * dt + 0.5 * a * dt * dt])
+INTEGRATORS = ("rk4", "kinematic")
+
+
+def propagate(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEGA_MOON,
+              integrator: str = "rk4") -> np.ndarray:  # fmt: skip
+    """f(x) over one step dt.
+
+    - `kinematic` (the paper's): v_k = v + a dt, r_k = r + v dt + a dt^2 / 2 with a at the previous state.
+      Its velocity error is systematic, about |da/dt| dt^2 / 2 per step along track (6.5e-4 m/s at 100 km
+      with dt = 1 s): an unmodelled drag that white process noise does not describe;
+    - `rk4`: one classical Runge-Kutta step, local error ~ (omega_orbit dt)^5: the truth's dynamics to
+      round-off at these step sizes.
+    """
+    if integrator == "kinematic":
+        v, r = x[:3], x[3:]
+        a = acceleration(r, v, mu, omega)
+        return np.concatenate([v + a * dt, r + v * dt + 0.5 * a * dt * dt])
+    if integrator != "rk4":
+        raise ValueError(f"filter.integrator={integrator!r}: expected one of {INTEGRATORS}")
+
+    def rate(s):  # d[v, r]/dt
+        return np.concatenate([acceleration(s[3:], s[:3], mu, omega), s[:3]])
+
+    k1 = rate(x)
+    k2 = rate(x + 0.5 * dt * k1)
+    k3 = rate(x + 0.5 * dt * k2)
+    k4 = rate(x + dt * k3)
+    return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 def _cross_matrix(w: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
-def transition_jacobian(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEGA_MOON) -> np.ndarray:
-    """F = df/dx at x (analytic), in the [v, r] ordering."""
+def rate_jacobian(x: np.ndarray, mu: float = GM_MOON, omega: float = OMEGA_MOON) -> np.ndarray:
+    """A = d(dx/dt)/dx of the continuous motion [v, r]' = [a(r, v), v] at x, in the [v, r] ordering."""
     r = x[3:]
     n = np.linalg.norm(r)
-    G = -mu * (np.eye(3) / n**3 - 3.0 * np.outer(r, r) / n**5)  # d(gravity)/dr
-    A_v = np.zeros((3, 3))
+    A = np.zeros((6, 6))
+    A[:3, 3:] = -mu * (np.eye(3) / n**3 - 3.0 * np.outer(r, r) / n**5)  # d(gravity)/dr
     if omega:
         W = _cross_matrix(np.array([0.0, 0.0, omega]))
-        A_v = -2.0 * W
-        G = G - W @ W
+        A[:3, :3] = -2.0 * W
+        A[:3, 3:] -= W @ W
+    A[3:, :3] = np.eye(3)
+    return A
+
+
+def transition_jacobian(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEGA_MOON,
+                        integrator: str = "rk4") -> np.ndarray:  # fmt: skip
+    """F = df/dx at x in the [v, r] ordering: exact for the kinematic step; for rk4, the step applied to
+    the linearised motion (A frozen over the step: differs from the exact derivative by O(dA/dt dt^2))."""
+    A = rate_jacobian(x, mu, omega)
+    if integrator == "rk4":
+        Adt = A * dt
+        F = np.eye(6)
+        term = np.eye(6)
+        for i in range(1, 5):  # what one RK4 step does to a linear system: the 4th-order Taylor series
+            term = term @ Adt / i
+            F = F + term
+        return F
+    A_v, G = A[:3, :3], A[:3, 3:]
     eye = np.eye(3)
     F = np.empty((6, 6))
     F[:3, :3] = eye + A_v * dt
@@ -61,6 +103,28 @@ def transition_jacobian(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: fl
     F[3:, :3] = eye * dt + 0.5 * A_v * dt * dt
     F[3:, 3:] = eye + 0.5 * G * dt * dt
     return F
+
+
+def truth_transition(x_true: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEGA_MOON,
+                     rtol: float = 1e-10, atol: float = 1e-12) -> np.ndarray:  # fmt: skip
+    """The truth's state-transition matrices (N-1, 6, 6) between consecutive frames of x_true ([v, r]):
+    the variational equation dPhi/dt = A(x(t)) Phi integrated with the motion from each frame (DOP853),
+    the same dynamics and tolerances class as `truth_orbit`."""
+    out = np.empty((max(len(x_true) - 1, 0), 6, 6))
+
+    def rhs(_t, s):
+        x, Phi = s[:6], s[6:].reshape(6, 6)
+        return np.concatenate(
+            [acceleration(x[3:], x[:3], mu, omega), x[:3], (rate_jacobian(x, mu, omega) @ Phi).ravel()]
+        )
+
+    for k in range(len(out)):
+        s0 = np.concatenate([x_true[k], np.eye(6).ravel()])
+        sol = solve_ivp(rhs, (0.0, float(dt)), s0, method="DOP853", rtol=rtol, atol=atol)
+        if not sol.success:
+            raise RuntimeError(f"truth_transition: integration failed at frame {k}: {sol.message}")
+        out[k] = sol.y[6:, -1].reshape(6, 6)
+    return out
 
 
 def process_noise(dt: float, sigma_acc: float) -> np.ndarray:

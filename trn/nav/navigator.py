@@ -63,6 +63,7 @@ class CraterNavigator:
         altimeter_sigma_m: float | None = None,
         min_diameter_px: float = 8.0,
         frame_rotation: bool = True,
+        integrator: str = "rk4",
         mu: float = GM_MOON,
         radius: float = R_MOON,
     ):
@@ -71,6 +72,9 @@ class CraterNavigator:
         self.sigma_r = float(sigma_px) * float(r_scale)
         self.Q = dynamics.process_noise(self.dt, float(sigma_acc))
         self.omega = OMEGA_MOON if frame_rotation else 0.0
+        if integrator not in dynamics.INTEGRATORS:
+            raise ValueError(f"filter.integrator={integrator!r}: expected one of {dynamics.INTEGRATORS}")
+        self.integrator = integrator
         self.mu, self.radius = float(mu), float(radius)
         self.gate_probability, self.adaptive = float(gate_probability), bool(adaptive_r)
         self.gate2 = chi2.ppf(self.gate_probability, 2)  # per-crater Mahalanobis gate (2 dof)
@@ -79,10 +83,10 @@ class CraterNavigator:
 
     # -- models as callables -------------------------------------------------------------------------
     def f(self, x: np.ndarray) -> np.ndarray:
-        return dynamics.propagate(x, self.dt, self.mu, self.omega)
+        return dynamics.propagate(x, self.dt, self.mu, self.omega, self.integrator)
 
     def F(self, x: np.ndarray) -> np.ndarray:
-        return dynamics.transition_jacobian(x, self.dt, self.mu, self.omega)
+        return dynamics.transition_jacobian(x, self.dt, self.mu, self.omega, self.integrator)
 
     def predict(self, x: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return predict(x, P, self.f, self.F(x), self.Q)

@@ -1,29 +1,38 @@
-"""Posterior Cramer-Rao bound for the filter's own problem: the same trajectory, motion model, process
-noise and measurement geometry, linearised along the *truth* (Tichavsky et al. 1998 for additive
-Gaussian noise). No unbiased estimator can do better on average; the Monte Carlo RMS is drawn against it.
+"""Posterior Cramer-Rao bound (Tichavsky, Muravchik & Nehorai 1998) for additive Gaussian noise and a
+model linearised along the *truth*: a lower bound on the error covariance of any unbiased estimator of
+the state from the same measurements.
 
-Information form: J_k+1 = (Q + F J_k^-1 F')^-1 + H' R^-1 H, J_0 = P0^-1.
+Information recursion (filterpy's names), with F_k the transition from frame k to k+1 and
+I_k = H_k' R_k^-1 H_k the information of frame k's measurements:
+
+    J_0 = P0^-1 + I_0,    J_k+1 = (F_k J_k^-1 F_k' + Q_k)^-1 + I_k+1,    bound_k = J_k^-1.
+
+With Q = 0 (a truth without process noise) the first term is F_k^-T J_k F_k^-1: information is carried
+forward and never forgotten. What the recursion assumes -- the truth's dynamics, which measurements,
+their noise -- is decided by the caller that builds F, Q and I; `trn.sim.bound` builds them for the
+simulated navigation system and says so.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
 
-def pcrb(x_true: np.ndarray, P0: np.ndarray, F: Callable[[np.ndarray], np.ndarray], Q: np.ndarray,
-         information: Callable[[int, np.ndarray], np.ndarray]) -> np.ndarray:  # fmt: skip
-    """Bound covariances (N, 6, 6) after each frame's measurement. `information(k, x)` is H' R^-1 H of
-    frame k at the true state x (zeros when nothing is measured)."""
-    n = len(x_true)
-    out = np.empty((n, 6, 6))
-    J = np.linalg.inv(P0)
+def pcrb(P0: np.ndarray, F: np.ndarray, information: np.ndarray, Q: np.ndarray | None = None) -> np.ndarray:
+    """Bound covariances (N, n, n) after each frame's measurement.
+
+    P0: prior covariance (n, n); F: transitions (N-1, n, n); information: H' R^-1 H per frame (N, n, n),
+    zeros where nothing is measured; Q: process noise, None (none), (n, n) or (N-1, n, n)."""
+    F, info = np.asarray(F, dtype=float), np.asarray(information, dtype=float)
+    n = len(info)
+    if F.shape[0] != max(n - 1, 0):
+        raise ValueError(f"pcrb: {F.shape[0]} transitions for {n} frames (expected {n - 1})")
+    Qs = np.zeros_like(F) if Q is None else np.broadcast_to(np.asarray(Q, dtype=float), F.shape)
+    out = np.empty_like(info)
+    J = np.linalg.inv(P0) + info[0]
     for k in range(n):
-        J = J + information(k, x_true[k])
         B = np.linalg.inv(J)
         out[k] = 0.5 * (B + B.T)
         if k + 1 < n:
-            Fk = F(x_true[k])
-            J = np.linalg.inv(Fk @ out[k] @ Fk.T + Q)
+            J = np.linalg.inv(F[k] @ out[k] @ F[k].T + Qs[k]) + info[k + 1]
     return out

@@ -11,18 +11,22 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy.stats import chi2  # noqa: E402
 
-from trn.nav.pcrb import pcrb  # noqa: E402,F401  (re-exported for callers building the bound)
+BOUND_LABELS = {
+    "pcrb": "PCRB: truth dynamics, no process noise, white pixel errors",
+    "pcrb_corr": "PCRB: as above, AR(1) pixel errors (R x (1+rho)/(1-rho))",
+}
 
 
-def bound_curves(B: np.ndarray, x_true: np.ndarray) -> pd.DataFrame:
-    """sqrt of the bound's position (3D, horizontal, altitude) and velocity variances per frame."""
+def bound_curves(B: np.ndarray, x_true: np.ndarray, prefix: str = "pcrb") -> pd.DataFrame:
+    """sqrt of the bound's position (3D, horizontal, altitude) and velocity variances per frame, as
+    columns `{prefix}_pos`, `_horiz`, `_alt`, `_vel`."""
     up = x_true[:, 3:] / np.linalg.norm(x_true[:, 3:], axis=1, keepdims=True)
     Prr = B[:, 3:, 3:]
     var_up = np.einsum("ni,nij,nj->n", up, Prr, up)
     tr = np.trace(Prr, axis1=1, axis2=2)
     return pd.DataFrame({
-        "pcrb_pos": np.sqrt(tr), "pcrb_horiz": np.sqrt(np.maximum(tr - var_up, 0)), "pcrb_alt": np.sqrt(var_up),
-        "pcrb_vel": np.sqrt(np.trace(B[:, :3, :3], axis1=1, axis2=2)),
+        f"{prefix}_pos": np.sqrt(tr), f"{prefix}_horiz": np.sqrt(np.maximum(tr - var_up, 0)),
+        f"{prefix}_alt": np.sqrt(var_up), f"{prefix}_vel": np.sqrt(np.trace(B[:, :3, :3], axis1=1, axis2=2)),
     })  # fmt: skip
 
 
@@ -82,6 +86,7 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         "diverged_trials": float((last["frame"] < n - 1).sum()),
         "nees_in_band_fraction": float(((stats["nees"] >= lo) & (stats["nees"] <= hi))[valid].mean()),
         "steady_nees_mean": float(steady["nees"].mean()),
+        "inside_3sigma_fraction": inside_3sigma_fraction(table),
         "matches_per_frame": float(table["used"].mean()),
         "correct_match_fraction": float(table["correct"].clip(lower=0).sum() / max(1.0, table["used"].sum())),
     }
@@ -89,7 +94,17 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         m["pcrb_final_pos_m"] = float(stats["pcrb_pos"].iloc[-1])
         m["pcrb_steady_pos_m"] = float(steady["pcrb_pos"].mean())
         m["pcrb_final_vel_mps"] = float(stats["pcrb_vel"].iloc[-1])
+        m["steady_rms_pos_m"] = float(np.sqrt(np.mean(np.square(steady["rms_pos"]))))
+        m["steady_rms_over_pcrb"] = m["steady_rms_pos_m"] / m["pcrb_steady_pos_m"]
+    if "pcrb_corr_pos" in stats:
+        m["pcrb_correlated_steady_pos_m"] = float(steady["pcrb_corr_pos"].mean())
     return m
+
+
+def inside_3sigma_fraction(table: pd.DataFrame) -> float:
+    """Fraction of trial-frames whose 3D position error lies inside the filter's own 3-sigma (3 sqrt(tr P_rr))."""
+    ok = table["err_pos"].notna() & table["sig3_pos"].notna()
+    return float((table.loc[ok, "err_pos"] <= table.loc[ok, "sig3_pos"]).mean()) if ok.any() else float("nan")
 
 
 def error_figure(table: pd.DataFrame, stats: pd.DataFrame, title: str, max_lines: int = 100):
@@ -107,8 +122,9 @@ def error_figure(table: pd.DataFrame, stats: pd.DataFrame, title: str, max_lines
         ax.plot(stats["t"], stats[f"mean_{q}"], color="C0", lw=2, label="mean")
         ax.plot(stats["t"], stats[f"rms_{q}"], color="C1", lw=2, label="RMS")
         ax.plot(stats["t"], stats[f"sig3_{q}"], color="C3", lw=1.5, ls="--", label="3σ (filter, mean)")
-        if f"pcrb_{q}" in stats:
-            ax.plot(stats["t"], stats[f"pcrb_{q}"], color="k", lw=1.5, ls=":", label="PCRB (1σ RMS bound)")
+        for (prefix, label), ls in zip(BOUND_LABELS.items(), (":", "-."), strict=True):
+            if f"{prefix}_{q}" in stats:
+                ax.plot(stats["t"], stats[f"{prefix}_{q}"], color="k", lw=1.5, ls=ls, label=f"{label} (RMS)")
         ax.set_yscale("log")
         ax.set_ylabel(label)
         ax.grid(True, which="both", alpha=0.3)

@@ -27,9 +27,10 @@ from trn.data.cache import config_hash, file_digest  # noqa: E402
 from trn.data.catalog.index import CraterIndex  # noqa: E402
 from trn.data.dataset_folder import read_dataset  # noqa: E402
 from trn.geo.cameras import nadir_pose  # noqa: E402
-from trn.nav.measurements import altitude_H  # noqa: E402
-from trn.nav.pcrb import pcrb  # noqa: E402
+from trn.geo.constants import GM_MOON, OMEGA_MOON  # noqa: E402
+from trn.nav import dynamics  # noqa: E402
 from trn.sim import summary  # noqa: E402
+from trn.sim.bound import simulated_system_bound  # noqa: E402
 from trn.sim.montecarlo import InitialError, MonteCarlo, run_trials  # noqa: E402
 from trn.sim.sources import truth_in_view  # noqa: E402
 from trn.tasks.make_datasets import dataset_folder  # noqa: E402
@@ -124,14 +125,16 @@ def _print_table(metrics: dict, paper: dict) -> pd.DataFrame:
         ("final altitude error (m, mean |.|)", "final_alt_mean_m"),
         ("final velocity error (m/s, mean)", "final_vel_mean_mps"),
         ("steady-state velocity error (m/s, mean)", "steady_vel_mean_mps"),
-        ("PCRB steady-state 3D position (m)", "pcrb_steady_pos_m"),
+        ("PCRB steady-state 3D position (m), white errors", "pcrb_steady_pos_m"),
+        ("PCRB steady-state 3D position (m), AR(1) errors", "pcrb_correlated_steady_pos_m"),
         ("converged runs (fraction)", "converged_fraction"),
         ("NEES inside 95% band (fraction of frames)", "nees_in_band_fraction"),
+        ("3D error inside the filter's 3 sigma (fraction of trial-frames)", "inside_3sigma_fraction"),
         ("matches used per frame", "matches_per_frame"),
         ("correct matches (fraction)", "correct_match_fraction"),
     ]
     table = pd.DataFrame(
-        [(label, metrics.get(key, np.nan), str(paper.get(key, ""))) for label, key in rows],
+        [(label, metrics[key], str(paper.get(key, ""))) for label, key in rows if key in metrics],
         columns=["quantity", "trn", "paper"],
     )
     print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}" if abs(v) < 10 else f"{v:.1f}"))
@@ -175,32 +178,25 @@ def build_monte_carlo(cfg: DictConfig, navigator_cls=None) -> tuple[MonteCarlo, 
     init = InitialError(**_pick(task.initial_error))
     mc = MonteCarlo(nav, source, x_true, t, C, init, altimeter_sigma_m, int(task.seed))
 
-    # The bound for the same geometry: the craters the source really detects, matched at the truth.
+    # The bound of the simulated system (truth dynamics, no process noise, the craters in view at the truth).
+    truth_cfg = cfg.data.datasets.trajectory
+    omega = OMEGA_MOON if truth_cfg.get("moon_rotation", True) else 0.0
+    mu = float(truth_cfg.get("mu", GM_MOON))
+    Phi = dynamics.truth_transition(x_true, dt, mu, omega)
     sigma_true = float(source.sigma_px)
-
-    def information(k: int, x: np.ndarray) -> np.ndarray:
-        det = source.true_detections(k)
-        pred = nav.predicted_craters(x, C[k])
-        pairs = matcher.match(det, pred, 10**9)
-        J = np.zeros((6, 6))
-        if len(pairs):
-            pts = index.unit[pred["catalog_row"][pairs.cat]] * index.radius
-            H = nav.model.H(x, pts, C[k])
-            J += H.T @ H / sigma_true**2 * getattr(source, "detection_probability", 1.0)
-        if altimeter_sigma_m:
-            Ha = altitude_H(x)
-            J += Ha.T @ Ha / altimeter_sigma_m**2
-        return J
-
-    bound = summary.bound_curves(pcrb(x_true, init.P0(), nav.F, nav.Q, information), x_true)
+    bound = summary.bound_curves(simulated_system_bound(mc, sigma_true, omega, mu=mu, transitions=Phi), x_true)
+    tau = task.get("error_correlation_time_s")
+    if tau:  # the correlated-error version: AR(1) pixel errors of this correlation time
+        B = simulated_system_bound(mc, sigma_true, omega, rho=float(np.exp(-dt / float(tau))), mu=mu, transitions=Phi)
+        bound = pd.concat([bound, summary.bound_curves(B, x_true, prefix="pcrb_corr")], axis=1)
     return mc, bound
 
 
 def run(cfg: DictConfig, tracker, n_trials: int = 50, n_jobs: int = -1, seed: int = 0, frames: int | None = None,
         initial_error: dict | None = None, altimeter_sigma_m: float | None = 1.0, steady_fraction: float = 0.2,
         converged_m: float = 500.0, publish_dir: str | None = None, paper: dict | None = None,
-        progress: bool = True) -> dict[str, float]:  # fmt: skip
-    # seed, frames, initial_error and altimeter_sigma_m are read from cfg.task by build_monte_carlo.
+        progress: bool = True, error_correlation_time_s: float | None = None) -> dict[str, float]:  # fmt: skip
+    # seed, frames, initial_error, altimeter_sigma_m, error_correlation_time_s: read from cfg.task by build_monte_carlo.
     name = str(cfg.get("name", "monte_carlo"))
     mc, bound = build_monte_carlo(cfg)
     source, matcher, traj_frames = mc.source, mc.navigator.matcher, len(mc.x_true)

@@ -1,0 +1,66 @@
+"""The Cramer-Rao bound of the simulated navigation system (`trn.nav.pcrb` on this system's F, Q, I).
+
+What it assumes, exactly:
+
+- dynamics: the truth's own -- point-mass gravity and the frame's rotation, integrated along the true
+  trajectory (`dynamics.truth_transition`), with no process noise (Q = 0: the truth has none). It does
+  not use the filter's motion model or the filter's Q;
+- prior: Gaussian with the Monte Carlo's initial covariance P0 (for the `fixed` 5 km error in a random
+  direction, its covariance: the prior itself is not Gaussian, so the first frames' bound is approximate);
+- craters: each frame, the craters the source reports at the truth (`source.true_detections`) that the
+  filter would also predict from the truth -- correctly associated, no false alarms -- with their
+  pixel-centre Jacobians at the true state; a simulated source's miss rate scales the expected
+  information by the detection probability;
+- pixel errors: `white` -- independent N(0, sigma_px^2) per axis, per crater and per frame;
+  `correlated` -- the same sigma, but each crater's error an AR(1) sequence from frame to frame with
+  coefficient rho, approximated by R inflated by the decorrelation factor (1 + rho) / (1 - rho) (the
+  information that a long run of AR(1) errors gives on a slowly varying state, relative to white errors;
+  no consider or bias states). rho = exp(-dt / tau) for a correlation time tau;
+- altimeter: |r| - R with independent N(0, sigma_alt^2), when the Monte Carlo has one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trn.nav import dynamics
+from trn.nav.measurements import altitude_H
+from trn.nav.pcrb import pcrb
+
+
+def decorrelation_factor(rho: float) -> float:
+    """R inflation for AR(1) errors of coefficient rho: (1 + rho) / (1 - rho) (1 for white errors)."""
+    if not 0.0 <= rho < 1.0:
+        raise ValueError(f"AR(1) coefficient rho={rho}: expected 0 <= rho < 1")
+    return (1.0 + rho) / (1.0 - rho)
+
+
+def crater_information(mc, sigma_px: float, r_inflation: float = 1.0) -> np.ndarray:
+    """H' R^-1 H per frame (N, 6, 6) for the craters in view at the truth, R = sigma_px^2 r_inflation I,
+    plus the altimeter's."""
+    nav, source, x_true = mc.navigator, mc.source, mc.x_true
+    p_detect = float(getattr(source, "detection_probability", 1.0))
+    out = np.zeros((len(x_true), 6, 6))
+    for k, x in enumerate(x_true):
+        seen = source.true_detections(k)["catalog_row"]
+        pred = nav.predicted_craters(x, mc.C[k])["catalog_row"]
+        rows = np.intersect1d(seen, pred)
+        if len(rows):
+            H = nav.model.H(x, nav.index.unit[rows] * nav.index.radius, mc.C[k])
+            out[k] += H.T @ H * (p_detect / (sigma_px**2 * r_inflation))
+        if mc.altimeter_sigma_m:
+            Ha = altitude_H(x)
+            out[k] += Ha.T @ Ha / mc.altimeter_sigma_m**2
+    return out
+
+
+def simulated_system_bound(mc, sigma_px: float, omega: float, rho: float = 0.0, mu: float | None = None,
+                           transitions: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+    """Bound covariances (N, 6, 6) of the Monte Carlo `mc` (see the module docstring for the assumptions):
+    `rho` = 0 for white pixel errors, the AR(1) coefficient for the correlated-error version. `omega`: the
+    truth's frame rotation rate (0 for an inertial truth); `transitions`: the truth's, if already computed."""
+    dt = float(np.median(np.diff(mc.t))) if len(mc.t) > 1 else 1.0
+    if transitions is None:
+        transitions = dynamics.truth_transition(mc.x_true, dt, mc.navigator.mu if mu is None else mu, omega)
+    info = crater_information(mc, sigma_px, decorrelation_factor(rho))
+    return pcrb(mc.initial.P0(), transitions, info, Q=None)
