@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 from omegaconf import OmegaConf
@@ -78,3 +79,29 @@ def test_calibrated_sigma_resolver(tmp_path):
     f.write_text(json.dumps({"radial_std_px": 0.4}))
     with pytest.raises(KeyError, match="sigma_px"):
         _calibrated(str(f), "sigma_px", 0.4285)
+
+
+def test_held_out_selection_contains_no_image_that_shares_ground_with_a_training_image():
+    from hydra.utils import instantiate
+
+    from trn.eval.characterize import held_out
+    from trn.geo.cameras import OrthoCamera, nadir_pose
+    from trn.geo.frames import angular_distance
+
+    datasets = OmegaConf.load(Path(__file__).parents[1] / "conf/data/paper.yaml").datasets  # the shipped samplers
+    train, sweep = instantiate(datasets.train), instantiate(datasets.characterization)
+    camera = OrthoCamera()
+    r = lambda f: f[["x", "y", "z"]].to_numpy(float)  # noqa: E731
+    footprint = max(camera.footprint_radius(nadir_pose(p))[1] for p in r(sweep)[:50])
+    keep = held_out(sweep, train, footprint)
+    assert 0.05 < keep.mean() < 0.25, f"{keep.mean():.0%} of the sweep held out"  # ~79% falls in the training band
+    # Independently of the selection's angular rule: no ground point of a selected image is inside any
+    # training image (a grid of each selected image's pixels projected into every nearby training camera).
+    grid = camera.pixel_grid()[::15, ::15].reshape(-1, 2)
+    train_r = r(train)
+    for p in r(sweep)[keep]:
+        ground, ok = camera.rays_to_surface(nadir_pose(p), grid)
+        near = angular_distance(p, train_r) < 4 * footprint
+        for q in train_r[near]:
+            _, seen = camera.project(nadir_pose(q), ground[ok])
+            assert not seen.any()

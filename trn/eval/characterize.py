@@ -124,3 +124,23 @@ def error_figure(craters: pd.DataFrame, min_diameter_px: float, title: str):
     fig.suptitle(title)
     fig.tight_layout()
     return fig
+
+
+def held_out(frames: pd.DataFrame, training: pd.DataFrame, footprint_rad: float, chunk: int = 2048) -> np.ndarray:
+    """Which `frames` (columns x, y, z: camera positions) show no terrain the detector was trained on:
+    every training image's ground footprint lies inside an angle `footprint_rad` of its center direction,
+    so an image whose center is more than 2 x footprint_rad from every training center shares no ground
+    with any of them. Returns a boolean mask over `frames`."""
+    for name, t in (("frames", frames), ("training", training)):
+        missing = [c for c in ("x", "y", "z") if c not in t]
+        if missing:
+            raise KeyError(f"held_out: the {name} table has no column(s) {missing}")
+    u = frames[["x", "y", "z"]].to_numpy(float)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    w = training[["x", "y", "z"]].to_numpy(float)
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    cos_clear = np.cos(2.0 * footprint_rad)
+    keep = np.ones(len(u), bool)
+    for s in range(0, len(w), chunk):  # nearest training center = largest dot product
+        keep &= (u @ w[s : s + chunk].T).max(axis=1, initial=-1.0) < cos_clear
+    return keep

@@ -87,6 +87,7 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         "nees_in_band_fraction": float(((stats["nees"] >= lo) & (stats["nees"] <= hi))[valid].mean()),
         "steady_nees_mean": float(steady["nees"].mean()),
         "inside_3sigma_fraction": inside_3sigma_fraction(table),
+        "steady_nis_per_dof": steady_nis_per_dof(table, int(n * (1 - steady_fraction))),
         "matches_per_frame": float(table["used"].mean()),
         "correct_match_fraction": float(table["correct"].clip(lower=0).sum() / max(1.0, table["used"].sum())),
     }
@@ -99,6 +100,13 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
     if "pcrb_corr_pos" in stats:
         m["pcrb_correlated_steady_pos_m"] = float(steady["pcrb_corr_pos"].mean())
     return m
+
+
+def steady_nis_per_dof(table: pd.DataFrame, first_frame: int) -> float:
+    """Crater-update NIS per degree of freedom (2 per crater used), pooled over trials from `first_frame`:
+    ~1 when the innovations match their predicted covariance (before any adaptive inflation of R)."""
+    t = table[(table["frame"] >= first_frame) & (table["used"] > 0)]
+    return float(t["nis"].sum() / (2 * t["used"]).sum()) if len(t) else float("nan")
 
 
 def inside_3sigma_fraction(table: pd.DataFrame) -> float:
