@@ -17,5 +17,5 @@ hydra:
       seed: 0
     params:
       filter.r_scale: interval(0.5, 4.0)
-      filter.sigma_acc: tag(log, interval(3e-4, 3e-2))
+      filter.sigma_acc: tag(log, interval(1e-6, 1e-2))  # the truth has no process noise: 1e-5 is consistent
       matcher.tight_px: choice(3.0, 4.0, 6.0)

@@ -130,9 +130,9 @@ def error_figure(table: pd.DataFrame, stats: pd.DataFrame, title: str, max_lines
         ax.plot(stats["t"], stats[f"mean_{q}"], color="C0", lw=2, label="mean")
         ax.plot(stats["t"], stats[f"rms_{q}"], color="C1", lw=2, label="RMS")
         ax.plot(stats["t"], stats[f"sig3_{q}"], color="C3", lw=1.5, ls="--", label="3σ (filter, mean)")
-        for (prefix, label), ls in zip(BOUND_LABELS.items(), (":", "-."), strict=True):
+        for (prefix, bound), ls in zip(BOUND_LABELS.items(), (":", "-."), strict=True):
             if f"{prefix}_{q}" in stats:
-                ax.plot(stats["t"], stats[f"{prefix}_{q}"], color="k", lw=1.5, ls=ls, label=f"{label} (RMS)")
+                ax.plot(stats["t"], stats[f"{prefix}_{q}"], color="k", lw=1.5, ls=ls, label=f"{bound} (RMS)")
         ax.set_yscale("log")
         ax.set_ylabel(label)
         ax.grid(True, which="both", alpha=0.3)
