@@ -107,3 +107,25 @@ def test_decorrelation_factor():
     assert decorrelation_factor(0.8) == pytest.approx(9.0)
     with pytest.raises(ValueError, match="rho=1.0"):
         decorrelation_factor(1.0)
+
+
+def test_a_common_gauss_markov_bias_raises_the_bound_and_vanishes_with_its_sigma():
+    from tests.test_nav import _monte_carlo
+    from trn.nav import dynamics
+    from trn.sim.bound import simulated_system_bound
+
+    truth = dynamics.truth_orbit(n=80, inclination_deg=85.0, raan_deg=165.0)
+    mc = _monte_carlo(sigma_px=0.5, truth=truth)
+    Phi = dynamics.truth_transition(mc.x_true, 1.0)
+
+    def steady_pos(**kw):
+        B = simulated_system_bound(mc, 0.5, dynamics.OMEGA_MOON, transitions=Phi, **kw)
+        return float(np.sqrt(np.trace(B[-20:, 3:, 3:], axis1=1, axis2=2)).mean())
+
+    white = steady_pos()
+    assert steady_pos(bias_sigma_px=1e-4, bias_time_s=30.0) == pytest.approx(white, rel=1e-3)
+    small, large = steady_pos(bias_sigma_px=0.2, bias_time_s=30.0), steady_pos(bias_sigma_px=0.5, bias_time_s=30.0)
+    assert white * 1.05 < small < large
+    assert steady_pos(bias_sigma_px=0.5) > large  # a constant bias is never averaged out
+    # R inflated by (1 + rho) / (1 - rho) = 9: the bound rises by up to 3x (less: the prior and altimeter stay)
+    assert 1.5 * white < steady_pos(rho=0.8) <= 3.0 * white * (1 + 1e-9)

@@ -16,6 +16,10 @@ What it assumes, exactly:
   coefficient rho, approximated by R inflated by the decorrelation factor (1 + rho) / (1 - rho) (the
   information that a long run of AR(1) errors gives on a slowly varying state, relative to white errors;
   no consider or bias states). rho = exp(-dt / tau) for a correlation time tau;
+- or, with `bias_sigma_px`, white errors plus an image-plane bias common to every crater of a frame (the
+  same illumination, the same detector) that is first-order Gauss-Markov with correlation time
+  `bias_time_s` (None: constant): two bias states appended to [v, r], F = exp(-dt / tau) for them,
+  Q = sigma_b^2 (1 - F^2), prior sigma_b^2; the bound is the [v, r] block;
 - altimeter: |r| - R with independent N(0, sigma_alt^2), when the Monte Carlo has one.
 """
 
@@ -35,32 +39,51 @@ def decorrelation_factor(rho: float) -> float:
     return (1.0 + rho) / (1.0 - rho)
 
 
-def crater_information(mc, sigma_px: float, r_inflation: float = 1.0) -> np.ndarray:
-    """H' R^-1 H per frame (N, 6, 6) for the craters in view at the truth, R = sigma_px^2 r_inflation I,
-    plus the altimeter's."""
+def crater_information(mc, sigma_px: float, r_inflation: float = 1.0, bias_states: bool = False) -> np.ndarray:
+    """H' R^-1 H per frame (N, 6, 6) -- (N, 8, 8) with `bias_states`, whose two extra columns of H add a
+    common image-plane bias to every crater -- for the craters in view at the truth,
+    R = sigma_px^2 r_inflation I, plus the altimeter's."""
     nav, source, x_true = mc.navigator, mc.source, mc.x_true
     p_detect = float(getattr(source, "detection_probability", 1.0))
-    out = np.zeros((len(x_true), 6, 6))
+    dim = 8 if bias_states else 6
+    out = np.zeros((len(x_true), dim, dim))
     for k, x in enumerate(x_true):
         seen = source.true_detections(k)["catalog_row"]
         pred = nav.predicted_craters(x, mc.C[k])["catalog_row"]
         rows = np.intersect1d(seen, pred)
         if len(rows):
             H = nav.model.H(x, nav.index.unit[rows] * nav.index.radius, mc.C[k])
+            if bias_states:
+                H = np.hstack([H, np.tile(np.eye(2), (len(rows), 1))])
             out[k] += H.T @ H * (p_detect / (sigma_px**2 * r_inflation))
         if mc.altimeter_sigma_m:
             Ha = altitude_H(x)
-            out[k] += Ha.T @ Ha / mc.altimeter_sigma_m**2
+            out[k, :6, :6] += Ha.T @ Ha / mc.altimeter_sigma_m**2
     return out
 
 
 def simulated_system_bound(mc, sigma_px: float, omega: float, rho: float = 0.0, mu: float | None = None,
-                           transitions: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+                           transitions: np.ndarray | None = None, bias_sigma_px: float = 0.0,
+                           bias_time_s: float | None = None) -> np.ndarray:  # fmt: skip
     """Bound covariances (N, 6, 6) of the Monte Carlo `mc` (see the module docstring for the assumptions):
-    `rho` = 0 for white pixel errors, the AR(1) coefficient for the correlated-error version. `omega`: the
-    truth's frame rotation rate (0 for an inertial truth); `transitions`: the truth's, if already computed."""
+    `rho` = 0 for white pixel errors, the AR(1) coefficient for the R-inflated correlated version;
+    `bias_sigma_px` > 0 adds the Gauss-Markov common bias (correlation time `bias_time_s`, None: constant).
+    `omega`: the truth's frame rotation rate (0 for an inertial truth); `transitions`: the truth's, if
+    already computed."""
     dt = float(np.median(np.diff(mc.t))) if len(mc.t) > 1 else 1.0
     if transitions is None:
         transitions = dynamics.truth_transition(mc.x_true, dt, mc.navigator.mu if mu is None else mu, omega)
-    info = crater_information(mc, sigma_px, decorrelation_factor(rho))
-    return pcrb(mc.initial.P0(), transitions, info, Q=None)
+    P0 = mc.initial.P0()
+    if not bias_sigma_px:
+        return pcrb(P0, transitions, crater_information(mc, sigma_px, decorrelation_factor(rho)), Q=None)
+    phi = 1.0 if bias_time_s is None else float(np.exp(-dt / float(bias_time_s)))
+    n = len(transitions)
+    F = np.zeros((n, 8, 8))
+    F[:, :6, :6] = transitions
+    F[:, 6:, 6:] = phi * np.eye(2)
+    Q = np.zeros((8, 8))
+    Q[6:, 6:] = bias_sigma_px**2 * (1.0 - phi**2) * np.eye(2)
+    P0_aug = np.zeros((8, 8))
+    P0_aug[:6, :6], P0_aug[6:, 6:] = P0, bias_sigma_px**2 * np.eye(2)
+    info = crater_information(mc, sigma_px, decorrelation_factor(rho), bias_states=True)
+    return pcrb(P0_aug, F, info, Q)[:, :6, :6]
