@@ -19,9 +19,10 @@ from trn.data.catalog.index import CraterIndex
 from trn.data.dataset_folder import read_dataset
 from trn.data.splits import dataset_folder
 from trn.geo.cameras import nadir_pose
-from trn.nav.measurements import altitude_H
-from trn.nav.pcrb import pcrb
+from trn.geo.constants import GM_MOON, OMEGA_MOON
+from trn.nav import dynamics
 from trn.sim import summary
+from trn.sim.bound import simulated_system_bound
 from trn.sim.montecarlo import InitialError, MonteCarlo
 from trn.sim.sources import truth_in_view
 
@@ -122,10 +123,12 @@ def build_monte_carlo(
     initial_error: dict,
     altimeter_sigma_m: float | None,
     navigator_cls=None,
+    error_correlation_time_s: float | None = None,
 ) -> tuple[MonteCarlo, pd.DataFrame]:
     """Everything a Monte Carlo needs from the config groups and the task's set-up (trial i draws from the
     generator seeded [seed, i]; only the first `frames` frames; the initial error; the altimeter, None for
-    none): the truth, the measurement source (rendered and detected once if it needs images), the catalog
+    none; error_correlation_time_s adds the AR(1)-error bound): the truth, the measurement source
+    (rendered and detected once if it needs images), the catalog
     near the track, the filter; and the Cramer-Rao bound for the same geometry. Returns (monte_carlo,
     bound curves per frame)."""
     camera = instantiate(cfg.camera)
@@ -157,22 +160,15 @@ def build_monte_carlo(
     init = InitialError(**_pick(initial_error))
     mc = MonteCarlo(nav, source, x_true, t, C, init, altimeter_sigma_m, int(seed))
 
-    # The bound for the same geometry: the craters the source really detects, matched at the truth.
+    # The bound of the simulated system (truth dynamics, no process noise, the craters in view at the truth).
+    truth_cfg = cfg.data.datasets.trajectory
+    omega = OMEGA_MOON if truth_cfg.get("moon_rotation", True) else 0.0
+    mu = float(truth_cfg.get("mu", GM_MOON))
+    Phi = dynamics.truth_transition(x_true, dt, mu, omega)
     sigma_true = float(source.sigma_px)
-
-    def information(k: int, x: np.ndarray) -> np.ndarray:
-        det = source.true_detections(k)
-        pred = nav.predicted_craters(x, C[k])
-        pairs = matcher.match(det, pred, 10**9)
-        J = np.zeros((6, 6))
-        if len(pairs):
-            pts = index.unit[pred["catalog_row"][pairs.cat]] * index.radius
-            H = nav.model.H(x, pts, C[k])
-            J += H.T @ H / sigma_true**2 * getattr(source, "detection_probability", 1.0)
-        if altimeter_sigma_m:
-            Ha = altitude_H(x)
-            J += Ha.T @ Ha / altimeter_sigma_m**2
-        return J
-
-    bound = summary.bound_curves(pcrb(x_true, init.P0(), nav.F, nav.Q, information), x_true)
+    bound = summary.bound_curves(simulated_system_bound(mc, sigma_true, omega, mu=mu, transitions=Phi), x_true)
+    if error_correlation_time_s:  # the correlated-error version: AR(1) pixel errors of this correlation time
+        rho = float(np.exp(-dt / float(error_correlation_time_s)))
+        B = simulated_system_bound(mc, sigma_true, omega, rho=rho, mu=mu, transitions=Phi)
+        bound = pd.concat([bound, summary.bound_curves(B, x_true, prefix="pcrb_corr")], axis=1)
     return mc, bound

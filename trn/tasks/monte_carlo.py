@@ -12,7 +12,6 @@ import json
 import logging
 import time
 
-import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
@@ -34,14 +33,16 @@ def _print_table(metrics: dict, paper: dict) -> pd.DataFrame:
         ("final altitude error (m, mean |.|)", "final_alt_mean_m"),
         ("final velocity error (m/s, mean)", "final_vel_mean_mps"),
         ("steady-state velocity error (m/s, mean)", "steady_vel_mean_mps"),
-        ("PCRB steady-state 3D position (m)", "pcrb_steady_pos_m"),
+        ("PCRB steady-state 3D position (m), white errors", "pcrb_steady_pos_m"),
+        ("PCRB steady-state 3D position (m), AR(1) errors", "pcrb_correlated_steady_pos_m"),
         ("converged runs (fraction)", "converged_fraction"),
         ("NEES inside 95% band (fraction of frames)", "nees_in_band_fraction"),
+        ("3D error inside the filter's 3 sigma (fraction of trial-frames)", "inside_3sigma_fraction"),
         ("matches used per frame", "matches_per_frame"),
         ("correct matches (fraction)", "correct_match_fraction"),
     ]
     table = pd.DataFrame(
-        [(label, metrics.get(key, np.nan), str(paper.get(key, ""))) for label, key in rows],
+        [(label, metrics[key], str(paper.get(key, ""))) for label, key in rows if key in metrics],
         columns=["quantity", "trn", "paper"],
     )
     print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}" if abs(v) < 10 else f"{v:.1f}"))
@@ -50,11 +51,12 @@ def _print_table(metrics: dict, paper: dict) -> pd.DataFrame:
 
 def run(cfg: DictConfig, tracker, n_trials: int, n_jobs: int, seed: int, frames: int | None, initial_error: dict,
         altimeter_sigma_m: float | None, steady_fraction: float, converged_m: float, publish_dir: str | None,
-        paper: dict | None, progress: bool) -> dict[str, float]:  # fmt: skip
+        paper: dict | None, progress: bool,
+        error_correlation_time_s: float | None = None) -> dict[str, float]:  # fmt: skip
     # The settings and their defaults: conf/task/monte_carlo.yaml.
     name = str(cfg.get("name", "monte_carlo"))
     setup = {"seed": seed, "frames": frames, "initial_error": initial_error, "altimeter_sigma_m": altimeter_sigma_m}
-    mc, bound = build_monte_carlo(cfg, **setup)
+    mc, bound = build_monte_carlo(cfg, **setup, error_correlation_time_s=error_correlation_time_s)
     source, matcher, traj_frames = mc.source, mc.navigator.matcher, len(mc.x_true)
     folder_trials = trial_folder(cfg, setup, name)
     start = time.perf_counter()
