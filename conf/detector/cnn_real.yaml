@@ -1,7 +1,7 @@
 # The real-image U-Net++ (centernet head, trained on domain-randomised scenes): models/unetpp_real_cpu.
 _target_: trn.detect.detectors.CnnDetector
 checkpoint: ${paths.root_dir}/models/unetpp_real_cpu/detector.ckpt
-center_threshold: 0.3  # heatmap peak threshold (chosen on nac_dev with the checkpoint: see its model card)
+center_threshold: 0.25  # heatmap peak threshold, chosen on nac_dev (see the model card: a selection on the scored images)
 batch_size: 16
 extraction:  # the rest of trn.detect.peaks.extract_peaks
   min_radius_px: 2.0

@@ -5,6 +5,7 @@
 #   python -m trn.run +experiment=eval_real
 defaults:
   - override /task: score
+  - override /detector: cnn_real
 
 name: eval_real
 
@@ -13,7 +14,7 @@ score:
   compare:  # in the same run, scored alike (names of conf/detector options)
     hough: {detector: hough_alt, scale: 1.0}
     previous: {detector: cnn_synthetic, scale: 1.0}
-  references:
-    "previous detector, as measured in issue 15": "F1 0.079 (P 0.204, R 0.049)"
-    "PyCDA 0.1.16 'tiny' (../shared/data/real/README.md)": "F1 ~0.29"
+  references:  # printed beside the results (keys are MLflow-safe names)
+    previous_detector_issue15: "F1 0.079 (P 0.204, R 0.049), models/unetpp_cpu, same rule"
+    pycda_0_1_16_tiny: "F1 ~0.29 (../shared/data/real/README.md)"
   publish_dir: ${paths.root_dir}/experiments/eval_real

@@ -113,6 +113,21 @@ REPORTS = [
             Row("previous detector: F1", "previous_f1", "0.079 (issue 15)", "{:.3f}"),
             Row("labels scored", "labels", "", "{:,.0f}")],
            ["by_size.png", "overlay_0.png", "overlay_1.png"]),
+    Report("eval_detector_real", "The real-image detector on the synthetic Moon's held-out band",
+           "The real-image detector (models/unetpp_real_cpu, trained on domain-randomised scenes) scored exactly as "
+           "eval_detector scores the synthetic-Moon detector: 300 patches of the held-out 150-180 E band, one-to-one "
+           "within 2 px, craters >= 10 px. It was never trained on this world's look (sun fixed due east at 20 deg, "
+           "no sensor model), so this is a domain shift for it, as real images are for the synthetic-Moon detector.",
+           "python -m trn.run +experiment=eval_detector_real",
+           [Row("recall (scored craters)", "cnn_real_recall", ">= 0.80 every catalog crater (issue 15)", "{:.3f}"),
+            Row("precision", "cnn_real_precision", ">= 0.90 (issue 15)", "{:.3f}"),
+            Row("center error, mean radial (px)", "cnn_real_radial_mean_px", "0.8163", "{:.3f}"),
+            Row("center error, std of radial (px)", "cnn_real_radial_std_px", "<= 0.40 (issue 15)", "{:.3f}"),
+            Row("recall, every catalog crater >= 10 px", "cnn_real_catalog_recall", ">= 0.80 (issue 15)", "{:.3f}"),
+            Row("precision, every catalog crater >= 10 px", "cnn_real_catalog_precision", "", "{:.3f}"),
+            Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
+            Row("Hough baseline: precision", "hough_precision", "", "{:.3f}")],
+           ["recall.png", "overlay.png"]),
     Report("characterize_6500", "Global sensor characterization (6,500 images)",
            "Sec. IV-C: the detector on 6,500 images uniform over the sphere, matched to the catalog within 2 px "
            "(craters >= 10 px scored). Its per-axis sigma (sigma.json here) is the navigation experiments' "
