@@ -201,7 +201,10 @@ def write_reports(client, experiments_dir: Path) -> list[Path]:
         folder = experiments_dir / report.name
         folder.mkdir(parents=True, exist_ok=True)
         path = folder / "README.md"
-        path.write_text(render(report, latest_run(client, report.name), folder))
+        run = latest_run(client, report.name)
+        if run is None and path.is_file():  # this store has no published run: keep what another store wrote
+            continue
+        path.write_text(render(report, run, folder))
         written.append(path)
     return written
 
