@@ -21,8 +21,9 @@ log = logging.getLogger(__name__)
 
 def run(cfg: DictConfig, tracker, cases: dict, diverged_factor: float, n_trials: int, n_jobs: int, seed: int,
         frames: int | None, initial_error: dict, altimeter_sigma_m: float | None, steady_fraction: float,
-        converged_m: float, publish_dir: str | None, progress: bool,
-        paper: dict | None) -> dict[str, float]:  # fmt: skip
+        converged_m: float, publish_dir: str | None, progress: bool, paper: dict | None,
+        error_correlation_time_s: float | None = None) -> dict[str, float]:  # fmt: skip
+    # error_correlation_time_s (monte_carlo.yaml's): only the bound uses it, and the fault matrix reports none.
     # The settings and their defaults: conf/task/fault_matrix.yaml (and monte_carlo.yaml under it).
     if instantiate(cfg.measurement).needs_images:
         raise ValueError("fault_matrix injects faults into the simulated detector: use measurement=simulated")
