@@ -27,7 +27,7 @@ from tqdm import tqdm
 
 from trn.data.maps import normalize_percentile
 from trn.detect.datasets import to_tensors
-from trn.world.scene import add_fresh_small_craters, make_scene, shade_scene
+from trn.world.scene import Scene, add_fresh_small_craters, make_scene, shade_scene
 from trn.world.sensor import expose, random_sensor
 
 
@@ -152,8 +152,6 @@ class SceneDataset(Dataset):
         stem = self.files[i]
         arrays = np.load(self.folder / f"{stem}.npz")
         craters = pd.read_parquet(self.folder / f"{stem}.parquet")
-        from trn.world.scene import Scene
-
         sc = Scene(arrays["height"], arrays["albedo"].astype(np.float32), craters, float(craters["scale_m"].iloc[0])
                    if len(craters) else 100.0)  # fmt: skip
         if rng.uniform() < self.fresh_probability:  # young small craters, drawn anew at each rendering

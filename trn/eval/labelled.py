@@ -150,9 +150,7 @@ def gaussian_angle(e1: pd.DataFrame | dict, e2: pd.DataFrame | dict) -> np.ndarr
 
 def challenge_image_score(labels: pd.DataFrame, dets: pd.DataFrame) -> float:
     """The NASA challenge's per-image score in [0, 1] (see the module docstring)."""
-    if not len(dets):
-        return 0.0
-    if not len(labels):
+    if not len(dets) or not len(labels):
         return 0.0
     fitted = dets[np.isfinite(dets[ELLIPSE].to_numpy(float)).all(axis=1)]  # a centre without an ellipse matches none
     if not len(fitted):
@@ -280,11 +278,11 @@ def score_folder(detector, folder: str | Path, scale: float = 1.0, r_min: float 
         pairs.append(p.assign(image=img_path.name))
         tables.append(det.assign(image=img_path.name))
     per_image = pd.DataFrame(rows)
-    for df in (per_image,):
-        with np.errstate(invalid="ignore", divide="ignore"):
-            df["precision"] = df["tp"] / df["n_dets"].replace(0, np.nan)
-            df["recall"] = df["tp"] / df["n_labels"].replace(0, np.nan)
-            df["f1"] = 2 * df["precision"] * df["recall"] / (df["precision"] + df["recall"])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        per_image["precision"] = per_image["tp"] / per_image["n_dets"].replace(0, np.nan)
+        per_image["recall"] = per_image["tp"] / per_image["n_labels"].replace(0, np.nan)
+        p, r = per_image["precision"], per_image["recall"]
+        per_image["f1"] = 2 * p * r / (p + r)
     all_pairs = pd.concat(pairs, ignore_index=True) if pairs else pd.DataFrame()
     all_det = pd.concat(tables, ignore_index=True) if tables else pd.DataFrame(columns=[*ELLIPSE, "image"])
     return pooled_metrics(per_image, all_pairs, bins), per_image, all_pairs, all_det
