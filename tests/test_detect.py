@@ -18,6 +18,7 @@ from trn.data.dataset_folder import write_dataset
 from trn.data.labels import crater_labels
 from trn.data.maps import GeoTiffMap
 from trn.detect.datamodule import CraterDataModule
+from trn.detect.datasets import to_tensors
 from trn.detect.extract import extract_craters
 from trn.detect.model import CraterDetector, export_detector, load_detector
 from trn.detect.network import EncoderWeightsUnavailable, build_unetpp
@@ -201,3 +202,24 @@ def test_truncated_checkpoint_is_named_and_a_crater_free_image_gives_no_detectio
     flat, empty = np.full((256, 256), 128, np.uint8), np.zeros((256, 256), np.uint8)
     for det in model.detect([flat, empty]):
         assert len(det) == 0 and list(det.columns) == ["x", "y", "a", "b", "theta_deg", "score"]
+
+
+def test_the_frozen_inference_net_gives_the_modules_outputs_and_follows_weight_updates():
+    torch.manual_seed(0)
+    model = CraterDetector(encoder="tu-mobilenetv3_small_100", decoder_channels=(16, 8, 8, 8, 8)).eval()
+    model.frozen_inference = True
+    images = [np.random.default_rng(k).integers(0, 255, (64, 64), dtype=np.uint8) for k in range(2)]
+    batch = torch.stack([to_tensors(im)["image"] for im in images])
+    with torch.no_grad():
+        eager = torch.sigmoid(model.net(batch)).numpy()
+    fast = np.stack(list(model.probabilities(images, batch_size=2)))
+    np.testing.assert_allclose(fast, eager, atol=1e-4)
+    traced = model.inference_net(batch)[0]
+    assert isinstance(traced, torch.jit.ScriptModule)
+    with torch.no_grad():  # an optimizer's in-place step: the next call traces the new weights
+        model.net.segmentation_head[0].bias.add_(3.0)
+    assert model.inference_net(batch)[0] is not traced
+    with torch.no_grad():
+        after = torch.sigmoid(model.net(batch)).numpy()
+    np.testing.assert_allclose(np.stack(list(model.probabilities(images, batch_size=2))), after, atol=1e-4)
+    pickle.loads(pickle.dumps(model))  # the traced nets stay out of a pickled detector

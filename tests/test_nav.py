@@ -126,16 +126,17 @@ def _model_truth(n: int = 200) -> pd.DataFrame:
 
 
 def _monte_carlo(sigma_px, r_scale=1.0, adaptive=True, sigma_acc=3e-3, n=200, matcher=None, filter_sigma_px=None,
-                 truth=None, integrator="rk4", **source):  # fmt: skip
+                 truth=None, integrator="rk4", nav: dict | None = None, **source):  # fmt: skip
     camera = OrthoCamera()
     x_true, t, C = truth_states(_model_truth(n) if truth is None else truth)
     index = _random_catalog(x_true)
     src = SimulatedSource(sigma_px=sigma_px, min_diameter_px=10.0, **source)
     src.prepare(truth_in_view(index, camera, x_true[:, 3:]))
-    nav = CraterNavigator(camera, index, matcher or HungarianMatcher(), dt=1.0, sigma_px=filter_sigma_px or sigma_px,
-                          r_scale=r_scale, sigma_acc=sigma_acc, adaptive_r=adaptive, altimeter_sigma_m=1.0,
-                          integrator=integrator)  # fmt: skip
-    return MonteCarlo(nav, src, x_true, t, C, InitialError("fixed", 5.0, 10.0), altimeter_sigma_m=1.0, seed=3)
+    navigator = CraterNavigator(camera, index, matcher or HungarianMatcher(), dt=1.0,
+                                sigma_px=filter_sigma_px or sigma_px, r_scale=r_scale, sigma_acc=sigma_acc,
+                                adaptive_r=adaptive, altimeter_sigma_m=1.0, integrator=integrator,
+                                **(nav or {}))  # fmt: skip
+    return MonteCarlo(navigator, src, x_true, t, C, InitialError("fixed", 5.0, 10.0), altimeter_sigma_m=1.0, seed=3)
 
 
 def test_ekf_converges_to_the_truth_with_a_perfect_detector():

@@ -4,8 +4,15 @@ _target_: trn.nav.navigator.CraterNavigator
 _partial_: true
 sigma_px: ${measurement.sigma_px}  # per-axis pixel sigma of R ...
 r_scale: 1.0                       # ... times this (the paper's mc_1km_500: 2, the 2-sigma bound)
-sigma_acc: 1.0e-3                  # white acceleration noise in Q, m/s^2/sqrt(Hz): covers the truth's GRGM900C degree-20 field
-                                   # (2.3e-4 m/s^2 beyond the point mass on mc_5km); measured best of 1e-5..1e-2 (README)
+sigma_acc: 1.0e-5                  # white acceleration noise in Q, m/s^2/sqrt(Hz) (beside the states below)
+# What the filter's point mass leaves out of the truth's gravity (GRGM900C to degree 20: ~2.4e-4 m/s^2 on a
+# 100 km orbit, nearly constant over 500 s) as three first-order Gauss-Markov acceleration states, x = [v, r, a_u]
+# (dynamic model compensation): steady-state sigma per axis (m/s^2) and correlation time (s). auto: fitted to that
+# difference along the nominal trajectory (trn.sim.setup.acceleration_model; none when the truth is the point
+# mass). null: no states, the white sigma_acc alone (which cannot describe a slowly varying acceleration:
+# experiments/mc_5km/README.md has the measurements).
+acceleration_sigma: auto
+acceleration_time_s: auto
 attitude: nadir                    # nadir (of the estimate; the orthographic patch) | known (star tracker)
 jacobian: numerical                # numerical (the paper's central differences) | analytic
 gate_probability: 0.9999           # per-crater image-plane gate (chi-square, 2 dof)

@@ -1,10 +1,13 @@
 """The Monte Carlo's render + detect path (`measurement=cnn`: every truth's frames rendered in memory and
-detected in batches, trn.sim.setup.render_and_detect), frames/s side by side in one run: rendering alone,
-the network alone on the same frames, and the whole path, against the ~30 frames/s that `make mc`'s 25,000
-frames in 15 minutes need."""
+detected in batches, trn.sim.setup.render_and_detect), frames/s side by side in one run: each stage alone
+on one core (rendering, the network as it runs there, the ellipse extraction), the network before this
+path's optimisations (eager, contiguous memory, two threads), and the whole path as the Monte Carlo runs
+it -- truths shared among one process per core -- against the ~30 frames/s that `make mc`'s 25,000 frames
+in 15 minutes need."""
 
 from __future__ import annotations
 
+import tempfile
 import time
 
 import numpy as np
@@ -15,43 +18,70 @@ from trn.bench.navigation import _compose
 TARGET_FRAMES_S = 30.0
 
 
-def run(n_frames: int = 64) -> dict[str, float]:
+def run(n_frames: int = 64, path_frames: int = 200) -> dict[str, float]:
     from hydra.utils import instantiate
+    from omegaconf import open_dict
 
     from trn.data.maps import normalize_percentile
+    from trn.detect.extract import extract_craters
     from trn.geo.cameras import nadir_pose
+    from trn.sim.setup import for_many_frames, render_and_detect
 
     cfg = _compose(["+experiment=mc_5km", "logger=none"])
     world_map, camera, detector = instantiate(cfg.map), instantiate(cfg.camera), instantiate(cfg.detector)
-    traj = instantiate(cfg.data.datasets.trajectory).iloc[:n_frames]
+    traj = instantiate(cfg.data.datasets.trajectory)
     poses = [nadir_pose(np.array([r.x, r.y, r.z])) for r in traj.itertuples(index=False)]
     if hasattr(world_map, "prefetch"):
         world_map.prefetch(camera, poses)  # tiles built once, outside the timing
     normalize = dict(cfg.data.normalize)
-
-    def render():
-        return [normalize_percentile(world_map.render(camera, p), **normalize) for p in poses]
-
-    images = render()
-    model = detector.model
-    list(model.probabilities(images[:8], detector.batch_size))  # warm-up
+    model, threads = detector.model, torch.get_num_threads()
     rates = {}
-    start = time.perf_counter()
-    render()
-    rates["render"] = n_frames / (time.perf_counter() - start)
-    start = time.perf_counter()
+
+    def timed(name, fn, n):
+        start = time.perf_counter()
+        out = fn()
+        rates[name] = n / (time.perf_counter() - start)
+        return out
+
+    torch.set_num_threads(1)
+    images = timed("render", lambda: [normalize_percentile(world_map.render(camera, p), **normalize)
+                                      for p in poses[:n_frames]], n_frames)  # fmt: skip
+    model.frozen_inference = False  # before: eager, contiguous memory, all threads
+    torch.set_num_threads(threads)
+    net = model.net.to(memory_format=torch.contiguous_format)
+    batches = [torch.stack([_tensor(im) for im in images[i : i + detector.batch_size]])
+               for i in range(0, n_frames, detector.batch_size)]  # fmt: skip
     with torch.inference_mode():
-        for _ in model.probabilities(images, detector.batch_size):
-            pass
-    rates["network"] = n_frames / (time.perf_counter() - start)
-    start = time.perf_counter()
-    detector.detect(render(), None)
-    rates["path"] = n_frames / (time.perf_counter() - start)
-    print(f"render + detect (mc_5km frames, detector={cfg.detector.checkpoint.split('/')[-2]}, "
-          f"{torch.get_num_threads()} torch threads, {n_frames} frames)")  # fmt: skip
-    print(f"  render alone        {rates['render']:7.1f} frames/s")
-    print(f"  network alone       {rates['network']:7.1f} frames/s")
-    vs_net, vs_target = rates["path"] / rates["network"], rates["path"] / TARGET_FRAMES_S
-    print(f"  render + detect     {rates['path']:7.1f} frames/s   = {vs_net:.2f}x the network alone, "
-          f"{vs_target:.2f}x the {TARGET_FRAMES_S:g} frames/s target")  # fmt: skip
+        net(batches[0])
+        timed("network_before", lambda: [net(b) for b in batches], n_frames)
+    torch.set_num_threads(1)
+    for_many_frames(detector)
+    list(model.probabilities(images[: detector.batch_size], detector.batch_size))  # trace + warm-up
+    probs = timed("network", lambda: list(model.probabilities(images, detector.batch_size)), n_frames)
+    timed("extract", lambda: [extract_craters(p[0], p[1], **detector.thresholds) for p in probs], n_frames)
+    torch.set_num_threads(threads)
+
+    # The whole path: two truths' first `path_frames` frames, rendered and detected by render_and_detect
+    # into a scratch cache (worker start-up and tracing included, as in a Monte Carlo).
+    with tempfile.TemporaryDirectory() as scratch:
+        with open_dict(cfg):
+            cfg.paths.cache_dir = scratch
+        jobs = [({"bench": j}, poses[j * 10 : j * 10 + path_frames], np.zeros((path_frames, 3))) for j in range(2)]
+        timed("path", lambda: render_and_detect(cfg, camera, jobs, progress=False), 2 * path_frames)
+
+    print(f"render + detect (mc_5km frames, detector={cfg.detector.checkpoint.split('/')[-2]}, {threads} cores)")
+    print(f"  render alone, 1 core               {rates['render']:7.1f} frames/s")
+    print(f"  network before (eager, {threads} threads)    {rates['network_before']:7.1f} frames/s")
+    print(f"  network alone, 1 core              {rates['network']:7.1f} frames/s   (channels-last, frozen trace)")
+    print(f"  extraction alone, 1 core           {rates['extract']:7.1f} frames/s")
+    vs_net, vs_target = rates["path"] / rates["network_before"], rates["path"] / TARGET_FRAMES_S
+    print(f"  render + detect, {threads} processes      {rates['path']:7.1f} frames/s   = {vs_net:.2f}x the network "
+          f"before alone, {vs_target:.2f}x the {TARGET_FRAMES_S:g} frames/s target (2 x {path_frames} frames, "
+          f"start-up included)")  # fmt: skip
     return {f"{k}_frames_s": v for k, v in rates.items()}
+
+
+def _tensor(image):
+    from trn.detect.datasets import to_tensors
+
+    return to_tensors(image)["image"]

@@ -38,6 +38,9 @@ class CnnDetector:
     that head's extractor, checked by name at start-up and against the checkpoint's head when it loads."""
 
     needs_truth = False
+    #: Trace and freeze the network (trn.detect.model.CraterDetector.inference_net): for thousands of
+    #: frames of one size (the Monte Carlo's render + detect path turns it on), not for a few images.
+    frozen_inference = False
 
     def __init__(self, checkpoint: str | Path, rim_threshold: float = 0.5, center_threshold: float = 0.5,
                  batch_size: int = 8, extraction: dict | None = None):  # fmt: skip
@@ -62,6 +65,7 @@ class CnnDetector:
                                  f"{model.head!r}, whose extractor takes "
                                  f"{sorted(EXTRACTION_KEYS[model.head])})")  # fmt: skip
             self._model = model
+        self._model.frozen_inference = bool(self.frozen_inference)
         return self._model
 
     @property

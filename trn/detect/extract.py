@@ -46,7 +46,8 @@ def extract_craters(
     contours, _ = cv2.findContours(rim, cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
     contours = [c for c in contours if len(c) >= 5]
     areas = np.array([cv2.contourArea(c) for c in contours])
-    fits = [cv2.fitEllipse(c) for c in contours]
+    fits = _LazyFits(contours)  # an ellipse only for the contours around some center
+    boxes = np.array([cv2.boundingRect(c) for c in contours], float).reshape(-1, 4)  # x, y, w, h
     H, W = center_prob.shape
     rows = []
     for k in range(1, n):
@@ -64,7 +65,10 @@ def extract_craters(
         v, u = np.mgrid[y0:y1, x0:x1]
         x, y = float((p * u).sum() / p.sum()), float((p * v).sum() / p.sum())
         a = b = theta = np.nan
-        around = sorted((i for i, c in enumerate(contours) if cv2.pointPolygonTest(c, (x, y), False) > 0),
+        # Contours whose bounding box holds the center, then the exact inside test on those alone.
+        near = np.flatnonzero((boxes[:, 0] < x) & (x < boxes[:, 0] + boxes[:, 2] - 1)
+                              & (boxes[:, 1] < y) & (y < boxes[:, 1] + boxes[:, 3] - 1))  # fmt: skip
+        around = sorted((i for i in near if cv2.pointPolygonTest(contours[i], (x, y), False) > 0),
                         key=lambda i: areas[i])  # fmt: skip
         # Only contours centred on this crater are its own (a merged blob of other rims is not).
         around = [i for i in around if np.hypot(fits[i][0][0] - x, fits[i][0][1] - y) < max(1.5, 0.1 * max(fits[i][1]))]
@@ -82,12 +86,25 @@ def extract_craters(
                     break
             b, a = float(axes[0]), float(axes[1])
             theta = float((angle if iw >= ih else angle + 90.0) % 180.0)
-        rows.append((x, y, a, b, theta, float(center_prob[labels == k].max())))
+        own = labels[y_ : y_ + h_, x_ : x_ + w_] == k  # the component, within its bounding box
+        rows.append((x, y, a, b, theta, float(center_prob[y_ : y_ + h_, x_ : x_ + w_][own].max())))
     if rim_only_min_px is not None:
         max_px = rim_only_max_px if rim_only_max_px is not None else min(H, W) / 2
         rows += rim_circles(rim_prob, rows, rim_only_min_px, max_px, ring_support, ring_hough_param2,
                             ring_axis_ratio, rim_threshold)  # fmt: skip
     return pd.DataFrame(rows, columns=COLUMNS)
+
+
+class _LazyFits(dict):
+    """cv2.fitEllipse of contour i, computed when first asked for."""
+
+    def __init__(self, contours):
+        super().__init__()
+        self.contours = contours
+
+    def __missing__(self, i):
+        self[i] = fit = cv2.fitEllipse(self.contours[i])
+        return fit
 
 
 def ellipse_distance(pts: np.ndarray, fit) -> np.ndarray:
@@ -151,7 +168,11 @@ def rim_circles(rim_prob: np.ndarray, found: list, min_px: float, max_px: float,
         if support < min_support or not whole:
             continue
         start = ((float(x), float(y)), (2.0 * float(r), 2.0 * float(r)), 0.0)
-        refined = refine_ring(np.stack([xs, ys], axis=1), start)
+        # Only rim pixels near the circle can be within the fit's band (the fit moves ~1 px from its start;
+        # the box leaves it room to grow 30 %): the same fit at a fraction of the cost.
+        reach = 1.3 * float(r) + 8.0
+        box = (np.abs(xs - x) <= reach) & (np.abs(ys - y) <= reach)
+        refined = refine_ring(np.stack([xs[box], ys[box]], axis=1), start)
         if refined is None:
             continue
         (cx, cy), (w, h), angle = refined

@@ -8,6 +8,8 @@ the head trained on domain-randomised scenes (`trn.detect.scenes`) for real imag
 
 from __future__ import annotations
 
+import logging
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -20,6 +22,8 @@ from trn.detect.datasets import to_tensors
 from trn.detect.extract import extract_craters
 from trn.detect.network import build_unetpp
 from trn.detect.peaks import extract_peaks
+
+log = logging.getLogger(__name__)
 
 
 def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = 1.0) -> torch.Tensor:
@@ -164,6 +168,44 @@ class CraterDetector(pl.LightningModule):
     def head(self) -> str:
         return self.hparams.get("head", "masks")
 
+    def __getstate__(self):  # the traced inference nets do not pickle (and are rebuilt on first use)
+        state = super().__getstate__() if hasattr(super(), "__getstate__") else self.__dict__.copy()
+        state = dict(state)
+        state.pop("_inference_cache", None)
+        return state
+
+    #: Trace and freeze the network for inference (`inference_net`): ~5 s per input shape, so it pays off
+    #: over hundreds of images (the Monte Carlo's frames: `detector.frozen_inference`), not in a quick call.
+    frozen_inference: bool = False
+
+    def inference_net(self, batch: torch.Tensor):
+        """The network as inference runs it. On the CPU: channels-last memory (the depthwise and small-channel
+        convolutions of this net run ~1.8x faster so) and, with `frozen_inference`, a frozen TorchScript trace
+        (batch norms folded into the convolutions, convolution + activation fused: ~1.4x more), traced once
+        per input shape and weight version -- a training step's in-place update invalidates it. Same outputs
+        to ~1e-5; `python -m trn.bench frames` measures it. Elsewhere, or if tracing fails: the module."""
+        if batch.device.type != "cpu":
+            return self.net, batch
+        batch = batch.contiguous(memory_format=torch.channels_last)
+        net = self.net.to(memory_format=torch.channels_last)  # a no-op once converted
+        if not self.frozen_inference:
+            return net, batch
+        versions = tuple(p._version for p in net.parameters())
+        cache = self.__dict__.setdefault("_inference_cache", {})
+        if cache.get("versions") != versions:
+            cache.clear()
+            cache["versions"] = versions
+        key = tuple(batch.shape)
+        if key not in cache:
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # torch.jit's deprecation notice: the fallback below covers it
+                    cache[key] = torch.jit.freeze(torch.jit.trace(net.eval(), batch))
+            except Exception as err:  # noqa: BLE001 -- any tracing failure: run the module as it is
+                log.warning("frozen trace of the detector failed (%s): running it unfrozen", err)
+                cache[key] = net
+        return cache[key], batch
+
     @torch.no_grad()
     def probabilities(self, images: list[np.ndarray], batch_size: int = 8):
         """Per grey uint8 image, batch by batch: rim and center probability maps (2, H, W) float32 (masks
@@ -171,7 +213,8 @@ class CraterDetector(pl.LightningModule):
         self.eval()
         for start in range(0, len(images), batch_size):
             batch = torch.stack([to_tensors(im)["image"] for im in images[start : start + batch_size]])
-            out = self(batch.to(self.device))
+            net, batch = self.inference_net(batch.to(self.device))
+            out = net(batch)
             if self.head == "centernet":
                 out = torch.cat([torch.sigmoid(out[:, :2]), out[:, 2:]], dim=1)
             else:

@@ -4,7 +4,11 @@
   rotating frame's Coriolis and centrifugal terms, which a Moon-fixed filter otherwise has to absorb as
   process noise), stepped by RK4 (default) or by the paper's discrete kinematic step (a evaluated at the
   current estimate), whose along-track velocity error is systematic and no white Q describes it;
-- `process_noise`: Q of white acceleration noise;
+- `process_noise`: Q of white acceleration noise; `gauss_markov_noise`: Q of the same plus a first-order
+  Gauss-Markov acceleration carried as three more states, x = [v, r, a_u] (dynamic model compensation:
+  Tapley, Schutz & Born 2004, Statistical Orbit Determination, Sec. 4.9): the unmodelled part of the
+  truth's gravity varies slowly along the orbit, which a white Q cannot describe. `propagate` and
+  `transition_jacobian` take either state;
 - `truth_orbit`: the truth, integrated accurately (`solve_ivp`, DOP853, tight tolerances): a circular
   orbit, or a descent coast from apolune toward a lower perilune; `truth_transition`: its state-transition
   matrices along the trajectory (for the Cramer-Rao bound). With `gravity_degree` >= 2 the truth's gravity
@@ -41,7 +45,7 @@ INTEGRATORS = ("rk4", "kinematic")
 
 
 def propagate(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEGA_MOON,
-              integrator: str = "rk4") -> np.ndarray:  # fmt: skip
+              integrator: str = "rk4", acceleration_time_s: float | None = None) -> np.ndarray:  # fmt: skip
     """f(x) over one step dt.
 
     - `kinematic` (the paper's): v_k = v + a dt, r_k = r + v dt + a dt^2 / 2 with a at the previous state.
@@ -49,16 +53,30 @@ def propagate(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEG
       with dt = 1 s): an unmodelled drag that white process noise does not describe;
     - `rk4`: one classical Runge-Kutta step, local error ~ (omega_orbit dt)^5: the truth's dynamics to
       round-off at these step sizes.
+
+    A 9-state x = [v, r, a_u] adds a_u to the acceleration over the step (held constant: |a_u| dt / tau
+    is small) and decays it by exp(-dt / tau), tau = `acceleration_time_s`.
     """
+    if len(x) == 9:
+        a_u = x[6:]
+        phi = float(np.exp(-dt / float(acceleration_time_s)))
+        return np.concatenate([_propagate(x[:6], dt, mu, omega, integrator, a_u), phi * a_u])
+    return _propagate(x, dt, mu, omega, integrator, None)
+
+
+def _propagate(x, dt, mu, omega, integrator, a_u):
     if integrator == "kinematic":
         v, r = x[:3], x[3:]
         a = acceleration(r, v, mu, omega)
+        if a_u is not None:
+            a = a + a_u
         return np.concatenate([v + a * dt, r + v * dt + 0.5 * a * dt * dt])
     if integrator != "rk4":
         raise ValueError(f"filter.integrator={integrator!r}: expected one of {INTEGRATORS}")
 
     def rate(s):  # d[v, r]/dt
-        return np.concatenate([acceleration(s[3:], s[:3], mu, omega), s[:3]])
+        a = acceleration(s[3:], s[:3], mu, omega)
+        return np.concatenate([a if a_u is None else a + a_u, s[:3]])
 
     k1 = rate(x)
     k2 = rate(x + 0.5 * dt * k1)
@@ -86,18 +104,39 @@ def rate_jacobian(x: np.ndarray, mu: float = GM_MOON, omega: float = OMEGA_MOON)
 
 
 def transition_jacobian(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEGA_MOON,
-                        integrator: str = "rk4") -> np.ndarray:  # fmt: skip
+                        integrator: str = "rk4", acceleration_time_s: float | None = None) -> np.ndarray:  # fmt: skip
     """F = df/dx at x in the [v, r] ordering: exact for the kinematic step; for rk4, the step applied to
-    the linearised motion (A frozen over the step: differs from the exact derivative by O(dA/dt dt^2))."""
-    A = rate_jacobian(x, mu, omega)
-    if integrator == "rk4":
-        Adt = A * dt
-        F = np.eye(6)
-        term = np.eye(6)
-        for i in range(1, 5):  # what one RK4 step does to a linear system: the 4th-order Taylor series
-            term = term @ Adt / i
-            F = F + term
+    the linearised motion (A frozen over the step: differs from the exact derivative by O(dA/dt dt^2)).
+    A 9-state x = [v, r, a_u]: the same with a_u's columns (held over the step) and its decay."""
+    A = rate_jacobian(x[:6], mu, omega)
+    if len(x) == 9:
+        phi = float(np.exp(-dt / float(acceleration_time_s)))
+        if integrator == "rk4":
+            A9 = np.zeros((9, 9))
+            A9[:6, :6], A9[:3, 6:] = A, np.eye(3)  # a_u held over the step, as `propagate` does
+            F = _taylor4(A9 * dt)
+        else:
+            F = np.zeros((9, 9))
+            F[:6, :6] = _kinematic_jacobian(A, dt)
+            F[:3, 6:], F[3:6, 6:] = dt * np.eye(3), 0.5 * dt * dt * np.eye(3)
+        F[6:, 6:] = phi * np.eye(3)
         return F
+    if integrator == "rk4":
+        return _taylor4(A * dt)
+    return _kinematic_jacobian(A, dt)
+
+
+def _taylor4(Adt: np.ndarray) -> np.ndarray:
+    """What one RK4 step does to a linear system: the 4th-order Taylor series of exp(A dt)."""
+    F = np.eye(len(Adt))
+    term = np.eye(len(Adt))
+    for i in range(1, 5):
+        term = term @ Adt / i
+        F = F + term
+    return F
+
+
+def _kinematic_jacobian(A: np.ndarray, dt: float) -> np.ndarray:
     A_v, G = A[:3, :3], A[:3, 3:]
     eye = np.eye(3)
     F = np.empty((6, 6))
@@ -181,6 +220,23 @@ def process_noise(dt: float, sigma_acc: float) -> np.ndarray:
     q = sigma_acc**2
     eye = np.eye(3)
     return np.block([[q * dt * eye, q * dt**2 / 2 * eye], [q * dt**2 / 2 * eye, q * dt**3 / 3 * eye]])
+
+
+def gauss_markov_noise(dt: float, sigma_acc: float, sigma_u: float, tau_s: float) -> np.ndarray:
+    """Q (9, 9) of x = [v, r, a_u] over dt: white acceleration noise of density sigma_acc^2 on v, and a_u a
+    first-order Gauss-Markov process of steady-state sigma `sigma_u` (m/s^2) and correlation time `tau_s`
+    (driving density 2 sigma_u^2 / tau), feeding v. Van Loan's exact discretisation of that linear model
+    (the gravity gradient left out of Q, as in `process_noise`)."""
+    from scipy.linalg import expm
+
+    eye, A = np.eye(3), np.zeros((9, 9))
+    A[:3, 6:], A[3:6, :3], A[6:, 6:] = eye, eye, -eye / float(tau_s)
+    Qc = np.zeros((9, 9))
+    Qc[:3, :3], Qc[6:, 6:] = sigma_acc**2 * eye, 2.0 * sigma_u**2 / float(tau_s) * eye
+    M = expm(np.block([[-A, Qc], [np.zeros((9, 9)), A.T]]) * float(dt))
+    Phi_T = M[9:, 9:]
+    Q = Phi_T.T @ M[:9, 9:]
+    return 0.5 * (Q + Q.T)
 
 
 def _initial_state(altitude_km, inclination_deg, raan_deg, arg_lat0_deg, perilune_altitude_km, mu):

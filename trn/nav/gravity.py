@@ -236,6 +236,38 @@ def unmodelled_summary(frames: pd.DataFrame, field: GravityField, mu: float) -> 
             "varying_rms_mps2": float(np.sqrt((varying**2).mean()))}  # fmt: skip
 
 
+def gauss_markov_fit(series: list[np.ndarray], dt: float) -> dict[str, float]:
+    """The first-order Gauss-Markov model of an unmodelled acceleration sampled every dt s along arcs
+    (a list of (N, 3) arrays, m/s^2): sigma per axis, the rms of the components (mean included: the model
+    has zero mean, and a filter state that starts at zero must reach the mean); the correlation time, where
+    the pooled autocorrelation E[a(t) . a(t + lag)] / E[|a|^2] first falls below 1/e -- or, where it never
+    does within the arcs (a near-constant vector, as on a 500 s arc at degree 20), the arcs' duration."""
+    power = float(np.mean([np.mean(np.sum(d * d, axis=1)) for d in series]))
+    longest = max(len(d) for d in series)
+    ac = []
+    for k in range(longest):
+        parts = [np.sum(d[: len(d) - k] * d[k:], axis=1) for d in series if len(d) > k]
+        ac.append(np.mean(np.concatenate(parts)) / power)
+    below = np.flatnonzero(np.asarray(ac) < np.exp(-1.0))
+    tau = float(below[0] * dt) if len(below) else float((longest - 1) * dt)
+    return {"sigma_per_axis_mps2": float(np.sqrt(power / 3.0)), "tau_s": tau}
+
+
+def global_gauss_markov_fit(field: GravityField, mu: float, altitude_km: float = 100.0, n_arcs: int = 24,
+                            arc_s: float = 1000.0, dt: float = 5.0, seed: int = 0) -> dict[str, float]:  # fmt: skip
+    """`gauss_markov_fit` over `n_arcs` circular orbits at `altitude_km` with random planes and phases (the
+    filter's Q for any mission at that altitude, not one trajectory)."""
+    from trn.nav.dynamics import truth_orbit
+
+    rng = np.random.default_rng(seed)
+    series = []
+    for _ in range(n_arcs):
+        frames = truth_orbit(int(arc_s / dt) + 1, dt, altitude_km, float(np.degrees(np.arccos(rng.uniform(-1, 1)))),
+                             float(rng.uniform(0, 360)), float(rng.uniform(0, 360)), mu=mu)  # fmt: skip
+        series.append(unmodelled_acceleration(frames[["x", "y", "z"]].to_numpy(), field, mu))
+    return {**gauss_markov_fit(series, dt), "altitude_km": altitude_km, "arcs": n_arcs}
+
+
 def main(argv: list[str] | None = None) -> None:
     """`python -m trn.nav.gravity [hydra overrides]`: the unmodelled acceleration along the configured truth
     trajectory (`data.datasets.trajectory`) for degrees 2, 8 and the configured one, and the white
@@ -263,6 +295,15 @@ def main(argv: list[str] | None = None) -> None:
         # or 3 a^2 T / 4 (position) does: sigma_acc ~ a sqrt(T).
         print("     sigma_acc ~ mean * sqrt(T): " + ", ".join(
             f"T={T:g} s: {s['mean_mps2'] * np.sqrt(T):.1e}" for T in (10.0, 100.0)))  # fmt: skip
+    if degree >= 2:  # the Gauss-Markov acceleration states' sigma and tau (filter.acceleration_*)
+        field = truth_gravity(degree, traj.get("gravity_file"))
+        dt = float(np.median(np.diff(frames["t"]))) if len(frames) > 1 else 1.0
+        here = gauss_markov_fit([unmodelled_acceleration(frames[["x", "y", "z"]].to_numpy(), field, GM_MOON)], dt)
+        alt = float(np.median(frames["alt_km"]))
+        world = global_gauss_markov_fit(field, GM_MOON, altitude_km=round(alt))
+        print(f"  Gauss-Markov fit, degree {degree}: along this trajectory sigma {here['sigma_per_axis_mps2']:.2e} "
+              f"m/s^2 per axis, tau {here['tau_s']:.0f} s; over {world['arcs']} random {world['altitude_km']:g} km "
+              f"orbits sigma {world['sigma_per_axis_mps2']:.2e}, tau {world['tau_s']:.0f} s")  # fmt: skip
     if degree >= 2:  # what a filter modelling J2 (the field's own C20) would still leave out
         field = truth_gravity(degree, traj.get("gravity_file"))
         r = frames[["x", "y", "z"]].to_numpy()

@@ -45,7 +45,7 @@ class CraterMeasurement:
         return Pose(r=np.asarray(r, dtype=float), C=C)
 
     def h(self, x: np.ndarray, landmarks: np.ndarray, C: np.ndarray | None = None) -> np.ndarray:
-        uv, _ = self.camera.project(self.pose(x[3:], C), landmarks)
+        uv, _ = self.camera.project(self.pose(x[3:6], C), landmarks)
         return uv.reshape(-1)
 
     def H(self, x: np.ndarray, landmarks: np.ndarray, C: np.ndarray | None = None) -> np.ndarray:
@@ -56,18 +56,18 @@ class CraterMeasurement:
     def H_numerical(self, x: np.ndarray, landmarks: np.ndarray, C: np.ndarray | None = None) -> np.ndarray:
         """Central differences on the position (pixels do not depend on velocity)."""
         m = len(landmarks)
-        H = np.zeros((2 * m, 6))
+        H = np.zeros((2 * m, len(x)))
         for j in range(3):
-            d = np.zeros(6)
+            d = np.zeros(len(x))
             d[3 + j] = self.step
             H[:, 3 + j] = (self.h(x + d, landmarks, C) - self.h(x - d, landmarks, C)) / (2 * self.step)
         return H
 
     def H_analytic(self, x: np.ndarray, landmarks: np.ndarray, C: np.ndarray | None = None) -> np.ndarray:
-        r = x[3:]
+        r = x[3:6]
         p = np.asarray(landmarks, dtype=float)
         m = len(p)
-        H = np.zeros((2 * m, 6))
+        H = np.zeros((2 * m, len(x)))
         cam = self.camera
         if isinstance(cam, OrthoCamera):  # u = cx + p.e / gsd, v = cy - p.n / gsd; e, n at the nadir of r
             J = _ortho_jacobian(r, p) / cam.gsd
@@ -75,7 +75,7 @@ class CraterMeasurement:
             J = _pinhole_jacobian(self.pose(r, C), p, cam.f, moving_attitude=self.attitude == "nadir")
         else:
             raise NotImplementedError(f"no analytic Jacobian for {type(cam).__name__}; use jacobian=numerical")
-        H[:, 3:] = J.reshape(2 * m, 3)
+        H[:, 3:6] = J.reshape(2 * m, 3)
         return H
 
 
@@ -114,12 +114,12 @@ def _pinhole_jacobian(pose: Pose, p: np.ndarray, f: float, moving_attitude: bool
 
 
 def altitude_h(x: np.ndarray, radius: float = R_MOON) -> np.ndarray:
-    return np.array([np.linalg.norm(x[3:]) - radius])
+    return np.array([np.linalg.norm(x[3:6]) - radius])
 
 
 def altitude_H(x: np.ndarray) -> np.ndarray:
-    H = np.zeros((1, 6))
-    H[0, 3:] = x[3:] / np.linalg.norm(x[3:])
+    H = np.zeros((1, len(x)))
+    H[0, 3:6] = x[3:6] / np.linalg.norm(x[3:6])
     return H
 
 

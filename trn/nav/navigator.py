@@ -68,10 +68,13 @@ class CraterNavigator:
         mu: float = GM_MOON,
         radius: float = R_MOON,
         landmark_sigma_m: float = 0.0,
+        landmark_track_frames: float | None = None,
         error_correlation_time_s: float | str | None = None,
         error_track_frames: float | None = None,
         consider_biases: bool = False,
-        consider_horizontal_sigma_m: float = 0.0,
+        consider_pointing_sigma_m: float = 0.0,
+        acceleration_sigma: float | str | None = None,
+        acceleration_time_s: float | str = 300.0,
     ):
         self.camera, self.index, self.matcher, self.dt = camera, index, matcher, float(dt)
         self.model = CraterMeasurement(camera, attitude, jacobian)
@@ -86,13 +89,27 @@ class CraterNavigator:
         if self.error_correlation_time_s:
             rho = float(np.exp(-float(dt) / self.error_correlation_time_s))
             self.sigma_r *= float(np.sqrt(decorrelation_factor(rho, error_track_frames)))
-        # Common-mode offsets no crater fix can separate from the position (a fixed camera misalignment, the
-        # catalog's mean error over the craters in view): not estimated, but stated -- a Schmidt "consider"
-        # term added to the covariance the filter reports (horizontal, per axis, m). `consider_biases`: the
-        # Monte Carlo set-up computes that sigma from its truth model (trn.sim.setup.consider_sigma_m).
+        # A fixed camera misalignment offsets every fix by the same ground distance (h e, horizontal): no crater
+        # fix can separate it from the position. Not estimated, but stated -- a Schmidt "consider" term added
+        # to the covariance the filter reports (per horizontal axis, m). `consider_biases`: the Monte Carlo
+        # set-up computes that sigma from its truth model (trn.sim.setup.consider_sigma_m).
         self.consider_biases = bool(consider_biases)
-        self.consider_sigma_m = float(consider_horizontal_sigma_m or 0.0)
-        self.Q = dynamics.process_noise(self.dt, float(sigma_acc))
+        self.consider_sigma_m = float(consider_pointing_sigma_m or 0.0)
+        # The truth's gravity the filter's point mass leaves out varies slowly along the orbit (a field of
+        # degree n: wavelengths ~ 2 pi R / n, hundreds of seconds of flight): with `acceleration_sigma`, three
+        # more states a_u estimate it as a first-order Gauss-Markov process (dynamic model compensation) of
+        # that steady-state sigma (m/s^2) and correlation time; x = [v, r, a_u]. Off: a white Q alone.
+        for key, value in (("acceleration_sigma", acceleration_sigma), ("acceleration_time_s", acceleration_time_s)):
+            if isinstance(value, str):
+                raise ValueError(f"filter.{key}={value!r}: 'auto' is measured by the Monte Carlo set-up "
+                                 "(trn.sim.setup.acceleration_model); give a number here")  # fmt: skip
+        self.acceleration_sigma = None if not acceleration_sigma else float(acceleration_sigma)
+        self.acceleration_time_s = float(acceleration_time_s)
+        if self.acceleration_sigma:
+            self.Q = dynamics.gauss_markov_noise(self.dt, float(sigma_acc), self.acceleration_sigma,
+                                                 self.acceleration_time_s)  # fmt: skip
+        else:
+            self.Q = dynamics.process_noise(self.dt, float(sigma_acc))
         self.omega = OMEGA_MOON if frame_rotation else 0.0
         if integrator not in dynamics.INTEGRATORS:
             raise ValueError(f"filter.integrator={integrator!r}: expected one of {dynamics.INTEGRATORS}")
@@ -102,8 +119,12 @@ class CraterNavigator:
         self.gate2 = chi2.ppf(self.gate_probability, 2)  # per-crater Mahalanobis gate (2 dof)
         self.alt_sigma = None if altimeter_sigma_m in (None, 0) else float(altimeter_sigma_m)
         self.min_diameter_px = float(min_diameter_px)
-        # The catalog's own position error (m, per horizontal axis), projected into R crater by crater.
+        # The catalog's own position error (m, per horizontal axis), projected into R crater by crater. It is
+        # the same error every frame the crater is in view: over a track of n frames it carries the
+        # information of one frame, so its variance enters R times n (`landmark_track_frames`, measured by
+        # the Monte Carlo set-up; the finite-track factor of decorrelation_factor at rho -> 1).
         self.landmark_sigma_m = float(landmark_sigma_m or 0.0)
+        self.landmark_inflation = max(1.0, float(landmark_track_frames or 1.0))
 
     def with_view(self, index: CraterIndex, camera: Camera) -> CraterNavigator:
         """This filter with another catalog and camera model (a Monte Carlo realization's erroneous ones)."""
@@ -112,13 +133,37 @@ class CraterNavigator:
         out.model = CraterMeasurement(camera, self.model.attitude, self.model.jacobian, self.model.step)
         return out
 
+    @property
+    def n_states(self) -> int:
+        """6 ([v, r]) or 9 ([v, r, a_u] with the Gauss-Markov acceleration)."""
+        return 9 if self.acceleration_sigma else 6
+
+    def initial_state(self, x: np.ndarray) -> np.ndarray:
+        """The filter's state from a [v, r] estimate (a_u starts at zero, its mean)."""
+        return np.concatenate([x[:6], np.zeros(self.n_states - 6)])
+
+    def initial_covariance(self, P0: np.ndarray) -> np.ndarray:
+        """The filter's P from the [v, r] prior covariance (a_u: its steady-state variance)."""
+        P = np.zeros((self.n_states, self.n_states))
+        P[:6, :6] = P0[:6, :6]
+        if self.acceleration_sigma:
+            P[6:, 6:] = self.acceleration_sigma**2 * np.eye(3)
+        return P
+
     def reported_covariance(self, x: np.ndarray, P: np.ndarray) -> np.ndarray:
-        """P plus the consider covariance of the unestimated common-mode offsets (horizontal position)."""
+        """P plus the consider covariance of the camera misalignment's ground offset b: horizontal, fixed in
+        the orbit's frame, so it moves the estimate along a trajectory offset by b(t) and its velocity by
+        db/dt = w x b (w = r x v / |r|^2, the position's turn rate) -- the state's sensitivity to b,
+        S = [w x (I - u u'); I - u u'], times sigma^2 S S'."""
         if not self.consider_sigma_m:
             return P
-        up = x[3:] / np.linalg.norm(x[3:])
+        r, v = x[3:6], x[:3]
+        up = r / np.linalg.norm(r)
+        horizontal = np.eye(3) - np.outer(up, up)
+        w = np.cross(r, v) / float(r @ r)
+        S = np.vstack([np.cross(w, horizontal.T).T, horizontal])  # column j: the offset along axis j projected
         out = P.copy()
-        out[3:, 3:] += self.consider_sigma_m**2 * (np.eye(3) - np.outer(up, up))
+        out[:6, :6] += self.consider_sigma_m**2 * (S @ S.T)
         return out
 
     def measurement_variance(self, landmarks: np.ndarray, C: np.ndarray | None, x: np.ndarray) -> np.ndarray:
@@ -126,16 +171,17 @@ class CraterNavigator:
         the camera's scale."""
         r2 = np.full(len(landmarks), self.sigma_r**2)
         if self.landmark_sigma_m:
-            ppm = self.camera.pixels_per_metre(self.model.pose(x[3:], C), landmarks)
-            r2 = r2 + (self.landmark_sigma_m * ppm) ** 2
+            ppm = self.camera.pixels_per_metre(self.model.pose(x[3:6], C), landmarks)
+            r2 = r2 + self.landmark_inflation * (self.landmark_sigma_m * ppm) ** 2
         return r2
 
     # -- models as callables -------------------------------------------------------------------------
     def f(self, x: np.ndarray) -> np.ndarray:
-        return dynamics.propagate(x, self.dt, self.mu, self.omega, self.integrator)
+        return dynamics.propagate(x, self.dt, self.mu, self.omega, self.integrator, self.acceleration_time_s)
 
     def F(self, x: np.ndarray) -> np.ndarray:
-        return dynamics.transition_jacobian(x, self.dt, self.mu, self.omega, self.integrator)
+        return dynamics.transition_jacobian(x, self.dt, self.mu, self.omega, self.integrator,
+                                            self.acceleration_time_s)  # fmt: skip
 
     def predict(self, x: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return predict(x, P, self.f, self.F(x), self.Q)
@@ -147,7 +193,7 @@ class CraterNavigator:
     # -- the catalog seen from a state ---------------------------------------------------------------
     def predicted_craters(self, x: np.ndarray, C: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Catalog craters in view from the state x: catalog_row, pixel x, y and apparent semi-axis a."""
-        seen = self.index.seen_craters(self.camera, self.model.pose(x[3:], C))
+        seen = self.index.seen_craters(self.camera, self.model.pose(x[3:6], C))
         keep = 2 * seen["a"] >= self.min_diameter_px
         return {k: v[keep] for k, v in seen.items()}
 
@@ -165,7 +211,8 @@ class CraterNavigator:
             H = self.model.H(x, landmarks, frame.C)
             # Residual gating in the image plane: each crater's 2-D residual against its own predicted spread.
             y = (z - hx).reshape(-1, 2)
-            S_blocks = np.einsum("iak,kl,ibl->iab", H[:, 3:].reshape(-1, 2, 3), P[3:, 3:], H[:, 3:].reshape(-1, 2, 3))
+            Hr = H[:, 3:6].reshape(-1, 2, 3)
+            S_blocks = np.einsum("iak,kl,ibl->iab", Hr, P[3:6, 3:6], Hr)
             r2 = self.measurement_variance(landmarks, frame.C, x)
             S_blocks += r2[:, None, None] * np.eye(2)
             d2 = np.einsum("ia,iab,ib->i", y, np.linalg.inv(S_blocks), y)

@@ -108,26 +108,26 @@ class MonteCarlo:
     def _run(self, trial: int) -> pd.DataFrame:
         rng = np.random.default_rng([int(self.seed), int(trial)])
         nav, N = self.navigator, len(self.x_true)
-        x = self.x_true[0] + self.initial.sample(rng)
-        P = self.initial.P0()
+        x = nav.initial_state(self.x_true[0] + self.initial.sample(rng))
+        P = nav.initial_covariance(self.initial.P0())
         radius = nav.radius
         out = np.full((N, len(COLUMNS)), np.nan)
         for k in range(N):
             xt = self.x_true[k]
             alt = float(np.linalg.norm(xt[3:]) - radius)
             frame = frame_at(self.source, k, rng, self.C[k], alt, self.altimeter_sigma_m)
-            prior = float(np.linalg.norm(x[3:] - xt[3:]))
+            prior = float(np.linalg.norm(x[3:6] - xt[3:]))
             x, P, info = nav.update(x, P, frame, k)
             P_rep = nav.reported_covariance(x, P)  # what the filter states, consider terms included
-            e = x[3:] - xt[3:]
+            e = x[3:6] - xt[3:]
             up = xt[3:] / np.linalg.norm(xt[3:])
             e_up = float(e @ up)
-            Prr = P_rep[3:, 3:]
+            Prr = P_rep[3:6, 3:6]
             var_up = float(up @ Prr @ up)
             out[k] = [trial, k, self.t[k], prior, np.linalg.norm(e), np.linalg.norm(e - e_up * up), e_up,
                       np.linalg.norm(x[:3] - xt[:3]), 3 * np.sqrt(np.trace(Prr)),
                       3 * np.sqrt(max(np.trace(Prr) - var_up, 0.0)), 3 * np.sqrt(var_up),
-                      3 * np.sqrt(np.trace(P[:3, :3])), nees(x, P_rep, xt) if info.healthy else np.nan,
+                      3 * np.sqrt(np.trace(P[:3, :3])), nees(x[:6], P_rep[:6, :6], xt) if info.healthy else np.nan,
                       info.matched, info.used, info.correct, info.nis, info.r_scale, info.healthy,
                       info.regated]  # fmt: skip
             if not info.healthy or out[k, 4] > self.diverged_m:

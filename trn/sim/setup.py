@@ -8,7 +8,9 @@ from __future__ import annotations
 import copy
 import hashlib
 import logging
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -96,40 +98,92 @@ def _detections_key(cfg: DictConfig, truth: dict, phi: np.ndarray) -> dict:
     return key
 
 
-def render_and_detect(cfg: DictConfig, camera, jobs: list[tuple[dict, list, np.ndarray]],
-                      progress: bool = True, chunk: int = 64) -> list[list[pd.DataFrame]]:  # fmt: skip
-    """The detector on every frame each truth sees: per job (truth_orbit arguments, render poses, pointing
-    errors), the frames rendered in memory from `cfg.map` and detected in batches, the detections cached per
-    truth (a content hash of everything that decides them). Returns per job the detections per frame."""
+def for_many_frames(detector):
+    """The detector set up for thousands of frames of one size: its network traced and frozen once
+    (trn.detect.model.CraterDetector.inference_net), for a CNN detector or one wrapped in a pyramid."""
+    for d in (detector, getattr(detector, "detector", None)):
+        if d is not None and hasattr(d, "frozen_inference"):
+            d.frozen_inference = True
+    return detector
+
+
+_RENDERER: tuple | None = None  # (world map, detector, normalize, camera) of a render + detect worker
+
+
+def _init_renderer(map_cfg: dict, detector_cfg: dict, normalize: dict, camera, threads: int) -> None:
+    """A render + detect worker's set-up (the configs resolved by the parent: a spawned worker has not
+    registered trn's resolvers)."""
+    global _RENDERER
+    import torch
+
+    torch.set_num_threads(threads)
+    _RENDERER = (instantiate(map_cfg), for_many_frames(instantiate(detector_cfg)), normalize, camera)
+
+
+def _render_truth(poses: list, path: Path, chunk: int, progress=None) -> int:
+    """Render one truth's frames in memory, detect them in batches, write the table whole (atomically)."""
     from trn.data.maps import normalize_percentile
 
+    world_map, detector, normalize, camera = _RENDERER
+    tables = []
+    for lo in range(0, len(poses), chunk):
+        images = [normalize_percentile(world_map.render(camera, p), **normalize) for p in poses[lo : lo + chunk]]
+        for k, d in enumerate(detector.detect(images, None)):
+            tables.append(d.assign(frame=lo + k))
+        if progress is not None:
+            progress(len(images))
+    tmp = path.with_suffix(".tmp")
+    kept = [d for d in tables if len(d)] or tables[:1]  # empty frames add no rows (nor dtypes)
+    pd.concat(kept, ignore_index=True).to_parquet(tmp, index=False)
+    tmp.replace(path)  # a truth's detections exist only whole
+    return len(poses)
+
+
+def render_and_detect(cfg: DictConfig, camera, jobs: list[tuple[dict, list, np.ndarray]], progress: bool = True,
+                      chunk: int = 64, workers: int | None = None) -> list[list[pd.DataFrame]]:  # fmt: skip
+    """The detector on every frame each truth sees: per job (truth_orbit arguments, render poses, pointing
+    errors), the frames rendered in memory from `cfg.map` and detected in batches, the detections cached per
+    truth (a content hash of everything that decides them). Returns per job the detections per frame.
+
+    Truths are shared among `workers` processes (None: one per core), each rendering and detecting its truths
+    with one torch thread: rendering and extraction are single-threaded, so a process per core keeps both
+    cores busy where one process with two torch threads leaves one idle for a third of each frame."""
     folder = Path(cfg.paths.cache_dir) / "truths"
     folder.mkdir(parents=True, exist_ok=True)
     paths = [folder / f"detections-{config_hash(_detections_key(cfg, t, phi))}.parquet" for t, _, phi in jobs]
     todo = [i for i, p in enumerate(paths) if not p.exists()]
     if todo:
-        world_map, detector = instantiate(cfg.map), instantiate(cfg.detector)
-        normalize = _pick(cfg.data.normalize)
+        world_map = instantiate(cfg.map)
         if hasattr(world_map, "prefetch"):  # a world built on demand: its tiles for every truth, in one batch
             world_map.prefetch(camera, [p for i in todo for p in jobs[i][1]])
         total = sum(len(jobs[i][1]) for i in todo)
-        log.info("rendering and detecting %d frames of %d truths (cached in %s)", total, len(todo), folder)
+        n_workers = min(len(todo), max(1, int(workers or os.cpu_count() or 1)))
+        resolved = (_pick(cfg.map), _pick(cfg.detector), _pick(cfg.data.normalize), camera)
+        log.info("rendering and detecting %d frames of %d truths in %d process(es) (cached in %s)", total, len(todo),
+                 n_workers, folder)  # fmt: skip
         start = time.perf_counter()
         bar = tqdm(total=total, desc="render + detect", unit="frame", disable=not progress, mininterval=2)
-        for i in todo:
-            poses, tables = jobs[i][1], []
-            for lo in range(0, len(poses), chunk):
-                images = [
-                    normalize_percentile(world_map.render(camera, p), **normalize) for p in poses[lo : lo + chunk]
-                ]
-                for k, d in enumerate(detector.detect(images, None)):
-                    tables.append(d.assign(frame=lo + k))
-                bar.update(len(images))
-            tmp = paths[i].with_suffix(".tmp")
-            kept = [d for d in tables if len(d)] or tables[:1]  # empty frames add no rows (nor dtypes)
-            pd.concat(kept, ignore_index=True).to_parquet(tmp, index=False)
-            tmp.replace(paths[i])  # a truth's detections exist only whole
-        bar.close()
+        try:
+            if n_workers == 1:
+                import torch
+
+                _init_renderer(*resolved, torch.get_num_threads())
+                for i in todo:
+                    _render_truth(jobs[i][1], paths[i], chunk, bar.update)
+            else:
+                from trn.sim.montecarlo import spawn_context
+
+                with ProcessPoolExecutor(n_workers, mp_context=spawn_context(), initializer=_init_renderer,
+                                         initargs=(*resolved, 1)) as pool:  # fmt: skip
+                    futures = [pool.submit(_render_truth, jobs[i][1], paths[i], chunk) for i in todo]
+                    try:
+                        for fut in as_completed(futures):
+                            bar.update(fut.result())
+                    except BaseException:  # interrupted: the truths already written stay cached
+                        pool.shutdown(wait=False, cancel_futures=True)
+                        raise
+        finally:
+            bar.close()
         log.info("render + detect: %.1f frames/s", total / (time.perf_counter() - start))
     out = []
     for (_, poses, _), path in zip(jobs, paths, strict=True):
@@ -230,8 +284,13 @@ def build_monte_carlo(
     if kw.get("error_correlation_time_s") == "auto":
         kw["error_correlation_time_s"], kw["error_track_frames"] = tau, frames_tracked
     error_correlation_time_s = error_correlation_time_s or tau
+    if "auto" in (kw.get("acceleration_sigma"), kw.get("acceleration_time_s")):
+        kw.update(acceleration_model(cfg.data.datasets.trajectory, trajectories[0] if model.dispersions.none else None,
+                                     kw))  # fmt: skip
+    if model.catalog:
+        kw["landmark_track_frames"] = landmark_track_frames(sources)
     if kw.get("consider_biases"):
-        kw["consider_horizontal_sigma_m"] = consider_sigma_m(model, views, sources, float(source.min_diameter_px))
+        kw["consider_pointing_sigma_m"] = consider_sigma_m(model, views)
     nav = (navigator_cls or filt.func)(*filt.args, **kw, camera=camera, index=index, matcher=matcher, dt=dt,
                                        altimeter_sigma_m=altimeter_sigma_m)  # fmt: skip
     realized = []
@@ -286,18 +345,53 @@ def _correlation_model(errors: tuple[dict, pd.DataFrame] | None) -> tuple[float 
     return (tau, n) if np.isfinite(tau) and tau > 0 else (None, None)
 
 
-def consider_sigma_m(model: TruthModel, views: list, sources: list, min_diameter_px: float) -> float:
-    """Per-axis horizontal sigma (m) of the offsets no crater fix separates from the position: a fixed camera
-    misalignment seen from the median altitude (h e), and the catalog's mean position error over the median
-    number of craters in view (sigma / sqrt(N))."""
-    var = 0.0
-    if model.attitude and model.attitude.misalignment_arcsec:
-        h = float(np.median([np.median(np.linalg.norm(v[0][:, 3:], axis=1)) for v in views])) - R_MOON
-        var += (h * model.attitude.misalignment_arcsec * ARCSEC) ** 2
-    if model.catalog and model.catalog.position_sigma_m:
-        n = np.median([len(s.true_detections(k)["x"]) for s in sources for k in range(0, len(s.truth), 10)])
-        var += model.catalog.position_sigma_m**2 / max(float(n), 1.0)
-    return float(np.sqrt(var))
+def acceleration_model(trajectory_cfg, frames: pd.DataFrame | None, kw: dict) -> dict:
+    """`filter.acceleration_sigma` / `acceleration_time_s` = auto: the Gauss-Markov fit of what the filter's
+    point mass leaves out of the truth's field along the *nominal* trajectory (the mission as planned, known
+    before flight; the trials' dispersed truths are not looked at) -- sigma the rms per axis, tau the 1/e
+    time of its autocorrelation (`trn.nav.gravity.gauss_markov_fit`). No field in the truth: no states."""
+    from trn.nav import gravity as sh
+
+    degree = sh.truth_gravity_degree(trajectory_cfg)
+    if degree < 2:
+        log.info("filter.acceleration_sigma=auto: the truth is the point mass, no Gauss-Markov acceleration states")
+        return {"acceleration_sigma": None, "acceleration_time_s": 1.0}
+    if frames is None:
+        frames = instantiate(trajectory_cfg)
+    r = frames[["x", "y", "z"]].to_numpy()
+    field = sh.truth_gravity(degree, trajectory_cfg.get("gravity_file"))
+    mu = float(trajectory_cfg.get("mu", GM_MOON))
+    fit = sh.gauss_markov_fit([sh.unmodelled_acceleration(r, field, mu)], _time_step(frames))
+    out = {"acceleration_sigma": kw["acceleration_sigma"], "acceleration_time_s": kw["acceleration_time_s"]}
+    if out["acceleration_sigma"] == "auto":
+        out["acceleration_sigma"] = fit["sigma_per_axis_mps2"]
+    if out["acceleration_time_s"] == "auto":
+        out["acceleration_time_s"] = fit["tau_s"]
+    log.info("filter: Gauss-Markov acceleration states, sigma %.2e m/s^2 per axis, tau %.0f s (the degree-%d "
+             "field minus the point mass along the nominal trajectory)", out["acceleration_sigma"],
+             out["acceleration_time_s"], degree)  # fmt: skip
+    return out
+
+
+def consider_sigma_m(model: TruthModel, views: list) -> float:
+    """Per-axis horizontal sigma (m) of the offset no crater fix separates from the position: a fixed camera
+    misalignment seen from the median altitude (h e). (The catalog's errors differ crater by crater: they are
+    in R, `landmark_track_frames`.)"""
+    if not (model.attitude and model.attitude.misalignment_arcsec):
+        return 0.0
+    h = float(np.median([np.median(np.linalg.norm(v[0][:, 3:], axis=1)) for v in views])) - R_MOON
+    return float(h * model.attitude.misalignment_arcsec * ARCSEC)
+
+
+def landmark_track_frames(sources: list) -> float:
+    """Median number of frames a catalog crater stays in view (frames in which the source reports it at the
+    truth), over the truths: how long its catalog error stays the same in the filter's measurements."""
+    lengths = []
+    for src in sources:
+        rows = np.concatenate([np.asarray(src.true_detections(k)["catalog_row"]) for k in range(len(src.truth))])
+        if len(rows):
+            lengths.append(np.unique(rows, return_counts=True)[1])
+    return float(np.median(np.concatenate(lengths))) if lengths else 1.0
 
 
 def _time_step(traj: pd.DataFrame) -> float:

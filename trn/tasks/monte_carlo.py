@@ -83,6 +83,9 @@ def run(cfg: DictConfig, tracker, n_trials: int, n_jobs: int, seed: int, frames:
     metrics["trials_run"] = float(ran)
     metrics["mc_seconds"] = seconds
     metrics["truth_gravity_degree"] = float(truth_gravity_degree(cfg.data.datasets.trajectory))  # 0: point mass
+    nav = mc.navigator  # the filter's model of what its point mass leaves out (0: white Q alone)
+    metrics["filter_acceleration_sigma_mps2"] = float(nav.acceleration_sigma or 0.0)
+    metrics["filter_acceleration_time_s"] = float(nav.acceleration_time_s) if nav.acceleration_sigma else 0.0
     if ran:
         metrics["trials_per_s"] = ran / seconds
     print(f"\n{name}: {int(n_trials)} trials on {mc.realizations} truths x {traj_frames} frames, "

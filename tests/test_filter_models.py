@@ -1,0 +1,104 @@
+"""The filter's models of what it does not know: the Gauss-Markov acceleration states (unmodelled gravity),
+the misalignment's consider term (and its velocity sensitivity), the catalog error's track inflation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.test_nav import _monte_carlo, _state
+from trn.geo.constants import GM_MOON
+from trn.nav import dynamics
+from trn.nav import gravity as sh
+from trn.sim.montecarlo import run_trials
+from trn.sim.summary import nees_band, per_frame
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "kinematic"])
+def test_the_nine_state_transition_matches_finite_differences(integrator):
+    x = np.concatenate([_state(), [3e-4, -2e-4, 1e-4]])
+    F = dynamics.transition_jacobian(x, 1.0, integrator=integrator, acceleration_time_s=200.0)
+    num = np.zeros((9, 9))
+    for j in range(9):
+        h = 1.0  # f is linear in v and a_u; in r, 1 m is small against 1,800 km
+        d = np.zeros(9)
+        d[j] = h
+        f = [dynamics.propagate(x + s * d, 1.0, integrator=integrator, acceleration_time_s=200.0) for s in (1, -1)]
+        num[:, j] = (f[0] - f[1]) / (2 * h)
+    np.testing.assert_allclose(F, num, rtol=1e-6, atol=1e-9)
+    assert F[6, 6] == pytest.approx(np.exp(-1.0 / 200.0))
+
+
+def test_gauss_markov_noise_is_the_exact_discretisation():
+    dt, sigma_acc, sigma_u, tau = 2.0, 1e-5, 3e-4, 150.0
+    Q = dynamics.gauss_markov_noise(dt, sigma_acc, sigma_u, tau)
+    assert np.allclose(Q, Q.T) and np.linalg.eigvalsh(Q).min() > -1e-30
+    phi = np.exp(-dt / tau)
+    np.testing.assert_allclose(np.diag(Q)[6:], sigma_u**2 * (1 - phi**2), rtol=1e-9)  # stationary variance kept
+    # Without the Gauss-Markov part it is the white-acceleration Q
+    Q0 = dynamics.gauss_markov_noise(dt, sigma_acc, 0.0, tau)
+    np.testing.assert_allclose(Q0[:6, :6], dynamics.process_noise(dt, sigma_acc), rtol=1e-9, atol=1e-30)
+    # The stationary covariance of the 9-state linear model is reproduced by F P F' + Q (a_u block)
+    F = np.eye(9)
+    F[6:, 6:] *= phi
+    P = np.diag([0] * 6 + [sigma_u**2] * 3)
+    np.testing.assert_allclose((F @ P @ F.T + Q)[6:, 6:], P[6:, 6:], rtol=1e-9)
+
+
+def test_the_gauss_markov_fit_recovers_sigma_and_tau_of_a_synthetic_process():
+    rng = np.random.default_rng(0)
+    dt, sigma, tau = 1.0, 2e-4, 40.0
+    phi = np.exp(-dt / tau)
+    arcs = []
+    for _ in range(60):
+        a = np.empty((600, 3))
+        a[0] = rng.normal(0, sigma, 3)
+        for k in range(1, 600):
+            a[k] = phi * a[k - 1] + rng.normal(0, sigma * np.sqrt(1 - phi**2), 3)
+        arcs.append(a)
+    fit = sh.gauss_markov_fit(arcs, dt)
+    assert fit["sigma_per_axis_mps2"] == pytest.approx(sigma, rel=0.08)
+    assert fit["tau_s"] == pytest.approx(tau, rel=0.2)
+    # A constant vector never decorrelates: tau is the arcs' duration
+    assert sh.gauss_markov_fit([np.tile([1e-4, 0, 0], (100, 1))], dt)["tau_s"] == pytest.approx(99.0)
+
+
+def test_the_misalignment_consider_term_moves_the_velocity_as_an_offset_that_turns_with_the_orbit():
+    """An along-track offset that moves with the spacecraft is the same orbit a little ahead: rotating the
+    state about the orbit normal by theta moves r by b = theta n x r and v by theta n x v. The consider
+    sensitivity S maps b to that whole state offset."""
+    x = _state()
+    r, v = x[3:], x[:3]
+    n = np.cross(r, v) / np.linalg.norm(np.cross(r, v))
+    theta = 40.0 / np.linalg.norm(r)  # 40 m along track
+    b = theta * np.cross(n, r)
+    mc = _monte_carlo(sigma_px=0.5, n=2)
+    nav = mc.navigator
+    nav.consider_sigma_m = 1.0
+    C = nav.reported_covariance(x, np.zeros((6, 6)))  # = S S' for sigma 1
+    # S S' b_hat b_hat' ... check S b through the covariance of the offset direction: C = S S', S = [W H; H]
+    up = r / np.linalg.norm(r)
+    H = np.eye(3) - np.outer(up, up)
+    S = np.vstack([np.cross(np.cross(r, v) / (r @ r), H.T).T, H])
+    np.testing.assert_allclose(C, S @ S.T, atol=1e-15)
+    dx = S @ b
+    np.testing.assert_allclose(dx[3:], b, rtol=1e-9)
+    np.testing.assert_allclose(dx[:3], theta * np.cross(n, v), rtol=1e-3, atol=1e-6)
+
+
+def test_gauss_markov_states_make_the_filter_consistent_on_a_harmonic_truth(tmp_path):
+    """The truth in GRGM900C to degree 20, the filter a point mass: white Q alone cannot describe the slowly
+    varying 2e-4 m/s^2 it leaves out; three Gauss-Markov states fitted to it along the trajectory can."""
+    truth = dynamics.truth_orbit(n=300, inclination_deg=85.0, raan_deg=165.0, gravity_degree=20)
+    r = truth[["x", "y", "z"]].to_numpy()
+    fit = sh.gauss_markov_fit([sh.unmodelled_acceleration(r, sh.truth_gravity(20), GM_MOON)], 1.0)
+    n_trials, lo_hi = 8, nees_band(8)
+    inside = {}
+    for name, kw in (("white", {}), ("gauss-markov", {"acceleration_sigma": fit["sigma_per_axis_mps2"],
+                                                     "acceleration_time_s": fit["tau_s"]})):  # fmt: skip
+        mc = _monte_carlo(sigma_px=0.1, sigma_acc=1e-5, adaptive=False, truth=truth, nav=kw)
+        table, _ = run_trials(mc, n_trials, tmp_path / name, n_jobs=1, progress=False)
+        stats = per_frame(table)
+        inside[name] = float(((stats["nees"] >= lo_hi[0]) & (stats["nees"] <= lo_hi[1])).mean())
+    assert inside["gauss-markov"] >= 0.85, inside
+    assert inside["white"] < inside["gauss-markov"] - 0.2, inside
