@@ -83,6 +83,7 @@ def test_centernet_loss_is_lower_for_the_right_answer():
     assert centernet_loss(good, target) < centernet_loss(worse_r, target)
 
 
+@pytest.mark.slow  # 23 s: a training run; `make test-full`
 def test_brief_training_on_a_tiny_scene_bank(outdir, tmp_path):
     """+experiment=train_detector_real, 2 steps on a 6-scene bank built on the fly, selected on val_loss;
     the exported checkpoint loads as a centernet detector."""

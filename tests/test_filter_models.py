@@ -86,6 +86,7 @@ def test_the_misalignment_consider_term_moves_the_velocity_as_an_offset_that_tur
     np.testing.assert_allclose(dx[:3], theta * np.cross(n, v), rtol=1e-3, atol=1e-6)
 
 
+@pytest.mark.slow  # 22 s: two 8-trial Monte Carlos; +experiment=mc_5km_white is the full check
 def test_gauss_markov_states_make_the_filter_consistent_on_a_harmonic_truth(tmp_path):
     """The truth in GRGM900C to degree 20, the filter a point mass: white Q alone cannot describe the slowly
     varying 2e-4 m/s^2 it leaves out; three Gauss-Markov states fitted to it along the trajectory can."""

@@ -98,6 +98,7 @@ def test_joblib_sweep_of_the_monte_carlo_runs_its_process_pools(outdir: Path, cl
     assert all(c.data.metrics["trials_run"] == 2 and c.data.metrics["trials"] == 2 for c in children)
 
 
+@pytest.mark.slow  # 19 s: a sweep killed mid-run; `make test-full`
 def test_sigterm_of_a_running_joblib_sweep_marks_its_parent_killed(outdir: Path, client):
     import signal
     import subprocess

@@ -18,7 +18,7 @@ from trn.bench.navigation import _compose
 TARGET_FRAMES_S = 30.0
 
 
-def run(n_frames: int = 64, path_frames: int = 200) -> dict[str, float]:
+def run(n_frames: int = 64, path_frames: int = 250) -> dict[str, float]:
     from hydra.utils import instantiate
     from omegaconf import open_dict
 
@@ -61,23 +61,31 @@ def run(n_frames: int = 64, path_frames: int = 200) -> dict[str, float]:
     timed("extract", lambda: [extract_craters(p[0], p[1], **detector.thresholds) for p in probs], n_frames)
     torch.set_num_threads(threads)
 
-    # The whole path: two truths' first `path_frames` frames, rendered and detected by render_and_detect
-    # into a scratch cache (worker start-up and tracing included, as in a Monte Carlo).
-    with tempfile.TemporaryDirectory() as scratch:
-        with open_dict(cfg):
-            cfg.paths.cache_dir = scratch
-        jobs = [({"bench": j}, poses[j * 10 : j * 10 + path_frames], np.zeros((path_frames, 3))) for j in range(2)]
-        timed("path", lambda: render_and_detect(cfg, camera, jobs, progress=False), 2 * path_frames)
+    # The whole path: two truths of `path_frames` frames rendered and detected by render_and_detect into a
+    # scratch cache (worker start-up and tracing included, as in a Monte Carlo), and again with 20 frames
+    # each: the difference is the steady rate of a long run, start-up excluded.
+    seconds = {}
+    for n in (20, path_frames):
+        with tempfile.TemporaryDirectory() as scratch:
+            with open_dict(cfg):
+                cfg.paths.cache_dir = scratch
+            jobs = [({"bench": j}, poses[j * 10 : j * 10 + n], np.zeros((n, 3))) for j in range(2)]
+            start = time.perf_counter()
+            render_and_detect(cfg, camera, jobs, progress=False)
+            seconds[n] = time.perf_counter() - start
+    rates["path"] = 2 * path_frames / seconds[path_frames]
+    rates["path_steady"] = 2 * (path_frames - 20) / (seconds[path_frames] - seconds[20])
 
     print(f"render + detect (mc_5km frames, detector={cfg.detector.checkpoint.split('/')[-2]}, {threads} cores)")
     print(f"  render alone, 1 core               {rates['render']:7.1f} frames/s")
     print(f"  network before (eager, {threads} threads)    {rates['network_before']:7.1f} frames/s")
     print(f"  network alone, 1 core              {rates['network']:7.1f} frames/s   (channels-last, frozen trace)")
     print(f"  extraction alone, 1 core           {rates['extract']:7.1f} frames/s")
-    vs_net, vs_target = rates["path"] / rates["network_before"], rates["path"] / TARGET_FRAMES_S
-    print(f"  render + detect, {threads} processes      {rates['path']:7.1f} frames/s   = {vs_net:.2f}x the network "
-          f"before alone, {vs_target:.2f}x the {TARGET_FRAMES_S:g} frames/s target (2 x {path_frames} frames, "
-          f"start-up included)")  # fmt: skip
+    print(f"  render + detect, {threads} processes      {rates['path']:7.1f} frames/s   (2 x {path_frames} frames, "
+          f"worker start-up included: {seconds[20]:.0f} s for 2 x 20)")  # fmt: skip
+    vs_net, vs_target = rates["path_steady"] / rates["network_before"], rates["path_steady"] / TARGET_FRAMES_S
+    print(f"  render + detect, steady               {rates['path_steady']:7.1f} frames/s   = {vs_net:.2f}x the network "
+          f"before alone, {vs_target:.2f}x the {TARGET_FRAMES_S:g} frames/s target")  # fmt: skip
     return {f"{k}_frames_s": v for k, v in rates.items()}
 
 

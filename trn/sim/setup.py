@@ -107,17 +107,20 @@ def for_many_frames(detector):
     return detector
 
 
+#: Frames to render and detect from which the work is shared among processes and the network traced.
+MANY_FRAMES = 400
 _RENDERER: tuple | None = None  # (world map, detector, normalize, camera) of a render + detect worker
 
 
-def _init_renderer(map_cfg: dict, detector_cfg: dict, normalize: dict, camera, threads: int) -> None:
+def _init_renderer(map_cfg: dict, detector_cfg: dict, normalize: dict, camera, many: bool, threads: int) -> None:
     """A render + detect worker's set-up (the configs resolved by the parent: a spawned worker has not
     registered trn's resolvers)."""
     global _RENDERER
     import torch
 
     torch.set_num_threads(threads)
-    _RENDERER = (instantiate(map_cfg), for_many_frames(instantiate(detector_cfg)), normalize, camera)
+    detector = instantiate(detector_cfg)
+    _RENDERER = (instantiate(map_cfg), for_many_frames(detector) if many else detector, normalize, camera)
 
 
 def _render_truth(poses: list, path: Path, chunk: int, progress=None) -> int:
@@ -158,7 +161,10 @@ def render_and_detect(cfg: DictConfig, camera, jobs: list[tuple[dict, list, np.n
             world_map.prefetch(camera, [p for i in todo for p in jobs[i][1]])
         total = sum(len(jobs[i][1]) for i in todo)
         n_workers = min(len(todo), max(1, int(workers or os.cpu_count() or 1)))
-        resolved = (_pick(cfg.map), _pick(cfg.detector), _pick(cfg.data.normalize), camera)
+        many = total >= MANY_FRAMES  # a worker's start-up and the network's tracing cost ~10 s: worth it for many
+        if not many:
+            n_workers = 1
+        resolved = (_pick(cfg.map), _pick(cfg.detector), _pick(cfg.data.normalize), camera, many)
         log.info("rendering and detecting %d frames of %d truths in %d process(es) (cached in %s)", total, len(todo),
                  n_workers, folder)  # fmt: skip
         start = time.perf_counter()

@@ -136,6 +136,8 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         m["steady_rms_over_pcrb"] = m["steady_rms_pos_m"] / m["pcrb_steady_pos_m"]
     if "pcrb_corr_pos" in stats:
         m["pcrb_correlated_steady_pos_m"] = float(steady["pcrb_corr_pos"].mean())
+        if "steady_rms_pos_m" in m:
+            m["steady_rms_over_pcrb_correlated"] = m["steady_rms_pos_m"] / m["pcrb_correlated_steady_pos_m"]
     return m
 
 

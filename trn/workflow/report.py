@@ -37,6 +37,10 @@ MC_STAT_ROWS = [
     Row("3D error inside the filter's 3 sigma (fraction of trial-frames)", "inside_3sigma_fraction", fmt="{:.3f}"),
     Row("NEES inside its 95% band (fraction of frames)", "nees_in_band_fraction", fmt="{:.2f}"),
     Row("Cramer-Rao bound with AR(1) errors of the measured correlation time (m)", "pcrb_correlated_steady_pos_m"),
+    Row("steady-state RMS 3D error / that correlated bound", "steady_rms_over_pcrb_correlated", fmt="{:.2f}"),
+    Row("filter: Gauss-Markov acceleration sigma per axis (m/s^2, fitted: auto)", "filter_acceleration_sigma_mps2",
+        fmt="{:.2e}"),
+    Row("filter: Gauss-Markov acceleration correlation time (s)", "filter_acceleration_time_s", fmt="{:.0f}"),
     Row("truth gravity: GRGM900C to degree", "truth_gravity_degree", fmt="{:.0f}"),
     Row("attitude error, cross-boresight 1 sigma (arcsec: tracker noise + misalignment)", "attitude_sigma_arcsec"),
     Row("catalog position error, 1 sigma per axis (m)", "catalog_sigma_m"),
@@ -65,7 +69,9 @@ MC_1KM_ROWS = [
 TRUTH_NOTES = (
     "Deviations from the paper, all of which make the numbers harder: each trial flies its own truth "
     "(start state dispersed: task.dispersions), moved by the GRGM900C field to degree 20 while the filter "
-    "keeps a point mass (Q sigma_acc 1e-3, measured), with star-tracker noise and a camera misalignment "
+    "keeps a point mass and estimates what it leaves out as three Gauss-Markov acceleration states (sigma and "
+    "correlation time fitted to the field along the nominal trajectory: filter.acceleration_sigma/time_s=auto; "
+    "its evidence: experiments/mc_5km_white), with star-tracker noise and a camera misalignment "
     "(Blue Canyon NST data sheet; Speyerer et al. 2016), catalog errors (one 100 m WAC pixel) and a focal "
     "length / pixel-scale error (1e-4, an assumption). The paper's own runs had none of these."
 )
@@ -90,6 +96,38 @@ REPORTS = [
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + " R: the characterised sigma (r_scale 1) inflated for the measured error correlation "
            "(filter.error_correlation_time_s=auto), where the paper used a fixed pixel covariance."),
+    Report("mc_5km_white", "The filter on white pixel errors: consistency and the bound (mc_5km's truths)",
+           "Not in the paper (issue 17's check): mc_5km's set-up, its GRGM900C truths and dispersed starts, with "
+           "the simulated detector's independent white errors of the characterised sigma and no attitude, catalog "
+           "or intrinsics errors. The filter must be consistent here -- NEES inside its 95% band on >= 85% of "
+           "frames, steady-state RMS error <= 1.25x the white-error Cramer-Rao bound -- before the CNN's correlated "
+           "errors enter.",
+           "python -m trn.run +experiment=mc_5km_white",
+           [Row("final 3D position error (m, mean)", "final_pos_mean_m"),
+            Row("steady-state 3D position error (m, mean of last 20%)", "steady_pos_mean_m"),
+            Row("steady-state 3D position error (m, RMS of last 20%)", "steady_rms_pos_m"),
+            Row("Cramer-Rao bound, steady-state 3D position (m), white errors", "pcrb_steady_pos_m"),
+            Row("steady-state RMS / bound (target <= 1.25)", "steady_rms_over_pcrb", fmt="{:.2f}"),
+            Row("NEES inside its 95% band (fraction of frames; target >= 0.85)", "nees_in_band_fraction",
+                fmt="{:.3f}"),
+            Row("steady-state NEES (mean; 6 expected)", "steady_nees_mean", fmt="{:.2f}"),
+            Row("steady-state NIS per degree of freedom (1 expected)", "steady_nis_per_dof", fmt="{:.2f}"),
+            Row("3D error inside the filter's 3 sigma (fraction of trial-frames)", "inside_3sigma_fraction",
+                fmt="{:.3f}"),
+            Row("truth realizations", "realizations", fmt="{:.0f}"),
+            Row("truth gravity: GRGM900C to degree", "truth_gravity_degree", fmt="{:.0f}"),
+            Row("filter: Gauss-Markov acceleration sigma per axis (m/s^2, fitted: auto)",
+                "filter_acceleration_sigma_mps2", fmt="{:.2e}"),
+            Row("filter: Gauss-Markov acceleration correlation time (s)", "filter_acceleration_time_s",
+                fmt="{:.0f}")],
+           ["errors.png", "consistency.png"],
+           "Why Gauss-Markov states, not a white Q: the point mass leaves out ~2.4e-4 m/s^2 of the degree-20 field "
+           "on this orbit, nearly constant over the 500 s (`python -m trn.nav.gravity +experiment=mc_5km` prints "
+           "it and the fit). A white acceleration density cannot describe a slowly varying bias: the sweep in the "
+           "experiment config's header (white Q alone, sigma_acc 1e-5, 1e-3, 1e-2; compare with `make compare`) "
+           "leaves NEES outside its band on most frames, too high for small Q and too low for large. The states' "
+           "sigma and correlation time are fitted to the field along the nominal trajectory (known before flight; "
+           "the trials' dispersed truths are not looked at), not tuned on the result."),
     Report("mc_1km_500", "Bearing-only descent Monte Carlo from 1 km per axis (500 trials), as the paper wrote it",
            "Sec. IV-D: a 500 s descent (trn: from the apolune of a 100 x 15 km descent orbit; the paper does not state "
            "the profile), R from the characterised sigma (2-sigma bound) with adaptive scaling, the bare quadrant-"
