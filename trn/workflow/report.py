@@ -38,8 +38,11 @@ MC_STAT_ROWS = [
     Row("NEES inside its 95% band (fraction of frames)", "nees_in_band_fraction", fmt="{:.2f}"),
     Row("Cramer-Rao bound with AR(1) errors of the measured correlation time (m)", "pcrb_correlated_steady_pos_m"),
     Row("steady-state RMS 3D error / that correlated bound", "steady_rms_over_pcrb_correlated", fmt="{:.2f}"),
-    Row("filter: Gauss-Markov acceleration sigma per axis (m/s^2, fitted: auto)", "filter_acceleration_sigma_mps2",
-        fmt="{:.2e}"),
+    Row(
+        "filter: Gauss-Markov acceleration sigma per axis (m/s^2, fitted: auto)",
+        "filter_acceleration_sigma_mps2",
+        fmt="{:.2e}",
+    ),
     Row("filter: Gauss-Markov acceleration correlation time (s)", "filter_acceleration_time_s", fmt="{:.0f}"),
     Row("truth gravity: GRGM900C to degree", "truth_gravity_degree", fmt="{:.0f}"),
     Row("attitude error, cross-boresight 1 sigma (arcsec: tracker noise + misalignment)", "attitude_sigma_arcsec"),
