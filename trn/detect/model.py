@@ -187,7 +187,10 @@ class CraterDetector(pl.LightningModule):
         if batch.device.type != "cpu":
             return self.net, batch
         batch = batch.contiguous(memory_format=torch.channels_last)
-        net = self.net.to(memory_format=torch.channels_last)  # a no-op once converted
+        net = self.net
+        if not self.__dict__.get("_channels_last"):  # converted once, not every batch
+            net.to(memory_format=torch.channels_last)
+            self.__dict__["_channels_last"] = True
         if not self.frozen_inference:
             return net, batch
         versions = tuple(p._version for p in net.parameters())

@@ -112,15 +112,16 @@ MANY_FRAMES = 400
 _RENDERER: tuple | None = None  # (world map, detector, normalize, camera) of a render + detect worker
 
 
-def _init_renderer(map_cfg: dict, detector_cfg: dict, normalize: dict, camera, many: bool, threads: int) -> None:
+def _init_renderer(map_cfg, detector_cfg: dict, normalize: dict, camera, many: bool, threads: int) -> None:
     """A render + detect worker's set-up (the configs resolved by the parent: a spawned worker has not
-    registered trn's resolvers)."""
+    registered trn's resolvers; in the parent's own process, `map_cfg` may be the map already built)."""
     global _RENDERER
     import torch
 
     torch.set_num_threads(threads)
     detector = instantiate(detector_cfg)
-    _RENDERER = (instantiate(map_cfg), for_many_frames(detector) if many else detector, normalize, camera)
+    world_map = instantiate(map_cfg) if isinstance(map_cfg, dict) else map_cfg
+    _RENDERER = (world_map, for_many_frames(detector) if many else detector, normalize, camera)
 
 
 def _render_truth(poses: list, path: Path, chunk: int, progress=None) -> int:
@@ -173,7 +174,7 @@ def render_and_detect(cfg: DictConfig, camera, jobs: list[tuple[dict, list, np.n
             if n_workers == 1:
                 import torch
 
-                _init_renderer(*resolved, torch.get_num_threads())
+                _init_renderer(world_map, *resolved[1:], torch.get_num_threads())
                 for i in todo:
                     _render_truth(jobs[i][1], paths[i], chunk, bar.update)
             else:
