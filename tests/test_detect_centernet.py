@@ -101,3 +101,34 @@ def test_brief_training_on_a_tiny_scene_bank(outdir, tmp_path):
     assert model.head == "centernet"
     maps = next(model.probabilities([np.zeros((64, 64), np.uint8)]))
     assert maps.shape == (3, 64, 64)
+
+
+def test_test_time_augmentation_is_the_mean_of_the_unmirrored_views(tmp_path):
+    from trn.detect.detectors import CnnDetector
+    from trn.detect.model import CraterDetector, export_detector
+
+    torch.manual_seed(0)
+    model = CraterDetector(head="centernet").eval()
+    rng = np.random.default_rng(1)
+    im = rng.integers(0, 255, (64, 96), dtype=np.uint8)  # not square: a wrong un-transpose fails loudly
+    views = [im, im[:, ::-1], im[::-1], im[::-1, ::-1]]
+    maps = list(model.probabilities([np.ascontiguousarray(v) for v in views], tta="none"))
+    expected = (maps[0] + maps[1][:, :, ::-1] + maps[2][:, ::-1] + maps[3][:, ::-1, ::-1]) / 4
+    got = next(model.probabilities([im], tta="flips"))
+    np.testing.assert_allclose(got, expected, atol=1e-5)
+    square = rng.integers(0, 255, (64, 64), dtype=np.uint8)
+    eight = next(model.probabilities([square], tta="dihedral"))
+    transposed = [np.ascontiguousarray(v.T) for v in (square, square[:, ::-1], square[::-1], square[::-1, ::-1])]
+    tmaps = [m.transpose(0, 2, 1) for m in model.probabilities(transposed, tta="none")]
+    four = next(model.probabilities([square], tta="flips"))
+    # transposed back, tmaps[k] is the map of the k-th mirror image: un-mirrored as above
+    t_mean = (tmaps[0] + tmaps[1][:, :, ::-1] + tmaps[2][:, ::-1] + tmaps[3][:, ::-1, ::-1]) / 4
+    np.testing.assert_allclose(eight, (four + t_mean) / 2, atol=1e-5)
+    with pytest.raises(ValueError, match="detector.tta='rot'"):
+        next(model.probabilities([im], tta="rot"))
+    ckpt = export_detector(model, tmp_path / "c.ckpt")
+    plain = CnnDetector(ckpt, center_threshold=0.0, extraction={"min_radius_px": 0.0}).detect([square])[0]
+    scaled = CnnDetector(ckpt, center_threshold=0.0, radius_scale=1.3, extraction={"min_radius_px": 0.0})
+    np.testing.assert_allclose(scaled.detect([square])[0]["a"], 1.3 * plain["a"], rtol=1e-6)
+    with pytest.raises(ValueError, match="detector.radius_scale"):
+        CnnDetector(ckpt, radius_scale=0.0)

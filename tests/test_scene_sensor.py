@@ -109,3 +109,24 @@ def test_fresh_small_craters_are_added_and_labelled():
     assert (new.relief >= 0.35).mean() > 0.5  # crisp: most keep their relief
     assert np.abs(young.height - sc.height).max() > 0.1
     assert len(young.craters) >= len(sc.craters)
+
+
+def test_scene_render_options_set_the_sun_and_are_checked(tmp_path):
+    from trn.detect.scenes import SceneDataModule, SceneDataset, _make_one
+
+    for seed in (0, 1):
+        _make_one((tmp_path, seed, 128))
+    low = SceneDataset(tmp_path, elevation_deg=(3.0, 4.0), fresh_probability=0.0)
+    high = SceneDataset(tmp_path, elevation_deg=(60.0, 61.0), fresh_probability=0.0)
+    shadowed = {}
+    for name, ds in (("low", low), ("high", high)):
+        frac = [ds.render(i, np.random.default_rng(i))[1]["shadowed"].mean() for i in range(len(ds))]
+        shadowed[name] = float(np.mean(frac))
+    assert shadowed["low"] > shadowed["high"] + 0.05, shadowed  # a low sun casts rims into shadow
+    with pytest.raises(ValueError, match=r"elevation_deg=\[50.0, 10.0\]"):
+        SceneDataset(tmp_path, elevation_deg=(50.0, 10.0))
+    with pytest.raises(ValueError, match=r"task.scene_render: unknown key\(s\) \['elevation'\]"):
+        SceneDataModule(tmp_path, render={"elevation": [3, 40]})
+    dm = SceneDataModule(tmp_path, val_fraction=0.5, render={"elevation_deg": [3, 4], "elevation_power": 2.0})
+    dm.setup()
+    assert dm.train_set.elevation_deg == (3.0, 4.0) and dm.val_set.elevation_power == 2.0

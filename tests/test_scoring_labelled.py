@@ -121,12 +121,17 @@ def _labelled_folder(tmp_path: Path, rng) -> Path:
 def test_score_task_runs_detectors_and_writes_tables(tmp_path, outdir):
     folder = _labelled_folder(tmp_path, np.random.default_rng(0))
     out = tmp_path / "pub"
+    inline = (
+        "{detector:{_target_:trn.detect.detectors.HoughDetector,method:alt,blur:median,dp:1.5,param1:200.0,"
+        "param2:0.5,min_radius:6,max_radius:60,min_dist:10.0}}"
+    )  # hough_alt, written inline
     res = run_trn("task=score", f"score.images={folder}", "detector=hough_alt", f"score.publish_dir={out}",
-                  "score.publish=true", "+score.compare.hough2.detector=hough", "score.overlays=1",
-                  output_dir=outdir)  # fmt: skip
+                  "score.publish=true", "+score.compare.hough2.detector=hough", f"+score.compare.inline={inline}",
+                  "score.overlays=1", output_dir=outdir)  # fmt: skip
     assert res.returncode == 0, res.stderr[-3000:]
     scores = pd.read_csv(out / "scores.csv", index_col=0)
-    assert list(scores.index) == ["trn", "hough2"]
+    assert list(scores.index) == ["trn", "hough2", "inline"]
+    assert scores.loc["inline", "f1"] == pytest.approx(scores.loc["trn", "f1"])  # the same detector, configured inline
     assert scores.loc["trn", "recall"] > 0.5  # Hough finds dark disks on a flat field
     assert scores.loc["trn", "labels"] == 8
     assert (out / "overlay_0.png").is_file() and (out / "by_size.png").is_file()
@@ -170,3 +175,39 @@ def test_report_fills_generated_sections_from_the_published_run(tmp_path, outdir
     doc.write_text("<!-- trn-report: nope -->\n<!-- /trn-report -->\n")
     with pytest.raises(ValueError, match="unknown report 'nope'"):
         fill_generated_sections(doc, client)
+
+
+def test_calibration_grid_recovers_a_radius_convention_and_thresholds(tmp_path):
+    from trn.eval.labelled import calibration_grid
+
+    folder = _labelled_folder(tmp_path, np.random.default_rng(0))
+    rows = []
+    for k in range(2):  # the labels, reported at 0.4 x their radius (outside the rule's 50 %), scores 0.3 / 0.8
+        for i, (x, y, r) in enumerate([(80, 80, 20), (220, 100, 30), (120, 230, 25), (250, 250, 15)]):
+            rows.append({"x": x + 5 * k, "y": y, "a": 0.4 * r, "b": 0.4 * r, "theta_deg": 0.0,
+                         "score": 0.3 if i == 0 else 0.8, "image": f"img{k}.png"})  # fmt: skip
+    dets = pd.DataFrame(rows)
+    table = calibration_grid(dets, folder, [0.2, 0.5], [1.0, 1 / 0.4])
+    at = lambda t, s: table[(table.center_threshold == t) & np.isclose(table.radius_scale, s)].iloc[0]  # noqa: E731
+    assert at(0.2, 1.0)["recall"] == 0.0  # radii 60 % short: no match
+    assert at(0.2, 1 / 0.4)["f1"] == pytest.approx(1.0)
+    assert at(0.5, 1 / 0.4)["recall"] == pytest.approx(0.75)  # the 0.3-score craters dropped
+    assert at(0.5, 1 / 0.4)["precision"] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="no score column"):
+        calibration_grid(dets.drop(columns="score"), folder, [0.2], [1.0])
+
+
+def test_calibrate_task_publishes_its_grid(tmp_path, outdir):
+    from trn.detect.model import CraterDetector, export_detector
+
+    folder = _labelled_folder(tmp_path, np.random.default_rng(0))
+    ckpt = export_detector(CraterDetector(head="centernet"), tmp_path / "c.ckpt")
+    out = tmp_path / "pub"
+    res = run_trn("task=calibrate", f"task.images={folder}", "detector=cnn_real", f"detector.checkpoint={ckpt}",
+                  "task.center_thresholds=[0.05,0.5]", "task.radius_scales=[1.0,1.2]", f"task.publish_dir={out}",
+                  "task.publish=true", output_dir=outdir)  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    table = pd.read_csv(out / "calibration.csv")
+    assert len(table) == 4 and set(table["radius_scale"]) == {1.0, 1.2}
+    assert (out / "calibration.png").is_file()
+    assert "best: center_threshold=" in res.stdout

@@ -11,8 +11,20 @@ name: eval_real
 
 score:
   images: ${paths.root_dir}/../shared/data/real/nac_dev
-  compare:  # in the same run, scored alike (names of conf/detector options)
+  compare:  # in the same run, scored alike (names of conf/detector options, or detector configs)
     single_scale: {detector: cnn_real, scale: 1.0}  # the same network without the enlarged pass
+    uncalibrated:  # the pyramid as published before calibrate_real: threshold 0.25, radii as the network's, no TTA
+      scale: 1.0
+      detector:
+        _target_: trn.detect.detectors.MultiScaleDetector
+        zoom: 2.0
+        split_radius_px: 10.0
+        detector:
+          _target_: trn.detect.detectors.CnnDetector
+          checkpoint: ${paths.root_dir}/models/unetpp_real_cpu/detector.ckpt
+          center_threshold: 0.25
+          batch_size: 16
+          extraction: {min_radius_px: 2.0, nms_radius_frac: 0.6, drop_border: false}
     hough: {detector: hough_alt, scale: 1.0}
     previous: {detector: cnn_synthetic, scale: 1.0}
   references:  # printed beside the results (keys are MLflow-safe names)

@@ -107,4 +107,13 @@ def run(batch: int = 8) -> dict[str, float]:
             f"(target >= 20 img/s on 2 cores; {shipped / 20.0:.2f}x)"
         )
         out["shipped_detect_img_s"] = shipped
+        from trn.detect.detectors import MultiScaleDetector
+
+        # as eval_real runs it (detector=cnn_real_pyramid): the enlarged pass (4 tiles per tile) and test-time
+        # flips (4 views each): ~20x the work of one pass, the price of its recall on small real craters
+        pyramid = MultiScaleDetector(CnnDetector(SHIPPED, center_threshold=0.4, tta="flips"), 2.0, 10.0, 1.4)
+        rate = _rate(lambda: pyramid.detect(scenes), 4, 1)
+        print(f"  shipped detector as eval_real runs it (pyramid + test-time flips): {rate:7.2f} input img/s "
+              f"({shipped / rate:.0f}x the cost of one pass)")  # fmt: skip
+        out["shipped_pyramid_tta_img_s"] = rate
     return out

@@ -43,9 +43,19 @@ class CnnDetector:
     frozen_inference = False
 
     def __init__(self, checkpoint: str | Path, rim_threshold: float = 0.5, center_threshold: float = 0.5,
-                 batch_size: int = 8, extraction: dict | None = None):  # fmt: skip
+                 batch_size: int = 8, extraction: dict | None = None, tta: str = "none",
+                 radius_scale: float = 1.0):  # fmt: skip
+        from trn.detect.model import TTA_VIEWS
+
+        if tta not in TTA_VIEWS:
+            raise ValueError(f"detector.tta={tta!r}: expected one of {sorted(TTA_VIEWS)}")
+        if not float(radius_scale) > 0:
+            raise ValueError(f"detector.radius_scale={radius_scale}: expected > 0")
         self.checkpoint, self._model = Path(checkpoint), None  # loaded on first use
         self.rim_threshold, self.center_threshold = rim_threshold, center_threshold
+        # tta: test-time augmentation (trn.detect.model.CraterDetector.probabilities). radius_scale: reported
+        # radii x this -- a labelling convention (e.g. boxes drawn around a crater's outer rim), not geometry.
+        self.tta, self.radius_scale = str(tta), float(radius_scale)
         self.extraction = dict(extraction or {})
         unknown = sorted(set(self.extraction) - set().union(*EXTRACTION_KEYS.values()))
         if unknown:
@@ -77,7 +87,10 @@ class CnnDetector:
         return {**base, **self.extraction}
 
     def detect(self, images: Sequence[np.ndarray], truths=None, keys=None) -> list[pd.DataFrame]:
-        return self.model.detect(list(images), batch_size=self.batch_size, **self.thresholds)
+        out = self.model.detect(list(images), batch_size=self.batch_size, tta=self.tta, **self.thresholds)
+        if self.radius_scale != 1.0:
+            out = [d.assign(a=d["a"] * self.radius_scale, b=d["b"] * self.radius_scale) for d in out]
+        return out
 
 
 class MultiScaleDetector:
@@ -88,10 +101,14 @@ class MultiScaleDetector:
 
     needs_truth = False
 
-    def __init__(self, detector, zoom: float = 2.0, split_radius_px: float = 10.0):
+    def __init__(self, detector, zoom: float = 2.0, split_radius_px: float = 10.0, radius_scale: float = 1.0):
         if zoom <= 1.0:
             raise ValueError(f"detector.zoom={zoom}: expected > 1 (the enlarged pass)")
+        if not float(radius_scale) > 0:
+            raise ValueError(f"detector.radius_scale={radius_scale}: expected > 0")
         self.detector, self.zoom, self.split = detector, float(zoom), float(split_radius_px)
+        # the reported radii x this, after the split and the duplicate suppression (as CnnDetector's)
+        self.radius_scale = float(radius_scale)
 
     def detect(self, images: Sequence[np.ndarray], truths=None, keys=None) -> list[pd.DataFrame]:
         import cv2
@@ -103,7 +120,8 @@ class MultiScaleDetector:
         for b, e in zip(base, big, strict=True):
             e = e.assign(x=(e["x"] + 0.5) / z - 0.5, y=(e["y"] + 0.5) / z - 0.5, a=e["a"] / z, b=e["b"] / z)
             both = pd.concat([e[e["a"] < self.split], b[b["a"] >= self.split]], ignore_index=True)
-            out.append(_suppress_duplicates(both.sort_values("score", ascending=False, ignore_index=True)))
+            kept = _suppress_duplicates(both.sort_values("score", ascending=False, ignore_index=True))
+            out.append(kept.assign(a=kept["a"] * self.radius_scale, b=kept["b"] * self.radius_scale))
         return out
 
 

@@ -209,26 +209,50 @@ class CraterDetector(pl.LightningModule):
                 cache[key] = net
         return cache[key], batch
 
+    def _maps(self, batch: torch.Tensor) -> torch.Tensor:
+        net, batch = self.inference_net(batch)
+        out = net(batch)
+        if self.head == "centernet":
+            return torch.cat([torch.sigmoid(out[:, :2]), out[:, 2:]], dim=1)
+        return torch.sigmoid(out)
+
     @torch.no_grad()
-    def probabilities(self, images: list[np.ndarray], batch_size: int = 8):
+    def probabilities(self, images: list[np.ndarray], batch_size: int = 8, tta: str = "none"):
         """Per grey uint8 image, batch by batch: rim and center probability maps (2, H, W) float32 (masks
-        head), or rim, centre heat and log-radius (3, H, W) (centernet head)."""
+        head), or rim, centre heat and log-radius (3, H, W) (centernet head).
+
+        tta (test-time augmentation): "none", "flips" (the mean of the maps of the image and its three mirror
+        images, un-mirrored: 4x the work) or "dihedral" (also the four transposed ones: 8x). The training
+        draws any sun azimuth and flips, so every mirror image is a fair sample; the mean is a cheap ensemble."""
+        if tta not in TTA_VIEWS:
+            raise ValueError(f"detector.tta={tta!r}: expected one of {sorted(TTA_VIEWS)}")
         self.eval()
         for start in range(0, len(images), batch_size):
             batch = torch.stack([to_tensors(im)["image"] for im in images[start : start + batch_size]])
-            net, batch = self.inference_net(batch.to(self.device))
-            out = net(batch)
-            if self.head == "centernet":
-                out = torch.cat([torch.sigmoid(out[:, :2]), out[:, 2:]], dim=1)
-            else:
-                out = torch.sigmoid(out)
-            yield from out.cpu().numpy()
+            batch = batch.to(self.device)
+            out = 0.0
+            for transpose, flip in TTA_VIEWS[tta]:
+                view = batch.transpose(-1, -2) if transpose else batch
+                view = view.flip(flip) if flip else view
+                maps = self._maps(view.contiguous())
+                maps = maps.flip(flip) if flip else maps
+                out = out + (maps.transpose(-1, -2) if transpose else maps)
+            yield from (out / len(TTA_VIEWS[tta])).cpu().numpy()
 
-    def detect(self, images: list[np.ndarray], batch_size: int = 8, **extraction) -> list:
+    def detect(self, images: list[np.ndarray], batch_size: int = 8, tta: str = "none", **extraction) -> list:
         """Detections (DataFrames of x, y, a, b, theta_deg, score) for grey uint8 images."""
+        maps = self.probabilities(images, batch_size, tta)
         if self.head == "centernet":
-            return [extract_peaks(p[1], p[2], **extraction) for p in self.probabilities(images, batch_size)]
-        return [extract_craters(p[0], p[1], **extraction) for p in self.probabilities(images, batch_size)]
+            return [extract_peaks(p[1], p[2], **extraction) for p in maps]
+        return [extract_craters(p[0], p[1], **extraction) for p in maps]
+
+
+#: Test-time augmentation views: (transpose, flipped dims) -- each undone on the maps in reverse order.
+TTA_VIEWS = {
+    "none": [(False, ())],
+    "flips": [(False, ()), (False, (-1,)), (False, (-2,)), (False, (-2, -1))],
+    "dihedral": [(t, f) for t in (False, True) for f in ((), (-1,), (-2,), (-2, -1))],
+}
 
 
 def export_detector(model: CraterDetector, path: str | Path) -> Path:

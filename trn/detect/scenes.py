@@ -137,13 +137,21 @@ class SceneDataset(Dataset):
 
     def __init__(self, folder: str | Path, files: list[str] | None = None, elevation_deg: tuple = (5.0, 55.0),
                  min_relief: float = 0.35, ignore_relief: float = 0.15, seed: int = 0,
-                 fixed: bool = False, fresh_probability: float = 0.8):  # fmt: skip
+                 fixed: bool = False, fresh_probability: float = 0.8, elevation_power: float = 1.3,
+                 fill: tuple = (0.01, 0.12)):  # fmt: skip
         self.folder = Path(folder)
         self.files = sorted(p.stem for p in self.folder.glob("*.parquet")) if files is None else list(files)
         if not self.files:
             raise FileNotFoundError(f"{self.folder}: no scenes (build the bank with build_scene_bank)")
-        self.elevation_deg, self.min_relief, self.ignore_relief = elevation_deg, min_relief, ignore_relief
+        lo, hi = (float(v) for v in elevation_deg)
+        if not 0 < lo <= hi < 90:
+            raise ValueError(f"elevation_deg={list(elevation_deg)}: expected 0 < low <= high < 90 (degrees)")
+        if not 0 <= float(fill[0]) <= float(fill[1]) < 1:
+            raise ValueError(f"fill={list(fill)}: expected 0 <= low <= high < 1 (shadow brightness, sky + terrain)")
+        self.elevation_deg, self.min_relief, self.ignore_relief = (lo, hi), min_relief, ignore_relief
         self.seed, self.fixed, self.fresh_probability = seed, fixed, fresh_probability
+        # elevation = low + (high - low) u^power: power > 1 draws low suns (long shadows) more often
+        self.elevation_power, self.fill = float(elevation_power), (float(fill[0]), float(fill[1]))
 
     def __len__(self) -> int:
         return len(self.files)
@@ -157,8 +165,8 @@ class SceneDataset(Dataset):
         if rng.uniform() < self.fresh_probability:  # young small craters, drawn anew at each rendering
             sc = add_fresh_small_craters(sc, rng, density=float(np.exp(rng.uniform(np.log(0.5), np.log(4.0)))))
         lo, hi = self.elevation_deg
-        el = lo + (hi - lo) * rng.uniform() ** 1.3  # low sun more often: the craters' strongest cue
-        radiance, shadow = shade_scene(sc, rng.uniform(0, 360), el, fill=rng.uniform(0.01, 0.12),
+        el = lo + (hi - lo) * rng.uniform() ** self.elevation_power  # low sun more often: the strongest cue
+        radiance, shadow = shade_scene(sc, rng.uniform(0, 360), el, fill=rng.uniform(*self.fill),
                                        penumbra_px=rng.uniform(0.3, 1.2), return_shadow=True)  # fmt: skip
         counts = expose(radiance, rng, **random_sensor(rng))
         craters = craters.assign(shadowed=shadowed_fraction(shadow, craters))
@@ -182,16 +190,24 @@ class SceneDataset(Dataset):
         return out
 
 
+RENDER_KEYS = {"elevation_deg", "elevation_power", "fill", "fresh_probability"}
+
+
 class SceneDataModule(pl.LightningDataModule):
     """Lightning data module over a scene bank: a seeded `val_fraction` of the scenes, rendered once and
     the same every epoch, for validation; the rest rendered anew each draw."""
 
     def __init__(self, folder: str | Path, val_fraction: float = 0.05, batch_size: int = 8, num_workers: int = 0,
-                 seed: int = 0, min_relief: float = 0.35, ignore_relief: float = 0.15):  # fmt: skip
+                 seed: int = 0, min_relief: float = 0.35, ignore_relief: float = 0.15,
+                 render: dict | None = None):  # fmt: skip
         super().__init__()
         self.folder, self.val_fraction, self.batch_size = Path(folder), val_fraction, batch_size
         self.num_workers, self.seed = num_workers, seed
-        self.relief = {"min_relief": min_relief, "ignore_relief": ignore_relief}
+        unknown = sorted(set(render or {}) - RENDER_KEYS)
+        if unknown:
+            raise ValueError(f"task.scene_render: unknown key(s) {unknown}; expected some of {sorted(RENDER_KEYS)}")
+        # render: the sun and shadow draws (SceneDataset's elevation_deg, elevation_power, fill, fresh_probability)
+        self.relief = {"min_relief": min_relief, "ignore_relief": ignore_relief, **dict(render or {})}
 
     def setup(self, stage: str | None = None) -> None:
         files = sorted(p.stem for p in self.folder.glob("*.parquet"))

@@ -180,9 +180,10 @@ DEFAULT_BINS = (6.0, 10.0, 20.0, 60.0)
 
 def score_image(labels: pd.DataFrame, dets: pd.DataFrame, r_min: float = 6.0, r_max: float = 60.0,
                 center_frac: float = 0.5, radius_frac: float = 0.5, bins: Sequence[float] = DEFAULT_BINS,
-                ) -> tuple[dict, pd.DataFrame]:  # fmt: skip
+                challenge: bool = True) -> tuple[dict, pd.DataFrame]:  # fmt: skip
     """Counts for one image (tp, n_labels, n_dets, per radius bin, centre / radius errors of matches) and the
-    matched pairs table (label and detection x, y, r)."""
+    matched pairs table (label and detection x, y, r). challenge=False: no NASA challenge score (NaN; it
+    compares every label with every detection, the slow part of scoring many variants)."""
     lab = labels[(radius(labels) >= r_min) & (radius(labels) <= r_max)].reset_index(drop=True)
     det = dets[(radius(dets) >= r_min) & (radius(dets) <= r_max)].reset_index(drop=True)
     li, di = match_craters(lab, det, center_frac, radius_frac)
@@ -200,7 +201,7 @@ def score_image(labels: pd.DataFrame, dets: pd.DataFrame, r_min: float = 6.0, r_
         out[f"found_{key}"] = int(in_l[li].sum())
         out[f"dets_{key}"] = int(in_d.sum())
         out[f"correct_{key}"] = int(in_d[di].sum())
-    out["challenge_score"] = challenge_image_score(labels, dets)
+    out["challenge_score"] = challenge_image_score(labels, dets) if challenge else float("nan")
     return out, pairs
 
 
@@ -286,3 +287,67 @@ def score_folder(detector, folder: str | Path, scale: float = 1.0, r_min: float 
     all_pairs = pd.concat(pairs, ignore_index=True) if pairs else pd.DataFrame()
     all_det = pd.concat(tables, ignore_index=True) if tables else pd.DataFrame(columns=[*ELLIPSE, "image"])
     return pooled_metrics(per_image, all_pairs, bins), per_image, all_pairs, all_det
+
+
+def calibration_counts(detections: pd.DataFrame, folder: str | Path, center_thresholds: Sequence[float],
+                       radius_scales: Sequence[float], r_min: float = 6.0, r_max: float = 60.0,
+                       center_frac: float = 0.5, radius_frac: float = 0.5, bins: Sequence[float] = DEFAULT_BINS,
+                       ) -> pd.DataFrame:  # fmt: skip
+    """Per image and (centre threshold, radius scale) pair, the counts of `score_image` for one detection run
+    (x, y, a, b, score, image; made at the lowest threshold and radius scale 1): detections below the
+    threshold dropped, radii x the scale. The peak extractor and the pyramid's duplicate suppression are
+    greedy by score, so a higher threshold keeps exactly the detections a run at it would (tile merging,
+    which ranks by distance to the tile edge, can differ slightly: confirm the chosen point with a run)."""
+    if "score" not in detections:
+        raise ValueError("calibration_grid: the detections have no score column")
+    labels = {img.name: read_labels(lab) for img, lab in labelled_images(folder)}
+    rows = []
+    for thr in center_thresholds:
+        kept = detections[detections["score"] >= float(thr)]
+        for s in radius_scales:
+            for name, lab in labels.items():
+                d = kept[kept["image"].astype(str) == name]
+                d = d.assign(a=d["a"] * float(s), b=d["b"] * float(s))
+                o, _ = score_image(lab, d, r_min, r_max, center_frac, radius_frac, bins, challenge=False)
+                rows.append({"center_threshold": float(thr), "radius_scale": float(s), "image": name, **o})
+    return pd.DataFrame(rows)
+
+
+def grid_scores(counts: pd.DataFrame, images: Sequence[str] | None = None,
+                bins: Sequence[float] = DEFAULT_BINS) -> pd.DataFrame:  # fmt: skip
+    """Pooled scores (`pooled_metrics`) per grid point of `calibration_counts`, over `images` (all: None)."""
+    if images is not None:
+        counts = counts[counts["image"].isin(list(images))]
+    rows = []
+    for (thr, s), per in counts.groupby(["center_threshold", "radius_scale"], sort=True):
+        rows.append({"center_threshold": thr, "radius_scale": s, **pooled_metrics(per, pd.DataFrame(), bins)})
+    return pd.DataFrame(rows)
+
+
+def calibration_grid(detections: pd.DataFrame, folder: str | Path, center_thresholds: Sequence[float],
+                     radius_scales: Sequence[float], r_min: float = 6.0, r_max: float = 60.0,
+                     center_frac: float = 0.5, radius_frac: float = 0.5, bins: Sequence[float] = DEFAULT_BINS,
+                     ) -> pd.DataFrame:  # fmt: skip
+    """Pooled scores of one detection run at every (centre threshold, radius scale) pair (`calibration_counts`)."""
+    counts = calibration_counts(detections, folder, center_thresholds, radius_scales, r_min, r_max, center_frac,
+                                radius_frac, bins)  # fmt: skip
+    return grid_scores(counts, bins=bins)
+
+
+def cross_validated(counts: pd.DataFrame, folds: int = 2, bins: Sequence[float] = DEFAULT_BINS) -> dict:
+    """Scores on held-out images: the images (sorted names) dealt round robin into `folds` groups, each
+    scored at the grid point best (F1) on the other groups; counts pooled over the groups. Returns the
+    pooled metrics and the point chosen for each group -- how far a choice made on some images carries."""
+    names = sorted(counts["image"].unique())
+    if folds < 2 or folds > len(names):
+        raise ValueError(f"cross_validated: folds={folds} with {len(names)} images (expected 2 .. n images)")
+    held_rows, chosen = [], []
+    for k in range(folds):
+        held = names[k::folds]
+        rest = [n for n in names if n not in held]
+        best = grid_scores(counts, rest, bins).sort_values("f1", ascending=False, kind="stable").iloc[0]
+        point = (float(best["center_threshold"]), float(best["radius_scale"]))
+        chosen.append(point)
+        at = counts[(counts["center_threshold"] == point[0]) & (counts["radius_scale"] == point[1])]
+        held_rows.append(at[at["image"].isin(held)])
+    return {"metrics": pooled_metrics(pd.concat(held_rows), pd.DataFrame(), bins), "chosen": chosen}

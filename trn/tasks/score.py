@@ -63,10 +63,13 @@ CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 
 
 def _detector(cfg: DictConfig, spec, key: str):
-    """A detector from a config node, or from the name of a `detector` group option (conf/detector/NAME.yaml),
-    its interpolations (e.g. ${paths.root_dir}) resolved against this job's config."""
+    """A detector from a config node (or the detector Hydra built from it), or from the name of a `detector`
+    group option (conf/detector/NAME.yaml), its interpolations (e.g. ${paths.root_dir}) resolved against this
+    job's config."""
     from omegaconf import OmegaConf
 
+    if hasattr(spec, "detect"):  # an inline config with a _target_, built already by the task's instantiation
+        return spec
     if isinstance(spec, str):
         path = CONF_DIR / "detector" / f"{spec}.yaml"
         if not path.is_file():

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import torch
 from hydra.utils import instantiate
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from pytorch_lightning.callbacks import ModelCheckpoint
 
 from trn.config import job_dir
@@ -36,7 +36,7 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         num_workers: int = 0, threads: int | None = None, init_from: str | None = None,
         early_stopping_patience: int | None = None, resume_from: str | None = None, data_source: str = "dataset",
         scene_bank: dict | None = None, select_on_images: str | None = None, select_every_n_epochs: int = 1,
-        select_extraction: dict | None = None) -> dict[str, float]:  # fmt: skip
+        select_extraction: dict | None = None, scene_render: dict | None = None) -> dict[str, float]:  # fmt: skip
     if threads:
         torch.set_num_threads(int(threads))
     model = instantiate(cfg.model)
@@ -44,7 +44,9 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         if model.head != "centernet":
             raise ValueError(f"task.data_source=scenes trains the centernet head; model.head={model.head!r}")
         bank = scene_bank_folder(cfg, scene_bank or {})
-        data = SceneDataModule(bank, val_fraction, batch_size, num_workers)
+        render = OmegaConf.to_container(scene_render, resolve=True) if isinstance(scene_render, DictConfig) \
+            else dict(scene_render or {})  # fmt: skip
+        data = SceneDataModule(bank, val_fraction, batch_size, num_workers, render=render)
     elif data_source == "dataset":
         folder, _ = dataset_folder(cfg, "train")
         data = CraterDataModule(folder, val_fraction, batch_size, crop, num_workers, seed=0,

@@ -181,9 +181,12 @@ REPORTS = [
            "of radius r is found by a detection with centre within 0.5 r and radius within 50 %, one-to-one, largest "
            "labels first; labels and detections with 6 <= r <= 60 px scored. The Hough baseline (the README's "
            "settings) and the previous, synthetic-Moon-only detector (models/unetpp_cpu) run in the same job. "
-           "These 8 images were also used to select the checkpoint and the extraction threshold (model "
-           "selection, no gradient steps): other NAC observations of the region, kept apart, are the independent "
-           "check.",
+           "These 8 images were also used for model selection (no gradient steps): the checkpoint, the pyramid, "
+           "test-time augmentation, and the centre threshold and radius scale (`+experiment=calibrate_real`, "
+           "experiments/calibrate_real: its held-out check, each half of the images scored at the point "
+           "chosen on the other half, is the less optimistic number). The radius scale (x 1.4) turns the "
+           "network's rim-crest radius into the labels' box convention. Other NAC observations of the region, "
+           "kept apart, are the independent check.",
            "python -m trn.run +experiment=eval_real",
            [Row("F1 (6 <= r <= 60 px)", "f1", ">= 0.60 (issue 15 target)", "{:.3f}"),
             Row("precision", "precision", "", "{:.3f}"),
@@ -194,12 +197,35 @@ REPORTS = [
             Row("centre error of matches (px, mean)", "center_error_px_mean", "", "{:.2f}"),
             Row("radius error of matches (relative, mean abs)", "radius_error_rel_abs_mean", "", "{:.3f}"),
             Row("NASA challenge score (x 100)", "challenge_score", "", "{:.2f}"),
-            Row("the same network at one scale (no enlarged pass): F1", "single_scale_f1", "", "{:.3f}"),
+            Row("the pyramid before calibration (threshold 0.25, radius scale 1, no TTA): F1", "uncalibrated_f1",
+                "", "{:.3f}"),
+            Row("the pyramid before calibration: recall, r 6-10 px", "uncalibrated_recall_r6-10", "", "{:.3f}"),
+            Row("the same network at one scale (no enlarged pass, no TTA, radius scale 1): F1", "single_scale_f1",
+                "", "{:.3f}"),
             Row("the same network at one scale: recall, r 6-10 px", "single_scale_recall_r6-10", "", "{:.3f}"),
             Row("Hough baseline: F1", "hough_f1", "0.153 (../shared README)", "{:.3f}"),
             Row("previous detector: F1", "previous_f1", "0.079 (issue 15)", "{:.3f}"),
             Row("labels scored", "labels", "", "{:,.0f}")],
            ["by_size.png", "overlay_0.png", "overlay_1.png"]),
+    Report("calibrate_real", "The real-image detector's centre threshold and radius scale",
+           "Not in the paper: the centre threshold and radius scale of detector=cnn_real_pyramid, chosen on the "
+           "labelled NAC set that eval_real scores (../shared/data/real/nac_dev; model selection, no gradient "
+           "steps). The network runs once (two-level pyramid, test-time flips) at the lowest threshold; every "
+           "grid point re-scores those detections (same rule as eval_real). The radius scale absorbs the labels' "
+           "convention (boxes around the crater's outer rim) against the network's rim-crest radius. Held-out "
+           "check: the images in two groups, each scored at the point best on the other.",
+           "python -m trn.run +experiment=calibrate_real",
+           [Row("best centre threshold", "best_center_threshold", "", "{:.2f}"),
+            Row("best radius scale", "best_radius_scale", "", "{:.2f}"),
+            Row("F1 at the best point (chosen on these images)", "best_f1", "", "{:.3f}"),
+            Row("held-out check: F1 (each half scored at the other half's best point)", "cv_f1", ">= 0.60 (issue 15)",
+                "{:.3f}"),
+            Row("held-out check: precision", "cv_precision", "", "{:.3f}"),
+            Row("held-out check: recall", "cv_recall", "", "{:.3f}"),
+            Row("held-out check: recall, r 6-10 px", "cv_recall_r6-10", ">= 0.50", "{:.3f}"),
+            Row("held-out check: recall, r 10-20 px", "cv_recall_r10-20", ">= 0.50", "{:.3f}"),
+            Row("held-out check: recall, r 20-60 px", "cv_recall_r20-60", ">= 0.50", "{:.3f}")],
+           ["calibration.png"]),
     Report("eval_detector_real", "The real-image detector on the synthetic Moon's held-out band",
            "The real-image detector (models/unetpp_real_cpu, trained on domain-randomised scenes) scored exactly as "
            "eval_detector scores the synthetic-Moon detector: 300 patches of the held-out 150-180 E band, one-to-one "
