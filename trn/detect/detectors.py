@@ -45,17 +45,14 @@ class CnnDetector:
     def __init__(self, checkpoint: str | Path, rim_threshold: float = 0.5, center_threshold: float = 0.5,
                  batch_size: int = 8, extraction: dict | None = None, tta: str = "none",
                  radius_scale: float = 1.0):  # fmt: skip
-        from trn.detect.model import TTA_VIEWS
+        from trn.detect.model import check_tta  # torch: imported when a CNN detector is configured, not before
 
-        if tta not in TTA_VIEWS:
-            raise ValueError(f"detector.tta={tta!r}: expected one of {sorted(TTA_VIEWS)}")
-        if not float(radius_scale) > 0:
-            raise ValueError(f"detector.radius_scale={radius_scale}: expected > 0")
+        check_tta(tta)
         self.checkpoint, self._model = Path(checkpoint), None  # loaded on first use
         self.rim_threshold, self.center_threshold = rim_threshold, center_threshold
         # tta: test-time augmentation (trn.detect.model.CraterDetector.probabilities). radius_scale: reported
         # radii x this -- a labelling convention (e.g. boxes drawn around a crater's outer rim), not geometry.
-        self.tta, self.radius_scale = str(tta), float(radius_scale)
+        self.tta, self.radius_scale = str(tta), checked_radius_scale(radius_scale)
         self.extraction = dict(extraction or {})
         unknown = sorted(set(self.extraction) - set().union(*EXTRACTION_KEYS.values()))
         if unknown:
@@ -88,9 +85,19 @@ class CnnDetector:
 
     def detect(self, images: Sequence[np.ndarray], truths=None, keys=None) -> list[pd.DataFrame]:
         out = self.model.detect(list(images), batch_size=self.batch_size, tta=self.tta, **self.thresholds)
-        if self.radius_scale != 1.0:
-            out = [d.assign(a=d["a"] * self.radius_scale, b=d["b"] * self.radius_scale) for d in out]
-        return out
+        return [scale_radii(d, self.radius_scale) for d in out]
+
+
+def checked_radius_scale(value) -> float:
+    """`detector.radius_scale` as a float, refused unless > 0."""
+    if not float(value) > 0:
+        raise ValueError(f"detector.radius_scale={value}: expected > 0")
+    return float(value)
+
+
+def scale_radii(det: pd.DataFrame, scale: float) -> pd.DataFrame:
+    """Detections with both semi-axes x `scale` (a labelling convention: `detector.radius_scale`)."""
+    return det if scale == 1.0 else det.assign(a=det["a"] * scale, b=det["b"] * scale)
 
 
 class MultiScaleDetector:
@@ -104,11 +111,9 @@ class MultiScaleDetector:
     def __init__(self, detector, zoom: float = 2.0, split_radius_px: float = 10.0, radius_scale: float = 1.0):
         if zoom <= 1.0:
             raise ValueError(f"detector.zoom={zoom}: expected > 1 (the enlarged pass)")
-        if not float(radius_scale) > 0:
-            raise ValueError(f"detector.radius_scale={radius_scale}: expected > 0")
         self.detector, self.zoom, self.split = detector, float(zoom), float(split_radius_px)
         # the reported radii x this, after the split and the duplicate suppression (as CnnDetector's)
-        self.radius_scale = float(radius_scale)
+        self.radius_scale = checked_radius_scale(radius_scale)
 
     def detect(self, images: Sequence[np.ndarray], truths=None, keys=None) -> list[pd.DataFrame]:
         import cv2
@@ -121,7 +126,7 @@ class MultiScaleDetector:
             e = e.assign(x=(e["x"] + 0.5) / z - 0.5, y=(e["y"] + 0.5) / z - 0.5, a=e["a"] / z, b=e["b"] / z)
             both = pd.concat([e[e["a"] < self.split], b[b["a"] >= self.split]], ignore_index=True)
             kept = _suppress_duplicates(both.sort_values("score", ascending=False, ignore_index=True))
-            out.append(kept.assign(a=kept["a"] * self.radius_scale, b=kept["b"] * self.radius_scale))
+            out.append(scale_radii(kept, self.radius_scale))
         return out
 
 

@@ -224,8 +224,7 @@ class CraterDetector(pl.LightningModule):
         tta (test-time augmentation): "none", "flips" (the mean of the maps of the image and its three mirror
         images, un-mirrored: 4x the work) or "dihedral" (also the four transposed ones: 8x). The training
         draws any sun azimuth and flips, so every mirror image is a fair sample; the mean is a cheap ensemble."""
-        if tta not in TTA_VIEWS:
-            raise ValueError(f"detector.tta={tta!r}: expected one of {sorted(TTA_VIEWS)}")
+        check_tta(tta)
         self.eval()
         for start in range(0, len(images), batch_size):
             batch = torch.stack([to_tensors(im)["image"] for im in images[start : start + batch_size]])
@@ -253,6 +252,11 @@ TTA_VIEWS = {
     "flips": [(False, ()), (False, (-1,)), (False, (-2,)), (False, (-2, -1))],
     "dihedral": [(t, f) for t in (False, True) for f in ((), (-1,), (-2,), (-2, -1))],
 }
+
+
+def check_tta(tta: str) -> None:
+    if tta not in TTA_VIEWS:
+        raise ValueError(f"detector.tta={tta!r}: expected one of {sorted(TTA_VIEWS)}")
 
 
 def export_detector(model: CraterDetector, path: str | Path) -> Path:

@@ -298,18 +298,20 @@ def calibration_counts(detections: pd.DataFrame, folder: str | Path, center_thre
     threshold dropped, radii x the scale. The peak extractor and the pyramid's duplicate suppression are
     greedy by score, so a higher threshold keeps exactly the detections a run at it would (tile merging,
     which ranks by distance to the tile edge, can differ slightly: confirm the chosen point with a run)."""
+    from trn.detect.detectors import scale_radii
+
     if "score" not in detections:
-        raise ValueError("calibration_grid: the detections have no score column")
-    labels = {img.name: read_labels(lab) for img, lab in labelled_images(folder)}
+        raise ValueError("calibration_counts: the detections have no score column")
+    by_image = {str(name): d for name, d in detections.groupby(detections["image"].astype(str))}
     rows = []
-    for thr in center_thresholds:
-        kept = detections[detections["score"] >= float(thr)]
-        for s in radius_scales:
-            for name, lab in labels.items():
-                d = kept[kept["image"].astype(str) == name]
-                d = d.assign(a=d["a"] * float(s), b=d["b"] * float(s))
-                o, _ = score_image(lab, d, r_min, r_max, center_frac, radius_frac, bins, challenge=False)
-                rows.append({"center_threshold": float(thr), "radius_scale": float(s), "image": name, **o})
+    for img, lab_path in labelled_images(folder):
+        lab, dets = read_labels(lab_path), by_image.get(img.name, detections.iloc[:0])
+        for thr in center_thresholds:
+            kept = dets[dets["score"] >= float(thr)]
+            for s in radius_scales:
+                o, _ = score_image(lab, scale_radii(kept, float(s)), r_min, r_max, center_frac, radius_frac, bins,
+                                   challenge=False)  # fmt: skip
+                rows.append({"center_threshold": float(thr), "radius_scale": float(s), "image": img.name, **o})
     return pd.DataFrame(rows)
 
 

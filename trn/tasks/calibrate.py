@@ -1,7 +1,7 @@
 """``+experiment=calibrate_real``: choose a detector's centre threshold and radius scale on labelled images.
 
 The detector runs once over the folder at the lowest threshold of the grid and radius scale 1
-(`trn.eval.labelled.calibration_grid` then re-scores every grid point from those detections); the table,
+(`trn.eval.labelled.calibration_counts` then re-scores every grid point from those detections); the table,
 a figure of F1 over the grid and the best point are printed and published. The radius scale absorbs a
 labelling convention -- boxes drawn around a crater's outer rim report a larger radius than the rim
 crest a synthetic scene labels -- and is a model-selection choice like the threshold: choosing both on the
@@ -10,7 +10,6 @@ gradient step. Copy the printed best into the detector's config."""
 
 from __future__ import annotations
 
-import logging
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +18,6 @@ from omegaconf import DictConfig
 
 from trn.eval.labelled import calibration_counts, cross_validated, grid_scores, score_folder
 from trn.workflow.publish import publish as publish_files
-
-log = logging.getLogger(__name__)
 
 
 def _settings(detector):
