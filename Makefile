@@ -19,8 +19,10 @@ else
 TORCH_SPEC ?= torch==2.14.1 torchvision==0.29.1
 endif
 EXTRAS ?= dev
+# Test processes (pytest-xdist): one per core; most tests start `python -m trn.run` in a subprocess.
+TEST_WORKERS ?= auto
 
-.PHONY: help install test test-full lint format bench ui info world data train characterize mc mc-1km mc-1km-guarded compare report smoke clean clean-all
+.PHONY: help install test test-full test-slow lint format bench ui info world data train characterize mc mc-1km mc-1km-guarded compare report smoke clean clean-all
 
 help: ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z0-9_-]+:.*## / {printf "  %-13s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -35,11 +37,14 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP) ## create .venv and install trn editable with the dev tools (EXTRAS=dev,slurm for SLURM)
 
-test: $(STAMP) ## run the fast test suite (installs first if needed)
-	$(PY) -m pytest
+test: $(STAMP) ## run the fast test suite (installs first if needed; TEST_WORKERS=1 for one process)
+	$(PY) -m pytest -n $(TEST_WORKERS)
 
 test-full: $(STAMP) ## run every test, the slow ones too
-	$(PY) -m pytest -m ""
+	$(PY) -m pytest -m "" -n $(TEST_WORKERS)
+
+test-slow: $(STAMP) ## run only the slow tests (CI runs them after the fast suite)
+	$(PY) -m pytest -m slow -n $(TEST_WORKERS)
 
 lint: $(STAMP) ## ruff: lint and format check
 	$(PY) -m ruff check trn tests

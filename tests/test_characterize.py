@@ -29,6 +29,7 @@ def tiny_out(tmp_path_factory):
     return tmp_path_factory.mktemp("characterize") / "outputs"
 
 
+@pytest.mark.slow  # 54 s: two characterization runs; `make test-slow` (CI runs it)
 def test_perfect_detector_has_zero_error_and_noise_is_recovered(tiny_out):
     p = run_trn(*TINY, "detector.sigma_px=0.0", output_dir=tiny_out)
     assert p.returncode == 0, p.stderr[-3000:]
@@ -54,6 +55,7 @@ def test_perfect_detector_has_zero_error_and_noise_is_recovered(tiny_out):
     assert (run_dir / "errors.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow  # 46 s: four sharded runs; `make test-slow` (CI runs it)
 def test_sharded_runs_equal_a_single_process_and_resume(tiny_out):
     args = [*TINY, "detector.sigma_px=0.3"]
     p = run_trn(*args, output_dir=tiny_out)

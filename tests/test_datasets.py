@@ -64,6 +64,7 @@ def test_labels_put_center_and_rim_where_the_camera_projects_the_crater(camera):
     assert np.median(radii[radii < expected_r * 1.5]) == pytest.approx(expected_r, abs=1.0)
 
 
+@pytest.mark.slow  # 40-65 s: three dataset builds in subprocesses; `make test-slow` (CI runs it)
 def test_make_datasets_builds_caches_and_rebuilds_on_change(outdir: Path):
     sizes = [
         "data.datasets.train.n=6",

@@ -175,6 +175,7 @@ def test_simulated_detector_is_exact_without_noise_and_recovers_its_sigma():
         SimulatedDetector().detect([np.zeros((4, 4))], None)
 
 
+@pytest.mark.slow  # 60-85 s: a brief training of the challenge variant; `make test-slow` (CI runs it)
 def test_challenge_variant_trains_on_a_gaussian_heatmap(tiny_dataset):
     from trn.detect.datasets import CraterSegmentationDataset
 

@@ -45,7 +45,13 @@ def test_there_are_experiments():
     assert EXPERIMENTS, "conf/experiment/ is empty"
 
 
-@pytest.mark.parametrize("name", EXPERIMENTS)
+#: Experiments whose objects take long to build (a ResNet-50 U-Net++ from scratch: ~40 s here): `make test-slow`.
+SLOW_TO_BUILD = {"train_challenge"}
+
+
+@pytest.mark.parametrize(
+    "name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_TO_BUILD else n for n in EXPERIMENTS]
+)
 def test_experiment_composes_and_instantiates(name: str, tmp_path: Path):
     cfg = compose_experiment(name, tmp_path)
     assert cfg.hydra.runtime.choices.experiment == name

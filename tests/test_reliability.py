@@ -24,6 +24,7 @@ def _latest_metrics(outdir):
     return json.loads(paths[-1].read_text())
 
 
+@pytest.mark.slow  # 64 s: a Monte Carlo killed and resumed in subprocesses; `make test-slow` (CI runs it)
 def test_killed_monte_carlo_resumes_only_the_missing_trials(outdir, client):
     proc = subprocess.Popen([sys.executable, "-m", "trn.run", *MC], cwd=REPO, env=trn_env(outdir),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip

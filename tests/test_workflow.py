@@ -34,6 +34,7 @@ def test_a_sweep_publishes_nothing_and_its_jobs_say_why(sweep):
     assert not [r for r in runs if r.data.tags.get("trn.published")]  # make report finds none of them
 
 
+@pytest.mark.slow  # 49 s with a real mlflow server; `make test-slow` (CI runs it)
 def test_a_2x2_sweep_compares_with_its_overrides_and_shows_in_the_server(sweep, tmp_path):
     from mlflow.tracking import MlflowClient
 
@@ -75,6 +76,7 @@ def test_a_2x2_sweep_compares_with_its_overrides_and_shows_in_the_server(sweep, 
     assert len(kids) == 4
 
 
+@pytest.mark.slow  # 55 s: a Monte Carlo, then make report; `make test-slow` (CI runs it)
 def test_report_cites_the_metric_of_the_run_it_names(tmp_path, outdir):
     pub = tmp_path / "experiments"
     p = run_trn(*TINY_MC, f"task.publish_dir={pub / 'mc_5km'}", "task.publish=true", output_dir=outdir)
@@ -92,6 +94,7 @@ def test_report_cites_the_metric_of_the_run_it_names(tmp_path, outdir):
     assert "No published run" in (pub / "mc_1km_500" / "README.md").read_text()  # nothing made: says so
 
 
+@pytest.mark.slow  # 49 s: both notebooks executed; `make test-slow` (CI runs it)
 def test_notebooks_execute_against_runs_made_here(sweep, tmp_path, monkeypatch):
     import nbformat
     from nbclient import NotebookClient

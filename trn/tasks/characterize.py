@@ -78,6 +78,7 @@ def _table(metrics: dict, seconds: float) -> pd.DataFrame:
 def run(cfg: DictConfig, tracker, shard: int | None = None, num_shards: int = 1) -> dict[str, float]:
     c = cfg.characterize
     start = time.perf_counter()
+    ch.shard_chunks(0, shard, int(num_shards))  # a bad shard is refused before the dataset is built
     folder, _ = dataset_folder(cfg, c.split)
     frames, truth = read_dataset(folder)
     if c.images:

@@ -248,6 +248,7 @@ class WorldMap(GeoTiffMap):
             raise ValueError(f"world layer must be one of {list(LAYERS)}, not {layer!r}")
         self.world, self.layer = world, layer
         super().__init__(world.layer_path(layer))
+        self._opened = self._mosaic_version()
 
     def prefetch(self, camera, poses) -> dict[str, float]:
         """Build, in one parallel batch, every tile these camera poses will read (a dataset's frames)."""
@@ -263,17 +264,26 @@ class WorldMap(GeoTiffMap):
             cols = (((lon + 180.0) // spec.tile_deg).astype(int)) % spec.n_tiles[1]
             tiles.update(zip(rows.tolist(), cols.tolist(), strict=True))
         report = self.world.build(sorted(tiles))
-        if report["tiles_built"]:
+        if report["tiles_built"] or self._mosaic_version() != self._opened:
             self.ds.close()
             self.ds = rasterio.open(self.path)
+            self._opened = self._mosaic_version()
         return report
+
+    def _mosaic_version(self) -> int:
+        return Path(self.path).stat().st_mtime_ns if Path(self.path).exists() else 0
 
     def _ensure(self, row0: int, row1: int, col0: int, col1: int) -> None:
         missing = [t for t in self.world.tiles_for_window(row0, row1, col0, col1) if not self.world.built(*t)]
         if missing:
             self.world.build(missing)
+        # Reopen when the mosaic changed since it was opened -- built here, or by another map of the same world
+        # (a DEM and an albedo map open together: the first read builds both layers' tiles, and the second
+        # map's handle would still see them as nodata).
+        if missing or self._mosaic_version() != self._opened:
             self.ds.close()
             self.ds = rasterio.open(self.path)
+            self._opened = self._mosaic_version()
 
 
 def _write_global(path: Path, data: np.ndarray) -> None:
