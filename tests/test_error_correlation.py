@@ -49,3 +49,64 @@ def test_error_tracks_pair_each_true_crater_with_its_nearest_detection_in_the_ga
     t = error_tracks(det, truth, gate_px=5.0)
     assert list(t["crater"]) == [7]  # crater 9's nearest detection is 8 px off: outside the gate
     assert t["ex"].iloc[0] == pytest.approx(0.5) and t["ey"].iloc[0] == pytest.approx(-1.0)
+
+
+def test_drift_fit_recovers_each_craters_bias_drift_and_white_rest():
+    """Each crater's error: a bias (0.3 px), a drift (0.005 px/s) and white noise (0.2 px); 400 tracks of 40-80
+    frames. The fit recovers the three, and the bias at each track's first frame (the filter's prior)."""
+    from trn.eval.correlation import drift_fit
+
+    rng = np.random.default_rng(4)
+    rows = []
+    for c in range(400):
+        n = int(rng.integers(40, 81))
+        k = np.arange(n)
+        b, d = rng.normal(0, 0.3, 2), rng.normal(0, 0.005, 2)
+        e = b + d * k[:, None] + rng.normal(0, 0.2, (n, 2))
+        rows.append(pd.DataFrame({"frame": k + 1000 * c, "crater": c, "ex": e[:, 0], "ey": e[:, 1], "a": 6.0}))
+    fit = drift_fit(pd.concat(rows, ignore_index=True), gate_px=5.0)
+    assert fit["drift_bias_sigma_px"] == pytest.approx(0.3, rel=0.1)
+    assert fit["drift_sigma_pxps"] == pytest.approx(0.005, rel=0.1)
+    assert fit["drift_white_sigma_px"] == pytest.approx(0.2, rel=0.1)
+    assert fit["drift_white_memory"] == pytest.approx(1.0, abs=0.1)
+    assert fit["drift_tracks"] == 400
+
+
+def test_drift_fit_of_white_errors_finds_no_bias_and_no_drift():
+    from trn.eval.correlation import drift_fit
+
+    fit = drift_fit(_ar1_tracks(0.0, 0.4), gate_px=5.0)
+    assert fit["drift_bias_sigma_px"] < 0.03 and fit["drift_sigma_pxps"] < 5e-4
+    assert fit["drift_white_sigma_px"] == pytest.approx(0.4, rel=0.05)
+
+
+def test_common_mode_fit_finds_the_offset_shared_by_every_crater_of_a_frame():
+    """Craters (bias 0.3 px, white 0.2 px) cross 500-frame tracks 60 frames at a time, 20 in view; every
+    frame's errors also share a Gauss-Markov offset (0.05 px, tau 300 s) that the craters' own biases, at lags
+    beyond their tracks, cannot imitate. 40 truths."""
+    from trn.eval.correlation import common_mode_fit
+
+    rng = np.random.default_rng(5)
+    rows, n_frames = [], 500
+    for r in range(40):
+        g = np.zeros((n_frames, 2))
+        g[0] = rng.normal(0, 0.05, 2)
+        phi = np.exp(-1.0 / 300.0)
+        for k in range(1, n_frames):
+            g[k] = phi * g[k - 1] + rng.normal(0, 0.05 * np.sqrt(1 - phi**2), 2)
+        for c in range(n_frames // 3):  # a crater enters every 3 frames and stays 60
+            start = 3 * c
+            k = np.arange(start, min(start + 60, n_frames))
+            e = rng.normal(0, 0.3, 2) + g[k] + rng.normal(0, 0.2, (len(k), 2))
+            rows.append(pd.DataFrame({"realization": r, "frame": k, "crater": c, "ex": e[:, 0], "ey": e[:, 1]}))
+    tracks = pd.concat(rows, ignore_index=True)
+    fit = common_mode_fit(tracks, gate_px=5.0)
+    assert fit["common_cov_lag0"] == pytest.approx(0.05**2, rel=0.3)  # the craters' own biases do not count
+    assert np.hypot(fit["common_offset_px"], fit["common_sigma_px"]) == pytest.approx(0.05, rel=0.2)
+    assert fit["common_sigma_px"] > fit["common_offset_px"] and 100.0 < fit["common_time_s"] < 1000.0
+    shifted = common_mode_fit(tracks.assign(ex=tracks["ex"] + 0.08), gate_px=5.0)  # + a fixed offset (the sun's)
+    held = shifted["common_offset_px"] ** 2 + shifted["common_sigma_px"] ** 2  # per axis: half of 0.08^2 + 0.05^2
+    assert held == pytest.approx(0.05**2 + 0.08**2 / 2, rel=0.2)
+    assert shifted["common_cov_lag240"] > fit["common_cov_lag240"] + 0.002  # + 0.08^2 / 2 at every lag
+    none = common_mode_fit(_ar1_tracks(0.0, 0.4).assign(realization=0), gate_px=5.0)
+    assert np.hypot(none["common_offset_px"], none["common_sigma_px"]) < 0.03

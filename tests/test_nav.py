@@ -240,8 +240,10 @@ def test_mc_5km_runs_end_to_end_in_simulated_mode(outdir):
         metrics["initial_pos_mean_m"]
     )
     assert 0 <= metrics["nees_in_band_fraction"] <= 1 and 0 <= metrics["inside_3sigma_fraction"] <= 1
-    # AR(1) errors of a 5 s correlation time carry less information than white ones: a higher bound
-    assert metrics["pcrb_correlated_steady_pos_m"] > 1.5 * metrics["pcrb_steady_pos_m"] > 0
+    # AR(1) errors of a 5 s correlation time carry less information than white ones: a higher bound; the
+    # catalog's and the camera misalignment's errors, which no number of frames averages out, higher still
+    assert metrics["pcrb_ar1_steady_pos_m"] > 1.5 * metrics["pcrb_steady_pos_m"] > 0
+    assert metrics["pcrb_correlated_steady_pos_m"] > metrics["pcrb_ar1_steady_pos_m"]
     assert (run_dir / "per_frame.csv").is_file() and (run_dir / "summary.csv").is_file()
 
 

@@ -18,3 +18,14 @@ matcher:
   relaxed_frames: 10
   consensus_px: 2.5
   walk: true
+
+filter:
+  # trn's error model (as mc_5km): crater and common-offset states fitted along these truths' frames, where the
+  # paper's form inflates a white R by 2.
+  r_scale: 1.0
+  crater_bias_sigma_px: auto
+  crater_drift_sigma_pxps: auto
+  crater_white_sigma_px: auto
+  common_offset_sigma_px: auto
+  common_bias_sigma_px: auto
+  common_bias_time_s: auto

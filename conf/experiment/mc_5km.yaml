@@ -26,7 +26,15 @@ task:
     final_pos_mean_m: a few hundred m
 
 filter:
-  # The paper: "a fixed pixel-level covariance". trn: the characterised sigma, inflated for the detector's
-  # error correlation measured along these very frames (R x (1+rho)/(1-rho), rho = exp(-dt/tau)).
+  # The paper: "a fixed pixel-level covariance". trn: the detector's errors as measured along these very frames
+  # (trn.eval.correlation): each crater's own bias and drift as states while it is in view, the offset common
+  # to every crater of a frame (constant + Gauss-Markov) as states, a white rest in R. R inflated for an AR(1)
+  # correlation instead: filter.error_correlation_time_s=auto filter.crater_bias_sigma_px=null
+  # filter.common_offset_sigma_px=null filter.common_bias_sigma_px=null.
   r_scale: 1.0
-  error_correlation_time_s: auto
+  crater_bias_sigma_px: auto
+  crater_drift_sigma_pxps: auto
+  crater_white_sigma_px: auto
+  common_offset_sigma_px: auto
+  common_bias_sigma_px: auto
+  common_bias_time_s: auto

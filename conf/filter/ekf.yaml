@@ -23,6 +23,24 @@ integrator: rk4                    # rk4 | kinematic (the paper's one-step updat
 # Detector errors correlated from frame to frame (AR(1) of this correlation time, s): R x (1+rho)/(1-rho).
 # auto: measured along the Monte Carlo truths' own frames (measurement=cnn; white for measurement=simulated).
 error_correlation_time_s: null
+# Per-crater error states (the other model of the same correlation; set one of the two): each matched crater's
+# bias (px; prior sigma this, plus its catalog error) and drift (px/s) as states in x while it is in view, so R
+# holds only the white rest. auto: the bias + drift + white fit of the detector's errors along the Monte Carlo
+# truths' frames (trn.eval.correlation.drift_fit; no bias or drift for measurement=simulated: the catalog error
+# alone). null: off (bias), no drift states (drift), sigma_px x r_scale (white).
+crater_bias_sigma_px: null
+crater_drift_sigma_pxps: null
+crater_white_sigma_px: null
+# The detector's error common to every crater of a frame (the same sun and terrain shift every centre alike), as
+# image-plane states: a constant offset (sigma, px) and a Gauss-Markov part (sigma, px; correlation time, s).
+# auto: fitted to the covariance between different craters' errors along the truths' frames
+# (trn.eval.correlation.common_mode_fit). null: off.
+common_offset_sigma_px: null
+common_bias_sigma_px: null
+common_bias_time_s: null
 # State the common-mode offsets the filter cannot estimate (camera misalignment x altitude, the catalog's
 # mean error over the craters in view) in the covariance it reports (a Schmidt consider term).
 consider_biases: true
+# Estimate that pointing offset instead (two image-plane states, constant, prior sigma from the truth model's
+# misalignment); the consider term is then not added.
+pointing_states: false

@@ -78,6 +78,94 @@ def correlation_time(acf: pd.DataFrame, dt: float = 1.0, min_pairs: int = 50) ->
     return float("inf") if slope >= 0 else float(-dt / slope)
 
 
+def drift_fit(
+    tracks: pd.DataFrame, dt: float = 1.0, gate_px: float = 2.0, min_frames: int = 20, keys=("realization", "crater")
+) -> dict[str, float]:
+    """Bias + drift + white: each crater's error along its track fitted per axis as e = b + d (t - t_0) + w
+    (least squares over the tracks of at least `min_frames` frames, matches within `gate_px`: the gate's
+    outliers are the matcher's business, not R's). Returns the per-axis sigma of the bias at the track's first
+    frame (its value when the filter first sees the crater), of the drift d (px/s), and of the white rest w --
+    the last inflated by its own short memory (1 + 2 sum of its autocorrelation over the first lags, to its
+    first zero), the variance of the drift and bias estimates corrected for what w alone puts into them; and
+    the drifts' mean per axis (a drift every crater shares is not a crater's own: the filter does not model it)."""
+    keys = [k for k in keys if k in tracks]
+    t = tracks[np.hypot(tracks["ex"], tracks["ey"]) <= gate_px]
+    t = t[t.groupby(keys)["frame"].transform("size") >= min_frames].sort_values([*keys, "frame"])
+    if not len(t):
+        return {"drift_tracks": 0.0}
+    g = t.groupby(keys)["frame"]
+    tc = (t["frame"] - g.transform("mean")).to_numpy(float) * dt
+    t0 = (g.transform("min") - g.transform("mean")).to_numpy(float) * dt
+    groups = t.groupby(keys).ngroup().to_numpy()
+    S = np.bincount(groups, tc * tc)
+    n = np.bincount(groups).astype(float)
+    d_all, b_all, res = [], [], {}
+    for ax in ("ex", "ey"):
+        e = t[ax].to_numpy(float)
+        mean = np.bincount(groups, e) / n
+        d = np.bincount(groups, tc * (e - mean[groups])) / S
+        res[ax] = e - mean[groups] - d[groups] * tc
+        d_all.append(d)
+        b_all.append(mean + d * np.bincount(groups, t0) / n)  # the fit at each track's first frame
+    rest = t[[*keys, "frame"]].assign(ex=res["ex"], ey=res["ey"])
+    acf = autocorrelation(rest, max_lag=10, track_key=tuple(keys))
+    r = acf["rho"].to_numpy()[1:]
+    stop = np.flatnonzero(~(r > 0))
+    memory = float(1.0 + 2.0 * r[: stop[0] if len(stop) else len(r)].sum())
+    white2 = float(np.mean(np.concatenate([res["ex"], res["ey"]]) ** 2)) * n.mean() / max(n.mean() - 2.0, 1.0)
+    d, b = np.concatenate(d_all), np.concatenate(b_all)
+    S2, n2, t02 = np.tile(S, 2), np.tile(n, 2), np.tile(np.bincount(groups, t0) / n, 2)
+    drift2 = max(float(d.var() - np.mean(white2 * memory / S2)), 0.0)
+    bias2 = max(float(b.var() - np.mean(white2 * memory * (1.0 / n2 + t02**2 / S2))), 0.0)
+    return {"drift_bias_sigma_px": float(np.sqrt(bias2)), "drift_sigma_pxps": float(np.sqrt(drift2)),
+            "drift_white_sigma_px": float(np.sqrt(white2 * memory)), "drift_white_memory": memory,
+            "drift_mean_x_pxps": float(d_all[0].mean()), "drift_mean_y_pxps": float(d_all[1].mean()),
+            "drift_tracks": float(len(n)), "drift_gate_px": float(gate_px)}  # fmt: skip
+
+
+def common_mode_fit(
+    tracks: pd.DataFrame,
+    dt: float = 1.0,
+    gate_px: float = 2.0,
+    lags=(0, 1, 2, 5, 10, 20, 30, 40, 60, 80, 120, 160, 200, 240),
+    keys=("realization",),
+) -> dict[str, float]:
+    """The error common to every crater of a frame (the same sun and terrain move every centre alike): the
+    covariance between *different* craters' errors, in the same frame (lag 0) and `lag` frames apart -- a
+    crater's own bias never pairs with itself here, so only what craters share remains. Per truth and axis:
+    (sum of errors at k)(sum at k + lag) minus the same-crater products, over the number of different-crater
+    pairs. Fitted as C(lag) = offset^2 + sigma^2 exp(-lag dt / tau): a constant offset (not de-meaned: the
+    filter starts it at zero) and a first-order Gauss-Markov part (tau on a grid, offset^2 and sigma^2 >= 0
+    by least squares). Returns both sigmas (px, per axis), tau (s) and the covariances measured."""
+    keys = [k for k in keys if k in tracks]
+    t = tracks[np.hypot(tracks["ex"], tracks["ey"]) <= gate_px]
+    per_frame = t.groupby([*keys, "frame"]).agg(sx=("ex", "sum"), sy=("ey", "sum"), n=("ex", "size")).reset_index()
+    crater_keys = [*keys, "crater"]
+    cov = []
+    for lag in lags:
+        f = per_frame.merge(per_frame.assign(frame=per_frame["frame"] - lag), on=[*keys, "frame"], suffixes=("", "_l"))
+        same = t.merge(t.assign(frame=t["frame"] - lag), on=[*crater_keys, "frame"], suffixes=("", "_l"))
+        products = float((f["sx"] * f["sx_l"] + f["sy"] * f["sy_l"]).sum())
+        own = float((same["ex"] * same["ex_l"] + same["ey"] * same["ey_l"]).sum())
+        pairs = float((f["n"] * f["n_l"]).sum()) - len(same)
+        if pairs > 0:
+            cov.append((lag, (products - own) / (2.0 * pairs)))
+    out = {f"common_cov_lag{lag}": float(c) for lag, c in cov}
+    if len(cov) < 3:
+        return {"common_offset_px": 0.0, "common_sigma_px": 0.0, "common_time_s": 0.0, **out}
+    lag, c = (np.array(v, dtype=float) for v in zip(*cov, strict=True))
+    best = None
+    for tau in np.geomspace(2.0, 2000.0, 61):
+        A = np.stack([np.ones_like(lag), np.exp(-lag * dt / tau)], axis=1)
+        coef = np.clip(np.linalg.lstsq(A, c, rcond=None)[0], 0.0, None)
+        err = float(np.sum((A @ coef - c) ** 2))
+        if best is None or err < best[0]:
+            best = (err, tau, coef)
+    _, tau, (offset2, sigma2) = best
+    return {"common_offset_px": float(np.sqrt(offset2)), "common_sigma_px": float(np.sqrt(sigma2)),
+            "common_time_s": float(tau), **out}  # fmt: skip
+
+
 def error_statistics(tracks: pd.DataFrame, acf: pd.DataFrame, dt: float = 1.0) -> dict[str, float]:
     """What sigma.json and the Monte Carlo report about the detector's errors along the track."""
     e = np.concatenate([tracks["ex"].to_numpy(float), tracks["ey"].to_numpy(float)])
@@ -106,4 +194,10 @@ def along_sources(sources: list, dt: float, gate_px: float = 5.0, max_lag: int =
     tracks = [error_tracks(s.frames, s.truth, gate_px).assign(realization=j) for j, s in enumerate(sources)]
     table = pd.concat(tracks, ignore_index=True)
     acf = autocorrelation(table, max_lag, track_key=("realization", "crater"))
-    return {**error_statistics(table, acf, dt), "error_gate_px": float(gate_px)}, acf
+    stats = {
+        **error_statistics(table, acf, dt),
+        "error_gate_px": float(gate_px),
+        **drift_fit(table, dt),
+        **common_mode_fit(table, dt),
+    }
+    return stats, acf

@@ -75,6 +75,14 @@ class CraterNavigator:
         consider_pointing_sigma_m: float = 0.0,
         acceleration_sigma: float | str | None = None,
         acceleration_time_s: float | str = 300.0,
+        crater_bias_sigma_px: float | str | None = None,
+        crater_drift_sigma_pxps: float | str | None = None,
+        crater_white_sigma_px: float | str | None = None,
+        pointing_states: bool = False,
+        pointing_sigma_px: float | None = None,
+        common_offset_sigma_px: float | str | None = None,
+        common_bias_sigma_px: float | str | None = None,
+        common_bias_time_s: float | str | None = None,
     ):
         self.camera, self.index, self.matcher, self.dt = camera, index, matcher, float(dt)
         self.model = CraterMeasurement(camera, attitude, jacobian)
@@ -125,6 +133,56 @@ class CraterNavigator:
         # the Monte Carlo set-up; the finite-track factor of decorrelation_factor at rho -> 1).
         self.landmark_sigma_m = float(landmark_sigma_m or 0.0)
         self.landmark_inflation = max(1.0, float(landmark_track_frames or 1.0))
+        # Per-crater error states: a crater's error is mostly its own, the same from frame to frame (its catalog
+        # position error; the detector's bias for that crater's look), drifting as it crosses the image. With
+        # `crater_bias_sigma_px`, each matched crater gets states while in view: its bias b (image plane, px;
+        # prior sigma that, plus its catalog error at the camera's scale) and, with `crater_drift_sigma_pxps`,
+        # its drift d (px/s): b <- b + d dt. R then holds only the white rest, `crater_white_sigma_px` (default
+        # sigma_px x r_scale). x = [v, r, (a_u), (c), b_1, (d_1), b_2, ...]; a crater's states are dropped when
+        # it leaves the view -- exact marginalisation.
+        for key, value in (("crater_bias_sigma_px", crater_bias_sigma_px),
+                           ("crater_drift_sigma_pxps", crater_drift_sigma_pxps),
+                           ("crater_white_sigma_px", crater_white_sigma_px)):  # fmt: skip
+            if isinstance(value, str):
+                raise ValueError(f"filter.{key}={value!r}: 'auto' is measured by the Monte Carlo set-up "
+                                 "(trn.sim.setup.crater_state_model); give a number here")  # fmt: skip
+        self.crater_bias_sigma = None if crater_bias_sigma_px is None else float(crater_bias_sigma_px)
+        if self.crater_bias_sigma is not None and self.error_correlation_time_s:
+            raise ValueError("filter.crater_bias_sigma_px and filter.error_correlation_time_s are two models of "
+                             "the same correlated error: set one, the other null")  # fmt: skip
+        self.crater_drift_sigma = float(crater_drift_sigma_pxps or 0.0)
+        self.crater_white_sigma = self.sigma_r if crater_white_sigma_px is None else float(crater_white_sigma_px)
+        self.bias_rows = np.zeros(0, dtype=np.int64)  # catalog rows of the crater states in x, in order
+        # The camera misalignment estimated rather than considered: its image-plane offset c (px, constant),
+        # common to every crater of every frame, as two states after the dynamic ones (a prior sigma per axis:
+        # the Monte Carlo set-up's, from its truth model). Crater fixes alone cannot tell c from the position;
+        # the dynamics over an arc can, a little -- the filter's covariance says how much.
+        self.pointing_states = bool(pointing_states)
+        self.pointing_sigma_px = float(pointing_sigma_px or 0.0) if self.pointing_states else 0.0
+        if self.pointing_sigma_px and self.consider_sigma_m:
+            raise ValueError("filter: the pointing offset is either estimated (pointing_sigma_px) or considered "
+                             "(consider_pointing_sigma_m), not both")  # fmt: skip
+        # The detector's error common to every crater of a frame (the same sun, the same terrain type: shading
+        # moves every centre the same way), varying slowly along the orbit: two more image-plane states g,
+        # first-order Gauss-Markov of `common_bias_sigma_px` and `common_bias_time_s`. Invisible in the
+        # innovations (it moves the fix, not the residuals), so it must be modelled to be stated.
+        # A constant part of it (`common_offset_sigma_px`: the sun's direction, fixed) is two more, constant.
+        for key, value in (
+            ("common_offset_sigma_px", common_offset_sigma_px),
+            ("common_bias_sigma_px", common_bias_sigma_px),
+            ("common_bias_time_s", common_bias_time_s),
+        ):
+            if isinstance(value, str):
+                raise ValueError(f"filter.{key}={value!r}: 'auto' is measured by the Monte Carlo set-up "
+                                 "(trn.sim.setup.crater_state_model); give a number here")  # fmt: skip
+        # (sigma, phi) of each common image-plane offset in x, in order: the pointing offset, the detector's
+        # constant offset, its Gauss-Markov part g.
+        self.common_blocks = [(self.pointing_sigma_px, 1.0)] if self.pointing_sigma_px else []
+        if common_offset_sigma_px:
+            self.common_blocks.append((float(common_offset_sigma_px), 1.0))
+        if common_bias_sigma_px:
+            phi = 1.0 if not common_bias_time_s else float(np.exp(-self.dt / float(common_bias_time_s)))
+            self.common_blocks.append((float(common_bias_sigma_px), phi))
 
     def with_view(self, index: CraterIndex, camera: Camera) -> CraterNavigator:
         """This filter with another catalog and camera model (a Monte Carlo realization's erroneous ones)."""
@@ -134,12 +192,29 @@ class CraterNavigator:
         return out
 
     @property
-    def n_states(self) -> int:
-        """6 ([v, r]) or 9 ([v, r, a_u] with the Gauss-Markov acceleration)."""
+    def n_dynamic(self) -> int:
+        """6 ([v, r]) or 9 ([v, r, a_u] with the Gauss-Markov acceleration): the states f moves."""
         return 9 if self.acceleration_sigma else 6
 
+    @property
+    def n_states(self) -> int:
+        """The states every flight has: the dynamic ones, then the pointing offset c when estimated (the
+        crater states follow while craters are in view)."""
+        return self.n_dynamic + 2 * len(self.common_blocks)
+
+    @property
+    def crater_biases(self) -> bool:
+        return self.crater_bias_sigma is not None
+
+    @property
+    def per_crater(self) -> int:
+        """States per crater in view: bias (u, v), and drift (u, v) when modelled."""
+        return 4 if self.crater_drift_sigma else 2
+
     def initial_state(self, x: np.ndarray) -> np.ndarray:
-        """The filter's state from a [v, r] estimate (a_u starts at zero, its mean)."""
+        """The filter's state from a [v, r] estimate (a_u starts at zero, its mean). Starts a flight: no
+        crater states yet (a navigator flies one trial at a time)."""
+        self.bias_rows = np.zeros(0, dtype=np.int64)
         return np.concatenate([x[:6], np.zeros(self.n_states - 6)])
 
     def initial_covariance(self, P0: np.ndarray) -> np.ndarray:
@@ -147,7 +222,10 @@ class CraterNavigator:
         P = np.zeros((self.n_states, self.n_states))
         P[:6, :6] = P0[:6, :6]
         if self.acceleration_sigma:
-            P[6:, 6:] = self.acceleration_sigma**2 * np.eye(3)
+            P[6:9, 6:9] = self.acceleration_sigma**2 * np.eye(3)
+        for i, (sigma, _phi) in enumerate(self.common_blocks):
+            j = self.n_dynamic + 2 * i
+            P[j : j + 2, j : j + 2] = sigma**2 * np.eye(2)
         return P
 
     def reported_covariance(self, x: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -167,8 +245,10 @@ class CraterNavigator:
         return out
 
     def measurement_variance(self, landmarks: np.ndarray, C: np.ndarray | None, x: np.ndarray) -> np.ndarray:
-        """Per-crater pixel variance (m,): the detector's sigma_r^2 plus the catalog position error seen at
-        the camera's scale."""
+        """Per-crater pixel variance (m,) of R: the detector's sigma_r^2 plus the catalog position error seen at
+        the camera's scale -- with crater states, only the detector's white part (the rest is in the states)."""
+        if self.crater_biases:
+            return np.full(len(landmarks), self.crater_white_sigma**2)
         r2 = np.full(len(landmarks), self.sigma_r**2)
         if self.landmark_sigma_m:
             ppm = self.camera.pixels_per_metre(self.model.pose(x[3:6], C), landmarks)
@@ -184,7 +264,62 @@ class CraterNavigator:
                                             self.acceleration_time_s)  # fmt: skip
 
     def predict(self, x: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return predict(x, P, self.f, self.F(x), self.Q)
+        nd, n = self.n_dynamic, self.n_states
+        if len(x) == nd:
+            return predict(x, P, self.f, self.F(x), self.Q)
+        # The pointing offset stays; each crater's bias moves by its drift.
+        F = np.eye(len(x))
+        F[:nd, :nd] = self.F(x[:nd])
+        if self.crater_drift_sigma:
+            b = np.arange(n, len(x), 4)
+            F[b, b + 2] = F[b + 1, b + 3] = self.dt
+        Q = np.zeros((len(x), len(x)))
+        Q[:nd, :nd] = self.Q
+        for i, (sigma, phi) in enumerate(self.common_blocks):  # the common offsets: Gauss-Markov (phi 1: constant)
+            j = nd + 2 * i
+            F[j : j + 2, j : j + 2] *= phi
+            Q[j : j + 2, j : j + 2] = sigma**2 * (1.0 - phi**2) * np.eye(2)
+        return predict(x, P, lambda s: np.concatenate([self.f(s[:nd]), F[nd:, nd:] @ s[nd:]]), F, Q)
+
+    # -- crater states ---------------------------------------------------------------------------------
+    def crater_bias_variance(self, landmarks: np.ndarray, C: np.ndarray | None, x: np.ndarray) -> np.ndarray:
+        """Prior per-axis variance (m,) of a crater's bias when it is first matched: the detector's bias at a
+        track's first frame plus the crater's catalog position error at the camera's scale."""
+        b2 = np.full(len(landmarks), self.crater_bias_sigma**2)
+        if self.landmark_sigma_m:
+            ppm = self.camera.pixels_per_metre(self.model.pose(x[3:6], C), landmarks)
+            b2 = b2 + (self.landmark_sigma_m * ppm) ** 2
+        return b2
+
+    def with_crater_states(self, x: np.ndarray, P: np.ndarray, rows: np.ndarray, b2: np.ndarray):
+        """x, P with states (zero mean; bias variance b2 per axis, drift the configured one) for each catalog row
+        not yet among them."""
+        new = ~np.isin(rows, self.bias_rows)
+        if not new.any():
+            return x, P
+        rows, b2 = rows[new], b2[new]
+        k = self.per_crater * len(rows)
+        P_new = np.zeros((len(x) + k, len(x) + k))
+        P_new[: len(x), : len(x)] = P
+        prior = np.stack([b2, b2, *([np.full(len(b2), self.crater_drift_sigma**2)] * (self.per_crater - 2))], axis=1)
+        P_new[len(x) :, len(x) :] = np.diag(prior.reshape(-1))
+        self.bias_rows = np.concatenate([self.bias_rows, rows.astype(np.int64)])
+        return np.concatenate([x, np.zeros(k)]), P_new
+
+    def without_crater_states(self, x: np.ndarray, P: np.ndarray, in_view: np.ndarray):
+        """x, P marginalised over the states of craters no longer in view (their rows and columns dropped)."""
+        gone = ~np.isin(self.bias_rows, in_view)
+        if not gone.any():
+            return x, P
+        n = self.n_states
+        keep = np.concatenate([np.ones(n, bool), np.repeat(~gone, self.per_crater)])
+        self.bias_rows = self.bias_rows[~gone]
+        return x[keep], P[np.ix_(keep, keep)]
+
+    def crater_state_columns(self, rows: np.ndarray) -> np.ndarray:
+        """Index in x of the first (u) state of each catalog row's crater states."""
+        where = {int(r): i for i, r in enumerate(self.bias_rows)}
+        return self.n_states + self.per_crater * np.array([where[int(r)] for r in rows], dtype=np.int64)
 
     def kalman_update(self, x, P, z, hx, H, R, adaptive: bool):
         """The Kalman arithmetic (a seam: the benchmark swaps in filterpy's here)."""
@@ -207,12 +342,24 @@ class CraterNavigator:
         if len(pairs):
             landmarks = self.index.unit[pred["catalog_row"][pairs.cat]] * self.index.radius
             z = xy(det)[pairs.det].reshape(-1)
+            if self.crater_biases:
+                rows = pred["catalog_row"][pairs.cat]
+                x, P = self.with_crater_states(x, P, rows, self.crater_bias_variance(landmarks, frame.C, x))
             hx = self.model.h(x, landmarks, frame.C)
             H = self.model.H(x, landmarks, frame.C)
+            if self.crater_biases:  # each measurement is its crater's projection plus its crater states
+                cols = self.crater_state_columns(rows)
+                idx = np.arange(len(rows))
+                H[2 * idx, cols], H[2 * idx + 1, cols + 1] = 1.0, 1.0
+                hx = hx + x[np.stack([cols, cols + 1], axis=1).reshape(-1)]
+            for i in range(len(self.common_blocks)):  # ... and the offsets common to every crater
+                j = self.n_dynamic + 2 * i
+                H[:, j : j + 2] = np.tile(np.eye(2), (len(landmarks), 1))
+                hx = hx + np.tile(x[j : j + 2], len(landmarks))
             # Residual gating in the image plane: each crater's 2-D residual against its own predicted spread.
             y = (z - hx).reshape(-1, 2)
-            Hr = H[:, 3:6].reshape(-1, 2, 3)
-            S_blocks = np.einsum("iak,kl,ibl->iab", Hr, P[3:6, 3:6], Hr)
+            Hr = H.reshape(-1, 2, len(x))
+            S_blocks = np.einsum("iak,kl,ibl->iab", Hr, P, Hr)
             r2 = self.measurement_variance(landmarks, frame.C, x)
             S_blocks += r2[:, None, None] * np.eye(2)
             d2 = np.einsum("ia,iab,ib->i", y, np.linalg.inv(S_blocks), y)
@@ -237,6 +384,8 @@ class CraterNavigator:
                     x, P = x_new, P_new
                 else:  # without adaptive R, an inconsistent innovation is refused rather than absorbed
                     info.rejected_update = True
+        if self.crater_biases:
+            x, P = self.without_crater_states(x, P, pred["catalog_row"])
         if self.alt_sigma is not None and frame.altitude_m is not None:
             z_alt, h_alt = np.array([frame.altitude_m]), altitude_h(x, self.radius)
             x, P, _ = self.kalman_update(x, P, z_alt, h_alt, altitude_H(x), np.array([[self.alt_sigma**2]]), False)

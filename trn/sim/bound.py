@@ -20,6 +20,12 @@ What it assumes, exactly:
   same illumination, the same detector) that is first-order Gauss-Markov with correlation time
   `bias_time_s` (None: constant): two bias states appended to [v, r], F = exp(-dt / tau) for them,
   Q = sigma_b^2 (1 - F^2), prior sigma_b^2; the bound is the [v, r] block;
+- or (`crater_state_bound`), the error model the simulated system has: each crater's error its own bias
+  (at its first frame in view: the detector's, plus its catalog position error) that drifts at its own
+  constant rate while it crosses the image, plus a white rest; the camera misalignment a constant
+  image-plane offset common to every crater. States per crater in view (added when it enters, marginalised
+  when it leaves) and two common ones, the covariance recursion of that linear system along the truth --
+  for a linear-Gaussian system the posterior covariance is the bound;
 - altimeter: |r| - R with independent N(0, sigma_alt^2), when the Monte Carlo has one.
 """
 
@@ -81,3 +87,79 @@ def simulated_system_bound(mc, sigma_px: float, omega: float, rho: float = 0.0, 
     P0_aug[:6, :6], P0_aug[6:, 6:] = P0, bias_sigma_px**2 * np.eye(2)
     info = crater_information(mc, sigma_px, decorrelation_factor(rho), bias_states=True)
     return pcrb(P0_aug, F, info, Q)[:, :6, :6]
+
+
+def crater_state_bound(mc, white_sigma_px: float, bias_sigma_px: float, drift_sigma_pxps: float = 0.0,
+                       landmark_sigma_m: float = 0.0, common_sigma_px: float = 0.0, shading_sigma_px: float = 0.0,
+                       shading_time_s: float | None = None, transitions: np.ndarray | None = None,
+                       omega: float = 0.0, mu: float | None = None) -> np.ndarray:  # fmt: skip
+    """Bound covariances (N, 6, 6) with per-crater biases and drifts, catalog errors, a constant common
+    pointing offset and a Gauss-Markov common detector offset (`shading_*`: the same sun moves every centre of
+    a frame alike) -- the module docstring's last model -- along truth 0 of `mc`."""
+    nav, source, x_true = mc.navigator, mc.source, mc.x_true
+    dt = float(np.median(np.diff(mc.t))) if len(mc.t) > 1 else 1.0
+    if transitions is None:
+        transitions = dynamics.truth_transition(x_true, dt, nav.mu if mu is None else mu, omega)
+    per = 4 if drift_sigma_pxps else 2  # bias (u, v), drift (u, v)
+    base = 10  # [v, r], the common pointing offset, the common detector offset
+    phi_g = 1.0 if not shading_time_s else float(np.exp(-dt / float(shading_time_s)))
+    P = np.zeros((base, base))
+    P[:6, :6] = mc.initial.P0()
+    P[6:8, 6:8] = common_sigma_px**2 * np.eye(2)
+    P[8:10, 8:10] = shading_sigma_px**2 * np.eye(2)
+    rows = np.zeros(0, dtype=np.int64)
+    p_detect = float(getattr(source, "detection_probability", 1.0))
+    out = np.empty((len(x_true), 6, 6))
+    for k, x in enumerate(x_true):
+        seen = source.true_detections(k)["catalog_row"]
+        pred = nav.predicted_craters(x, mc.C[k])["catalog_row"]
+        here = np.intersect1d(seen, pred)
+        gone = ~np.isin(rows, here)  # craters out of view: marginalised
+        keep = np.concatenate([np.ones(base, bool), np.repeat(~gone, per)])
+        P, rows = P[np.ix_(keep, keep)], rows[~gone]
+        new = here[~np.isin(here, rows)]
+        if len(new):
+            landmarks = nav.index.unit[new] * nav.index.radius
+            b2 = (
+                bias_sigma_px**2
+                + (landmark_sigma_m * nav.camera.pixels_per_metre(nav.model.pose(x[3:6], mc.C[k]), landmarks)) ** 2
+            )
+            prior = np.stack([b2, b2, *([np.full(len(new), drift_sigma_pxps**2)] * (per - 2))], axis=1)
+            n0 = len(P)
+            P_new = np.zeros((n0 + per * len(new),) * 2)
+            P_new[:n0, :n0] = P
+            P_new[n0:, n0:] = np.diag(prior.reshape(-1))
+            P, rows = P_new, np.concatenate([rows, new])
+        if len(here):
+            where = {int(r): i for i, r in enumerate(rows)}
+            cols = base + per * np.array([where[int(r)] for r in here])
+            H = np.zeros((2 * len(here), len(P)))
+            H[:, :6] = nav.model.H(x, nav.index.unit[here] * nav.index.radius, mc.C[k])[:, :6]
+            H[:, 6:10] = np.tile(np.hstack([np.eye(2), np.eye(2)]), (len(here), 1))
+            idx = np.arange(len(here))
+            H[2 * idx, cols], H[2 * idx + 1, cols + 1] = 1.0, 1.0
+            # a source that misses craters at random: the expected information, i.e. R / p_detect
+            P = _covariance_update(P, H, np.eye(len(H)) * white_sigma_px**2 / p_detect)
+        if mc.altimeter_sigma_m:
+            Ha = np.zeros((1, len(P)))
+            Ha[0, :6] = altitude_H(x)[0, :6]
+            P = _covariance_update(P, Ha, np.array([[mc.altimeter_sigma_m**2]]))
+        out[k] = P[:6, :6]
+        if k + 1 < len(x_true):
+            F = np.eye(len(P))
+            F[:6, :6] = transitions[k]
+            F[8:10, 8:10] *= phi_g
+            if per == 4:
+                b = np.arange(base, len(P), 4)
+                F[b, b + 2] = F[b + 1, b + 3] = dt
+            P = F @ P @ F.T
+            P[8:10, 8:10] += shading_sigma_px**2 * (1.0 - phi_g**2) * np.eye(2)
+            P = 0.5 * (P + P.T)
+    return out
+
+
+def _covariance_update(P: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """P - P H' (H P H' + R)^-1 H P: the posterior covariance of a linear-Gaussian measurement."""
+    PHt = P @ H.T
+    P = P - PHt @ np.linalg.solve(H @ PHt + R, PHt.T)
+    return 0.5 * (P + P.T)

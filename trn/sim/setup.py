@@ -26,7 +26,7 @@ from trn.geo.cameras import nadir_pose
 from trn.geo.constants import GM_MOON, OMEGA_MOON, R_MOON
 from trn.nav import dynamics
 from trn.sim import summary
-from trn.sim.bound import simulated_system_bound
+from trn.sim.bound import crater_state_bound, simulated_system_bound
 from trn.sim.montecarlo import InitialError, MonteCarlo, Truth
 from trn.sim.sources import truth_in_view
 from trn.sim.truths import (
@@ -54,13 +54,13 @@ def _pick(node) -> object:
 
 
 def code_digest() -> str:
-    """Hash of the code that decides a trial's numbers (filter, matchers, sources, dynamics): cached
-    trials are reused only by the code that made them."""
+    """Hash of the code that decides a trial's numbers (filter, matchers, sources, dynamics, the error fits
+    that set the filter's `auto` noise): cached trials are reused only by the code that made them."""
     import trn
 
     root = Path(trn.__file__).parent
     h = hashlib.sha256()
-    for sub in ("nav", "match", "sim", "geo", "detect/detectors.py"):
+    for sub in ("nav", "match", "sim", "geo", "detect/detectors.py", "eval/correlation.py"):  # the last fits R
         for f in sorted((root / sub).rglob("*.py")) if (root / sub).is_dir() else [root / sub]:
             h.update(f.read_bytes())
     return h.hexdigest()[:16]
@@ -290,13 +290,16 @@ def build_monte_carlo(
     tau, frames_tracked = _correlation_model(errors)
     if kw.get("error_correlation_time_s") == "auto":
         kw["error_correlation_time_s"], kw["error_track_frames"] = tau, frames_tracked
+    kw.update(crater_state_model(errors, kw))
     error_correlation_time_s = error_correlation_time_s or tau
     if "auto" in (kw.get("acceleration_sigma"), kw.get("acceleration_time_s")):
         kw.update(acceleration_model(cfg.data.datasets.trajectory, trajectories[0] if model.dispersions.none else None,
                                      kw))  # fmt: skip
     if model.catalog:
         kw["landmark_track_frames"] = landmark_track_frames(sources)
-    if kw.get("consider_biases"):
+    if kw.get("pointing_states"):  # estimated: not considered as well
+        kw["pointing_sigma_px"] = pointing_sigma_px(model, views, camera)
+    elif kw.get("consider_biases"):
         kw["consider_pointing_sigma_m"] = consider_sigma_m(model, views)
     nav = (navigator_cls or filt.func)(*filt.args, **kw, camera=camera, index=index, matcher=matcher, dt=dt,
                                        altimeter_sigma_m=altimeter_sigma_m)  # fmt: skip
@@ -336,6 +339,19 @@ def build_monte_carlo(
             transitions=Phi,
             track_frames=frames_tracked if error_correlation_time_s == tau else None,
         )
+        bound = pd.concat([bound, summary.bound_curves(B, first.x_true, prefix="pcrb_ar1")], axis=1)
+    # The bound of the error model the simulated system has (the detector's measured bias, drift and white
+    # rest, its catalog and pointing errors), whatever model the filter was told.
+    fit = errors[0] if errors is not None and errors[0].get("drift_tracks") else {}
+    landmark_sigma_m = model.catalog.position_sigma_m if model.catalog else 0.0
+    common_sigma_px = pointing_sigma_px(model, views, camera)
+    if fit or landmark_sigma_m or common_sigma_px:
+        tau_g = fit.get("common_time_s")
+        constant = float(np.hypot(common_sigma_px, fit.get("common_offset_px", 0.0)))  # pointing + detector offset
+        B = crater_state_bound(mc, fit.get("drift_white_sigma_px", sigma_true), fit.get("drift_bias_sigma_px", 0.0),
+                               fit.get("drift_sigma_pxps", 0.0), landmark_sigma_m, constant,
+                               fit.get("common_sigma_px", 0.0), tau_g if tau_g and np.isfinite(tau_g) else None,
+                               transitions=Phi)  # fmt: skip
         bound = pd.concat([bound, summary.bound_curves(B, first.x_true, prefix="pcrb_corr")], axis=1)
     return mc, bound
 
@@ -350,6 +366,33 @@ def _correlation_model(errors: tuple[dict, pd.DataFrame] | None) -> tuple[float 
     log.info("detector error correlation time %.1f s measured along the truths' frames (lag-1 rho %.3f), "
              "craters tracked %.0f frames (median)", tau, stats["error_lag1_correlation"], n)  # fmt: skip
     return (tau, n) if np.isfinite(tau) and tau > 0 else (None, None)
+
+
+def crater_state_model(errors: tuple[dict, pd.DataFrame] | None, kw: dict) -> dict:
+    """`filter.crater_bias_sigma_px` / `crater_drift_sigma_pxps` / `crater_white_sigma_px` = auto: the bias +
+    drift + white fit of the detector's errors along the truths' frames (`trn.eval.correlation.drift_fit`).
+    A simulated source's errors are white: no detector bias or drift, white the filter's sigma (its crater
+    states then carry the catalog error alone)."""
+    keys = {"crater_bias_sigma_px": "drift_bias_sigma_px", "crater_drift_sigma_pxps": "drift_sigma_pxps",
+            "crater_white_sigma_px": "drift_white_sigma_px", "common_offset_sigma_px": "common_offset_px",
+            "common_bias_sigma_px": "common_sigma_px", "common_bias_time_s": "common_time_s"}  # fmt: skip
+    if "auto" not in (kw.get(k) for k in keys):
+        return {}
+    white = {"crater_bias_sigma_px": 0.0, "crater_drift_sigma_pxps": 0.0, "crater_white_sigma_px": None,
+             "common_offset_sigma_px": 0.0, "common_bias_sigma_px": 0.0, "common_bias_time_s": None}  # fmt: skip
+    stats = errors[0] if errors is not None and errors[0].get("drift_tracks") else None
+    out = {k: (stats[v] if stats else white[k]) if kw.get(k) == "auto" else kw.get(k) for k, v in keys.items()}
+    if out["common_bias_time_s"] is not None and not np.isfinite(out["common_bias_time_s"]):
+        out["common_bias_time_s"] = None  # constant over the lags measured
+    if not out["crater_bias_sigma_px"] and not out["crater_drift_sigma_pxps"] and not kw.get("landmark_sigma_m"):
+        out["crater_bias_sigma_px"] = None  # nothing persistent per crater: no crater states
+    if kw.get("crater_bias_sigma_px") is None:  # asked only for the common part
+        for k in ("crater_bias_sigma_px", "crater_drift_sigma_pxps", "crater_white_sigma_px"):
+            out[k] = kw.get(k)
+    log.info("filter: crater states, bias %s px, drift %s px/s, white %s px; common offset %s px constant, %s px "
+             "Gauss-Markov of %s s (%s)",
+             *(out[k] for k in keys), "fitted along the truths' frames" if stats else "white errors")  # fmt: skip
+    return out
 
 
 def acceleration_model(trajectory_cfg, frames: pd.DataFrame | None, kw: dict) -> dict:
@@ -388,6 +431,18 @@ def consider_sigma_m(model: TruthModel, views: list) -> float:
         return 0.0
     h = float(np.median([np.median(np.linalg.norm(v[0][:, 3:], axis=1)) for v in views])) - R_MOON
     return float(h * model.attitude.misalignment_arcsec * ARCSEC)
+
+
+def pointing_sigma_px(model: TruthModel, views: list, camera) -> float:
+    """The misalignment's offset in the image (px, per axis): its ground offset (`consider_sigma_m`) at the
+    image scale of the nadir point from the median altitude (orthographic: 1 / gsd; pinhole: f / h, so
+    f e -- the same at every altitude)."""
+    sigma_m = consider_sigma_m(model, views)
+    if not sigma_m:
+        return 0.0
+    up = views[0][0][0, 3:] / np.linalg.norm(views[0][0][0, 3:])
+    radius = float(np.median([np.median(np.linalg.norm(v[0][:, 3:], axis=1)) for v in views]))
+    return sigma_m * float(camera.pixels_per_metre(nadir_pose(up * radius), (up * R_MOON)[None])[0])
 
 
 def landmark_track_frames(sources: list) -> float:

@@ -10,7 +10,8 @@ from scipy.stats import chi2
 
 BOUND_LABELS = {
     "pcrb": "PCRB: truth dynamics, no process noise, white pixel errors",
-    "pcrb_corr": "PCRB: as above, AR(1) pixel errors (R inflated over a crater's track)",
+    "pcrb_ar1": "PCRB: as above, AR(1) pixel errors (R inflated over a crater's track)",
+    "pcrb_corr": "PCRB: as above, crater bias + drift, catalog errors, common pointing + detector offsets",
 }
 
 
@@ -134,10 +135,11 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         m["pcrb_final_vel_mps"] = float(stats["pcrb_vel"].iloc[-1])
         m["steady_rms_pos_m"] = float(np.sqrt(np.mean(np.square(steady["rms_pos"]))))
         m["steady_rms_over_pcrb"] = m["steady_rms_pos_m"] / m["pcrb_steady_pos_m"]
-    if "pcrb_corr_pos" in stats:
-        m["pcrb_correlated_steady_pos_m"] = float(steady["pcrb_corr_pos"].mean())
-        if "steady_rms_pos_m" in m:
-            m["steady_rms_over_pcrb_correlated"] = m["steady_rms_pos_m"] / m["pcrb_correlated_steady_pos_m"]
+    for prefix, name in (("pcrb_corr", "correlated"), ("pcrb_ar1", "ar1")):
+        if f"{prefix}_pos" in stats:
+            m[f"pcrb_{name}_steady_pos_m"] = float(steady[f"{prefix}_pos"].mean())
+            if "steady_rms_pos_m" in m:
+                m[f"steady_rms_over_pcrb_{name}"] = m["steady_rms_pos_m"] / m[f"pcrb_{name}_steady_pos_m"]
     return m
 
 
@@ -192,9 +194,9 @@ def error_figure(table: pd.DataFrame, stats: pd.DataFrame, title: str, max_lines
         ax.plot(stats["t"], stats[f"mean_{q}"], color="C0", lw=2, label="mean")
         ax.plot(stats["t"], stats[f"rms_{q}"], color="C1", lw=2, label="RMS")
         ax.plot(stats["t"], stats[f"sig3_{q}"], color="C3", lw=1.5, ls="--", label="3σ (filter, mean)")
-        for (prefix, bound), ls in zip(BOUND_LABELS.items(), (":", "-."), strict=True):
+        for (prefix, bound), ls, color in zip(BOUND_LABELS.items(), (":", "-.", "-"), ("k", "k", "C2"), strict=True):
             if f"{prefix}_{q}" in stats:
-                ax.plot(stats["t"], stats[f"{prefix}_{q}"], color="k", lw=1.5, ls=ls, label=f"{bound} (RMS)")
+                ax.plot(stats["t"], stats[f"{prefix}_{q}"], color=color, lw=1.5, ls=ls, label=f"{bound} (RMS)")
         ax.set_yscale("log")
         ax.set_ylabel(label)
         ax.grid(True, which="both", alpha=0.3)

@@ -36,7 +36,14 @@ MC_STAT_ROWS = [
     Row("gate bypassed, regated (fraction of trial-frames)", "regated_fraction", fmt="{:.3f}"),
     Row("3D error inside the filter's 3 sigma (fraction of trial-frames)", "inside_3sigma_fraction", fmt="{:.3f}"),
     Row("NEES inside its 95% band (fraction of frames)", "nees_in_band_fraction", fmt="{:.2f}"),
-    Row("Cramer-Rao bound with AR(1) errors of the measured correlation time (m)", "pcrb_correlated_steady_pos_m"),
+    Row("steady-state NEES (mean; 6 expected)", "steady_nees_mean", fmt="{:.2f}"),
+    Row("steady-state NIS per degree of freedom (1 expected)", "steady_nis_per_dof", fmt="{:.2f}"),
+    Row("Cramer-Rao bound with AR(1) errors of the measured correlation time (m)", "pcrb_ar1_steady_pos_m"),
+    Row(
+        "Cramer-Rao bound with the measured error model: crater bias + drift, catalog errors, common pointing + "
+        "detector offsets (m)",
+        "pcrb_correlated_steady_pos_m",
+    ),
     Row("steady-state RMS 3D error / that correlated bound", "steady_rms_over_pcrb_correlated", fmt="{:.2f}"),
     Row(
         "filter: Gauss-Markov acceleration sigma per axis (m/s^2, fitted: auto)",
@@ -51,6 +58,37 @@ MC_STAT_ROWS = [
     Row("detector error beyond 2 px (fraction of matches in the 5 px gate)", "error_beyond_2px_fraction", fmt="{:.3f}"),
     Row("detector error: lag-1 autocorrelation", "error_lag1_correlation", fmt="{:.3f}"),
     Row("detector error: AR(1) correlation time (s)", "error_correlation_time_s"),
+    Row(
+        "detector error per crater: bias at its first frame, 1 sigma per axis (px; bias + drift + white, 2 px gate)",
+        "drift_bias_sigma_px",
+        fmt="{:.3f}",
+    ),
+    Row(
+        "detector error per crater: drift while it crosses the image, 1 sigma per axis (px/s)",
+        "drift_sigma_pxps",
+        fmt="{:.4f}",
+    ),
+    Row(
+        "detector error: white rest, 1 sigma per axis, inflated for its few frames of memory (px)",
+        "drift_white_sigma_px",
+        fmt="{:.3f}",
+    ),
+    Row(
+        "detector error per crater: mean drift along image x, shared by every crater (px/s; not modelled)",
+        "drift_mean_x_pxps",
+        fmt="{:+.4f}",
+    ),
+    Row(
+        "detector error common to a frame's craters: constant offset, 1 sigma per axis (px)",
+        "common_offset_px",
+        fmt="{:.3f}",
+    ),
+    Row(
+        "detector error common to a frame's craters: Gauss-Markov part, 1 sigma per axis (px)",
+        "common_sigma_px",
+        fmt="{:.3f}",
+    ),
+    Row("detector error common to a frame's craters: correlation time (s)", "common_time_s", fmt="{:.0f}"),
 ]
 
 #: The 1 km descent Monte Carlo's table: the paper's form and trn's guarded variant side by side.
@@ -79,6 +117,30 @@ TRUTH_NOTES = (
     "length / pixel-scale error (1e-4, an assumption). The paper's own runs had none of these."
 )
 
+#: How the filter models the detector's correlated errors (mc_5km, mc_1km_500_guarded), and the evidence.
+ERROR_MODEL_NOTES = (
+    " Error model (issue 17), every part measured along these truths' frames by trn.eval.correlation, not "
+    "tuned on the result: each crater's own bias (at its first frame) and drift as it crosses the image "
+    "(drift_fit: least-squares line per crater track, 2 px gate), a white rest inflated for its few frames of "
+    "memory, and an offset common to every crater of a frame -- constant plus Gauss-Markov (common_mode_fit: "
+    "the covariance between different craters' errors, so no crater's own bias enters it; the same sun moves "
+    "every centre alike). The crater states live in x while the crater is in view (added on its first match, "
+    "marginalised when it leaves); the camera misalignment stays a consider term. The correlated Cramer-Rao "
+    "bound is that same model's covariance recursion along truth 0 (catalog and pointing errors included). "
+    "Its predecessor, R inflated for an AR(1) correlation (mc_5km until 2026-12-16, published at git 2f735a9: "
+    "`python -m trn.run +experiment=mc_5km filter.error_correlation_time_s=auto filter.crater_bias_sigma_px=null "
+    "filter.common_offset_sigma_px=null filter.common_bias_sigma_px=null`), gave NEES in band on 0.58 of "
+    "frames and a mean near 6 only by being under-confident where few craters are in view and over-confident "
+    "elsewhere, with a NIS of 0.02 per degree of freedom and an RMS error 2.07x its own AR(1) bound (final "
+    "velocity error 0.118 m/s there, 0.150 here: worse, the price of trusting the crater tracks more): a "
+    "better-looking band fraction from a wrong model. What the measured model still misses shows as a NEES "
+    "above 6 with a NIS below 1 -- an error the "
+    "state absorbs rather than one the residuals show, i.e. common to the craters in view. Measured but not "
+    "modelled: the per-crater drifts' non-zero mean (every crater drifting the same way as it crosses the image, "
+    "the row above) and the camera model's scale error (task.intrinsics_error); the velocity error is where "
+    "the filter is furthest from its own covariance."
+)
+
 REPORTS = [
     Report("mc_5km", "Monte Carlo from a 5 km initial error (50 trials)",
            "Sec. IV-A/B of the paper: orthographic 100 km patches along a 100 km orbit, the CNN detector, linear "
@@ -97,8 +159,8 @@ REPORTS = [
             Row("matches used per frame", "matches_per_frame"),
             Row("correct matches (fraction)", "correct_match_fraction", fmt="{:.3f}")],
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
-           TRUTH_NOTES + " R: the characterised sigma (r_scale 1) inflated for the measured error correlation "
-           "(filter.error_correlation_time_s=auto), where the paper used a fixed pixel covariance."),
+           TRUTH_NOTES + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
+           + ERROR_MODEL_NOTES),
     Report("mc_5km_white", "The filter on white pixel errors: consistency and the bound (mc_5km's truths)",
            "Not in the paper (issue 17's check): mc_5km's set-up, its GRGM900C truths and dispersed starts, with "
            "the simulated detector's independent white errors of the characterised sigma and no attitude, catalog "
@@ -142,10 +204,11 @@ REPORTS = [
     Report("mc_1km_500_guarded", "The 1 km descent Monte Carlo with trn's guards on the quadrant spread",
            "As mc_1km_500 (the paper's Sec. IV-D set-up) with the quadrant spread's guards: a pre-shift by the "
            "dominant offset for the first 10 frames, anchors walking to the nearest detection with a catalog crater "
-           "in reach, a consensus check on the fixes.",
+           "in reach, a consensus check on the fixes; and trn's error model in the filter (r_scale 1, crater and "
+           "common-offset states) where the paper's form inflates a white R by 2.",
            "make mc-1km-guarded    # = python -m trn.run +experiment=mc_1km_500_guarded",
            MC_1KM_ROWS,
-           ["errors.png", "consistency.png", "error_autocorrelation.png"], TRUTH_NOTES),
+           ["errors.png", "consistency.png", "error_autocorrelation.png"], TRUTH_NOTES + ERROR_MODEL_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected -- the horizontal error converges, the altitude error "

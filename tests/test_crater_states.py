@@ -1,0 +1,107 @@
+"""Per-crater error states (issue 17): a crater's persistent error (its catalog position error, the detector's
+bias for it) estimated beside [v, r] while it is in view. They make the filter consistent where white R is
+overconfident, and the bound of the same error model is the filter's own covariance on a linear system."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.test_nav import _monte_carlo
+from trn.data.catalog.index import CraterIndex
+from trn.nav.navigator import Frame
+from trn.sim.bound import crater_state_bound
+from trn.sim.montecarlo import Truth, run_trials
+from trn.sim.summary import nees_band, per_frame
+from trn.sim.truths import CatalogError
+
+CATALOG_SIGMA_M = 300.0  # 0.77 px in the 100 km patch: three times the white pixel error below
+
+
+def _with_catalog_errors(mc, realizations: int, nav_kw: dict):
+    """The Monte Carlo flown on `realizations` copies of its truth, each with its own erroneous catalog for
+    the filter (the images keep the true craters): a persistent error per crater, as the setup makes it."""
+    nav = mc.navigator
+    for key, value in nav_kw.items():
+        setattr(nav, key, value)
+    truths = []
+    for j in range(realizations):
+        wrong = CatalogError(CATALOG_SIGMA_M, 0.0).perturb(nav.index.catalog, np.random.default_rng(100 + j),
+                                                           nav.index.radius)  # fmt: skip
+        truths.append(Truth(mc.x_true, mc.t, mc.C, mc.source, nav.with_view(CraterIndex(wrong), nav.camera)))
+    mc.truths = truths
+    return mc
+
+
+def _inside_band(mc, n_trials, folder):
+    table, _ = run_trials(mc, n_trials, folder, n_jobs=1, progress=False)
+    stats = per_frame(table)
+    lo, hi = nees_band(n_trials)
+    return float(((stats["nees"] >= lo) & (stats["nees"] <= hi)).iloc[10:].mean()), stats
+
+
+@pytest.mark.slow  # 40-60 s: two 12-trial Monte Carlos; `make test-slow` (CI runs it)
+def test_crater_states_make_the_filter_consistent_with_catalog_errors_that_white_r_ignores(tmp_path):
+    n_trials = 12
+    common = dict(sigma_px=0.25, sigma_acc=1e-5, adaptive=False, n=80)
+    white = _with_catalog_errors(_monte_carlo(**common), n_trials, {})
+    states = _with_catalog_errors(_monte_carlo(**common), n_trials,
+                                  {"landmark_sigma_m": CATALOG_SIGMA_M, "crater_bias_sigma": 0.0})  # fmt: skip
+    inside_white, _ = _inside_band(white, n_trials, tmp_path / "white")
+    inside_states, stats = _inside_band(states, n_trials, tmp_path / "states")
+    assert inside_white < 0.3, f"white R, no catalog error in the model: NEES in band on {inside_white:.0%}"
+    assert inside_states >= 0.85, f"crater states: NEES in band on {inside_states:.0%} of frames"
+    assert 4.5 < stats["nees"].iloc[20:].mean() < 7.5
+
+
+def test_the_crater_state_bound_is_the_filters_covariance_on_an_exact_linear_case():
+    """Perfect detections and the filter's own dynamics, started at the truth: the EKF stays on the truth, so
+    its covariance is the covariance recursion of the linear system the bound computes."""
+    mc = _monte_carlo(sigma_px=0.0, filter_sigma_px=0.3, sigma_acc=1e-12, adaptive=False, n=60)
+    nav = mc.navigator
+    nav.crater_bias_sigma, nav.crater_drift_sigma, nav.crater_white_sigma = 0.25, 0.004, 0.2
+    nav.landmark_sigma_m, nav.Q = 150.0, np.zeros((6, 6))
+    nav.common_blocks = [(0.1, 1.0), (0.05, float(np.exp(-1.0 / 200.0)))]  # pointing offset; shading, tau 200 s
+    Phi = np.stack([nav.F(x) for x in mc.x_true[:-1]])
+    B = crater_state_bound(mc, 0.2, 0.25, 0.004, landmark_sigma_m=150.0, common_sigma_px=0.1, shading_sigma_px=0.05,
+                           shading_time_s=200.0, transitions=Phi)  # fmt: skip
+    x, P = nav.initial_state(mc.x_true[0]), nav.initial_covariance(mc.initial.P0())
+    rng = np.random.default_rng(0)
+    for k in range(len(mc.x_true)):
+        det = mc.source.detections(k, rng)
+        x, P, info = nav.update(x, P, Frame(detections=det, C=mc.C[k], altitude_m=float(
+            np.linalg.norm(mc.x_true[k, 3:]) - nav.radius)), k)  # fmt: skip
+        assert info.used == info.matched > 0
+        np.testing.assert_allclose(P[:6, :6], B[k], rtol=2e-3, atol=1e-9)
+        assert np.linalg.norm(x[3:6] - mc.x_true[k, 3:]) < 1e-3
+        assert len(x) == 10 + 4 * len(nav.bias_rows)  # states only for the craters in view
+        if k + 1 < len(mc.x_true):
+            x, P = nav.predict(x, P)
+
+
+def test_crater_states_come_and_go_with_the_craters_in_view():
+    mc = _monte_carlo(sigma_px=0.2, sigma_acc=1e-5, n=40, nav={"crater_bias_sigma_px": 0.2})
+    nav = mc.navigator
+    x, P = nav.initial_state(mc.x_true[0]), nav.initial_covariance(mc.initial.P0())
+    rng = np.random.default_rng(1)
+    seen_rows = []
+    for k in range(len(mc.x_true)):
+        x, P, info = nav.update(x, P, Frame(detections=mc.source.detections(k, rng), C=mc.C[k]), k)
+        assert np.isin(nav.bias_rows, nav.predicted_craters(x, mc.C[k])["catalog_row"]).mean() > 0.9
+        assert P.shape == (len(x), len(x)) and info.healthy
+        seen_rows.append(set(nav.bias_rows.tolist()))
+        x, P = nav.predict(x, P)
+    assert seen_rows[0] - seen_rows[-1], "craters that left the view keep their states"
+    assert nav.initial_state(mc.x_true[0]).shape == (6,) and len(nav.bias_rows) == 0  # a new flight: none
+
+
+def test_two_models_of_the_same_correlation_are_refused():
+    from trn.nav.navigator import CraterNavigator
+
+    mc = _monte_carlo(sigma_px=0.2, n=5)
+    with pytest.raises(ValueError, match="two models of the same correlated error"):
+        CraterNavigator(mc.navigator.camera, mc.navigator.index, mc.navigator.matcher, dt=1.0,
+                        crater_bias_sigma_px=0.2, error_correlation_time_s=30.0)  # fmt: skip
+    with pytest.raises(ValueError, match="crater_drift_sigma_pxps='auto'"):
+        CraterNavigator(mc.navigator.camera, mc.navigator.index, mc.navigator.matcher, dt=1.0,
+                        crater_bias_sigma_px=0.2, crater_drift_sigma_pxps="auto")  # fmt: skip
