@@ -43,8 +43,8 @@ test: $(STAMP) ## run the fast test suite (installs first if needed; TEST_WORKER
 test-full: $(STAMP) ## run every test, the slow ones too
 	$(PY) -m pytest -m "" -n $(TEST_WORKERS)
 
-test-slow: $(STAMP) ## run only the slow tests (CI runs them after the fast suite)
-	$(PY) -m pytest -m slow -n $(TEST_WORKERS)
+test-slow: $(STAMP) ## run the slow tests but the every-experiment smoke run (CI runs them after the fast suite)
+	$(PY) -m pytest -m "slow and not smoke" -n $(TEST_WORKERS)
 
 lint: $(STAMP) ## ruff: lint and format check
 	$(PY) -m ruff check trn tests
@@ -87,7 +87,7 @@ compare: $(STAMP) ## a sweep's runs side by side (PARENT=<run id>; default: the 
 report: $(STAMP) ## rewrite experiments/<name>/README.md from the MLflow store
 	$(PY) -m trn.run task=report logger=none
 
-smoke: $(STAMP) ## every experiment in conf/experiment on the tiny world with tiny counts (minutes)
+smoke: $(STAMP) ## every experiment on the tiny world with tiny counts (the real-image ones score nac_dev whole: long)
 	$(PY) -m trn.workflow.smoke
 
 ui: $(STAMP) ## MLflow UI on the project store at http://127.0.0.1:5000 (UI_PORT=... to change)

@@ -130,6 +130,7 @@ def test_notebooks_execute_against_runs_made_here(sweep, tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
+@pytest.mark.smoke  # the real-image experiments run whole on nac_dev here (tens of minutes): not in CI's test-slow
 def test_smoke_runs_every_experiment(tmp_path):
     import subprocess
     import sys
