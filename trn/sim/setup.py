@@ -371,8 +371,10 @@ def _correlation_model(errors: tuple[dict, pd.DataFrame] | None) -> tuple[float 
 def crater_state_model(errors: tuple[dict, pd.DataFrame] | None, kw: dict) -> dict:
     """`filter.crater_bias_sigma_px` / `crater_drift_sigma_pxps` / `crater_white_sigma_px` = auto: the bias +
     drift + white fit of the detector's errors along the truths' frames (`trn.eval.correlation.drift_fit`).
-    A simulated source's errors are white: no detector bias or drift, white the filter's sigma (its crater
-    states then carry the catalog error alone)."""
+    `common_offset_sigma_px` / `common_bias_sigma_px` / `common_bias_time_s` = auto: the offset common to a
+    frame's craters (`common_mode_fit`). A simulated source's errors are white: no detector bias, drift or
+    common offset, white the filter's sigma (its crater states then carry the catalog error alone; with no
+    catalog error either, there are none)."""
     keys = {"crater_bias_sigma_px": "drift_bias_sigma_px", "crater_drift_sigma_pxps": "drift_sigma_pxps",
             "crater_white_sigma_px": "drift_white_sigma_px", "common_offset_sigma_px": "common_offset_px",
             "common_bias_sigma_px": "common_sigma_px", "common_bias_time_s": "common_time_s"}  # fmt: skip
