@@ -105,3 +105,23 @@ def test_two_models_of_the_same_correlation_are_refused():
     with pytest.raises(ValueError, match="crater_drift_sigma_pxps='auto'"):
         CraterNavigator(mc.navigator.camera, mc.navigator.index, mc.navigator.matcher, dt=1.0,
                         crater_bias_sigma_px=0.2, crater_drift_sigma_pxps="auto")  # fmt: skip
+
+
+def test_auto_crater_keys_are_dropped_when_the_crater_states_are_off():
+    """`filter.crater_bias_sigma_px=null` with the experiment's other keys still `auto` (the commands the
+    READMEs give for the previous filter): no crater states, and nothing left as the string 'auto'."""
+    from trn.sim.setup import crater_state_model
+
+    stats = {"drift_tracks": 10.0, "drift_bias_sigma_px": 0.3, "drift_sigma_pxps": 0.004, "drift_white_sigma_px": 0.2,
+             "common_offset_px": 0.03, "common_sigma_px": 0.04, "common_time_s": 80.0}  # fmt: skip
+    kw = {"crater_bias_sigma_px": None, "crater_drift_sigma_pxps": "auto", "crater_white_sigma_px": "auto",
+          "common_offset_sigma_px": None, "common_bias_sigma_px": "auto", "common_bias_time_s": "auto",
+          "landmark_sigma_m": 100.0}  # fmt: skip
+    out = crater_state_model((stats, None), kw)
+    assert out["crater_bias_sigma_px"] is None and out["crater_drift_sigma_pxps"] is None
+    assert out["crater_white_sigma_px"] is None and out["common_offset_sigma_px"] is None
+    assert out["common_bias_sigma_px"] == 0.04 and out["common_bias_time_s"] == 80.0
+    full = crater_state_model((stats, None), {**kw, "crater_bias_sigma_px": "auto"})
+    assert (full["crater_bias_sigma_px"], full["crater_drift_sigma_pxps"]) == (0.3, 0.004)
+    white = crater_state_model(None, {**kw, "crater_bias_sigma_px": "auto", "landmark_sigma_m": 0.0})
+    assert white["crater_bias_sigma_px"] is None  # white errors, exact catalog: nothing per crater to carry

@@ -388,9 +388,9 @@ def crater_state_model(errors: tuple[dict, pd.DataFrame] | None, kw: dict) -> di
         out["common_bias_time_s"] = None  # constant over the lags measured
     if not out["crater_bias_sigma_px"] and not out["crater_drift_sigma_pxps"] and not kw.get("landmark_sigma_m"):
         out["crater_bias_sigma_px"] = None  # nothing persistent per crater: no crater states
-    if kw.get("crater_bias_sigma_px") is None:  # asked only for the common part
+    if kw.get("crater_bias_sigma_px") is None:  # no crater states asked for: their other keys mean nothing
         for k in ("crater_bias_sigma_px", "crater_drift_sigma_pxps", "crater_white_sigma_px"):
-            out[k] = kw.get(k)
+            out[k] = None
     log.info("filter: crater states, bias %s px, drift %s px/s, white %s px; common offset %s px constant, %s px "
              "Gauss-Markov of %s s (%s)",
              *(out[k] for k in keys), "fitted along the truths' frames" if stats else "white errors")  # fmt: skip

@@ -127,18 +127,33 @@ ERROR_MODEL_NOTES = (
     "every centre alike). The crater states live in x while the crater is in view (added on its first match, "
     "marginalised when it leaves); the camera misalignment stays a consider term. The correlated Cramer-Rao "
     "bound is that same model's covariance recursion along truth 0 (catalog and pointing errors included). "
+    "What the measured model still misses shows as a NEES "
+    "above 6 with a NIS below 1 -- an error the "
+    "state absorbs rather than one the residuals show, i.e. common to the craters in view. Measured but not "
+    "modelled: the per-crater drifts' non-zero mean (every crater drifting the same way as it crosses the image, "
+    "the row above) and the camera model's scale error (task.intrinsics_error); the velocity error is where "
+    "the filter is furthest from its own covariance."
+)
+
+#: mc_5km's previous filter, beside the one it has now (numbers published at git 2f735a9).
+MC_5KM_PREDECESSOR = (
+    " "
     "Its predecessor, R inflated for an AR(1) correlation (mc_5km until 2026-12-16, published at git 2f735a9: "
     "`python -m trn.run +experiment=mc_5km filter.error_correlation_time_s=auto filter.crater_bias_sigma_px=null "
     "filter.common_offset_sigma_px=null filter.common_bias_sigma_px=null`), gave NEES in band on 0.58 of "
     "frames and a mean near 6 only by being under-confident where few craters are in view and over-confident "
     "elsewhere, with a NIS of 0.02 per degree of freedom and an RMS error 2.07x its own AR(1) bound (final "
     "velocity error 0.118 m/s there, 0.150 here: worse, the price of trusting the crater tracks more): a "
-    "better-looking band fraction from a wrong model. What the measured model still misses shows as a NEES "
-    "above 6 with a NIS below 1 -- an error the "
-    "state absorbs rather than one the residuals show, i.e. common to the craters in view. Measured but not "
-    "modelled: the per-crater drifts' non-zero mean (every crater drifting the same way as it crosses the image, "
-    "the row above) and the camera model's scale error (task.intrinsics_error); the velocity error is where "
-    "the filter is furthest from its own covariance."
+    "better-looking band fraction from a wrong model."
+)
+
+#: mc_1km_500_guarded's previous filter (the paper's R: r_scale 2), beside the one it has now (git 2f735a9).
+MC_1KM_GUARDED_PREDECESSOR = (
+    " Its predecessor, the paper's R (the characterised sigma x r_scale 2, adaptive): steady-state error 113.9 m, "
+    "velocity 0.421 m/s, 0.98 converged, NEES in band on 0.148 of frames, inside 3 sigma 0.99996 "
+    "(`python -m trn.run +experiment=mc_1km_500_guarded filter.r_scale=2 filter.crater_bias_sigma_px=null "
+    "filter.common_offset_sigma_px=null filter.common_bias_sigma_px=null`): the error model gains accuracy and "
+    "loses the band, as in mc_5km."
 )
 
 REPORTS = [
@@ -160,7 +175,7 @@ REPORTS = [
             Row("correct matches (fraction)", "correct_match_fraction", fmt="{:.3f}")],
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
-           + ERROR_MODEL_NOTES),
+           + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR),
     Report("mc_5km_white", "The filter on white pixel errors: consistency and the bound (mc_5km's truths)",
            "Not in the paper (issue 17's check): mc_5km's set-up, its GRGM900C truths and dispersed starts, with "
            "the simulated detector's independent white errors of the characterised sigma and no attitude, catalog "
@@ -208,7 +223,8 @@ REPORTS = [
            "common-offset states) where the paper's form inflates a white R by 2.",
            "make mc-1km-guarded    # = python -m trn.run +experiment=mc_1km_500_guarded",
            MC_1KM_ROWS,
-           ["errors.png", "consistency.png", "error_autocorrelation.png"], TRUTH_NOTES + ERROR_MODEL_NOTES),
+           ["errors.png", "consistency.png", "error_autocorrelation.png"],
+           TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected -- the horizontal error converges, the altitude error "
