@@ -99,6 +99,7 @@ def drift_fit(
     groups = t.groupby(keys).ngroup().to_numpy()
     S = np.bincount(groups, tc * tc)
     n = np.bincount(groups).astype(float)
+    first = np.bincount(groups, t0) / n  # each track's first frame, from its centre (s)
     d_all, b_all, res = [], [], {}
     for ax in ("ex", "ey"):
         e = t[ax].to_numpy(float)
@@ -106,7 +107,7 @@ def drift_fit(
         d = np.bincount(groups, tc * (e - mean[groups])) / S
         res[ax] = e - mean[groups] - d[groups] * tc
         d_all.append(d)
-        b_all.append(mean + d * np.bincount(groups, t0) / n)  # the fit at each track's first frame
+        b_all.append(mean + d * first)  # the fit at each track's first frame
     rest = t[[*keys, "frame"]].assign(ex=res["ex"], ey=res["ey"])
     acf = autocorrelation(rest, max_lag=10, track_key=tuple(keys))
     r = acf["rho"].to_numpy()[1:]
@@ -114,7 +115,7 @@ def drift_fit(
     memory = float(1.0 + 2.0 * r[: stop[0] if len(stop) else len(r)].sum())
     white2 = float(np.mean(np.concatenate([res["ex"], res["ey"]]) ** 2)) * n.mean() / max(n.mean() - 2.0, 1.0)
     d, b = np.concatenate(d_all), np.concatenate(b_all)
-    S2, n2, t02 = np.tile(S, 2), np.tile(n, 2), np.tile(np.bincount(groups, t0) / n, 2)
+    S2, n2, t02 = np.tile(S, 2), np.tile(n, 2), np.tile(first, 2)
     drift2 = max(float(d.var() - np.mean(white2 * memory / S2)), 0.0)
     bias2 = max(float(b.var() - np.mean(white2 * memory * (1.0 / n2 + t02**2 / S2))), 0.0)
     return {"drift_bias_sigma_px": float(np.sqrt(bias2)), "drift_sigma_pxps": float(np.sqrt(drift2)),

@@ -107,10 +107,8 @@ class CraterNavigator:
         # degree n: wavelengths ~ 2 pi R / n, hundreds of seconds of flight): with `acceleration_sigma`, three
         # more states a_u estimate it as a first-order Gauss-Markov process (dynamic model compensation) of
         # that steady-state sigma (m/s^2) and correlation time; x = [v, r, a_u]. Off: a white Q alone.
-        for key, value in (("acceleration_sigma", acceleration_sigma), ("acceleration_time_s", acceleration_time_s)):
-            if isinstance(value, str):
-                raise ValueError(f"filter.{key}={value!r}: 'auto' is measured by the Monte Carlo set-up "
-                                 "(trn.sim.setup.acceleration_model); give a number here")  # fmt: skip
+        _refuse_auto("trn.sim.setup.acceleration_model", acceleration_sigma=acceleration_sigma,
+                     acceleration_time_s=acceleration_time_s)  # fmt: skip
         self.acceleration_sigma = None if not acceleration_sigma else float(acceleration_sigma)
         self.acceleration_time_s = float(acceleration_time_s)
         if self.acceleration_sigma:
@@ -140,12 +138,12 @@ class CraterNavigator:
         # its drift d (px/s): b <- b + d dt. R then holds only the white rest, `crater_white_sigma_px` (default
         # sigma_px x r_scale). x = [v, r, (a_u), (c), b_1, (d_1), b_2, ...]; a crater's states are dropped when
         # it leaves the view -- exact marginalisation.
-        for key, value in (("crater_bias_sigma_px", crater_bias_sigma_px),
-                           ("crater_drift_sigma_pxps", crater_drift_sigma_pxps),
-                           ("crater_white_sigma_px", crater_white_sigma_px)):  # fmt: skip
-            if isinstance(value, str):
-                raise ValueError(f"filter.{key}={value!r}: 'auto' is measured by the Monte Carlo set-up "
-                                 "(trn.sim.setup.crater_state_model); give a number here")  # fmt: skip
+        _refuse_auto(
+            "trn.sim.setup.crater_state_model",
+            crater_bias_sigma_px=crater_bias_sigma_px,
+            crater_drift_sigma_pxps=crater_drift_sigma_pxps,
+            crater_white_sigma_px=crater_white_sigma_px,
+        )
         self.crater_bias_sigma = None if crater_bias_sigma_px is None else float(crater_bias_sigma_px)
         if self.crater_bias_sigma is not None and self.error_correlation_time_s:
             raise ValueError("filter.crater_bias_sigma_px and filter.error_correlation_time_s are two models of "
@@ -167,14 +165,12 @@ class CraterNavigator:
         # first-order Gauss-Markov of `common_bias_sigma_px` and `common_bias_time_s`. Invisible in the
         # innovations (it moves the fix, not the residuals), so it must be modelled to be stated.
         # A constant part of it (`common_offset_sigma_px`: the sun's direction, fixed) is two more, constant.
-        for key, value in (
-            ("common_offset_sigma_px", common_offset_sigma_px),
-            ("common_bias_sigma_px", common_bias_sigma_px),
-            ("common_bias_time_s", common_bias_time_s),
-        ):
-            if isinstance(value, str):
-                raise ValueError(f"filter.{key}={value!r}: 'auto' is measured by the Monte Carlo set-up "
-                                 "(trn.sim.setup.crater_state_model); give a number here")  # fmt: skip
+        _refuse_auto(
+            "trn.sim.setup.crater_state_model",
+            common_offset_sigma_px=common_offset_sigma_px,
+            common_bias_sigma_px=common_bias_sigma_px,
+            common_bias_time_s=common_bias_time_s,
+        )
         # (sigma, phi) of each common image-plane offset in x, in order: the pointing offset, the detector's
         # constant offset, its Gauss-Markov part g.
         self.common_blocks = [(self.pointing_sigma_px, 1.0)] if self.pointing_sigma_px else []
@@ -249,11 +245,14 @@ class CraterNavigator:
         the camera's scale -- with crater states, only the detector's white part (the rest is in the states)."""
         if self.crater_biases:
             return np.full(len(landmarks), self.crater_white_sigma**2)
-        r2 = np.full(len(landmarks), self.sigma_r**2)
-        if self.landmark_sigma_m:
-            ppm = self.camera.pixels_per_metre(self.model.pose(x[3:6], C), landmarks)
-            r2 = r2 + self.landmark_inflation * (self.landmark_sigma_m * ppm) ** 2
-        return r2
+        return self.sigma_r**2 + self.landmark_inflation * self.catalog_variance_px(landmarks, C, x)
+
+    def catalog_variance_px(self, landmarks: np.ndarray, C: np.ndarray | None, x: np.ndarray) -> np.ndarray:
+        """Per-axis variance (m,) of each crater's catalog position error seen at the camera's scale (px^2)."""
+        if not self.landmark_sigma_m:
+            return np.zeros(len(landmarks))
+        ppm = self.camera.pixels_per_metre(self.model.pose(x[3:6], C), landmarks)
+        return (self.landmark_sigma_m * ppm) ** 2
 
     # -- models as callables -------------------------------------------------------------------------
     def f(self, x: np.ndarray) -> np.ndarray:
@@ -285,11 +284,7 @@ class CraterNavigator:
     def crater_bias_variance(self, landmarks: np.ndarray, C: np.ndarray | None, x: np.ndarray) -> np.ndarray:
         """Prior per-axis variance (m,) of a crater's bias when it is first matched: the detector's bias at a
         track's first frame plus the crater's catalog position error at the camera's scale."""
-        b2 = np.full(len(landmarks), self.crater_bias_sigma**2)
-        if self.landmark_sigma_m:
-            ppm = self.camera.pixels_per_metre(self.model.pose(x[3:6], C), landmarks)
-            b2 = b2 + (self.landmark_sigma_m * ppm) ** 2
-        return b2
+        return self.crater_bias_sigma**2 + self.catalog_variance_px(landmarks, C, x)
 
     def with_crater_states(self, x: np.ndarray, P: np.ndarray, rows: np.ndarray, b2: np.ndarray):
         """x, P with states (zero mean; bias variance b2 per axis, drift the configured one) for each catalog row
@@ -391,3 +386,12 @@ class CraterNavigator:
             x, P, _ = self.kalman_update(x, P, z_alt, h_alt, altitude_H(x), np.array([[self.alt_sigma**2]]), False)
         info.healthy = bool(np.isfinite(x).all() and is_spd(P))
         return x, P, info
+
+
+def _refuse_auto(measured_by: str, **settings) -> None:
+    """'auto' settings are measured by the Monte Carlo set-up (`measured_by`) before the filter is built: one
+    reaching the filter itself is named."""
+    for key, value in settings.items():
+        if isinstance(value, str):
+            raise ValueError(f"filter.{key}={value!r}: 'auto' is measured by the Monte Carlo set-up "
+                             f"({measured_by}); give a number here")  # fmt: skip

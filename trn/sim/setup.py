@@ -342,7 +342,7 @@ def build_monte_carlo(
         bound = pd.concat([bound, summary.bound_curves(B, first.x_true, prefix="pcrb_ar1")], axis=1)
     # The bound of the error model the simulated system has (the detector's measured bias, drift and white
     # rest, its catalog and pointing errors), whatever model the filter was told.
-    fit = errors[0] if errors is not None and errors[0].get("drift_tracks") else {}
+    fit = _fitted(errors)
     landmark_sigma_m = model.catalog.position_sigma_m if model.catalog else 0.0
     common_sigma_px = pointing_sigma_px(model, views, camera)
     if fit or landmark_sigma_m or common_sigma_px:
@@ -368,6 +368,11 @@ def _correlation_model(errors: tuple[dict, pd.DataFrame] | None) -> tuple[float 
     return (tau, n) if np.isfinite(tau) and tau > 0 else (None, None)
 
 
+def _fitted(errors: tuple[dict, pd.DataFrame] | None) -> dict:
+    """The detector's error statistics when the bias + drift fit found tracks to fit ({} otherwise)."""
+    return errors[0] if errors is not None and errors[0].get("drift_tracks") else {}
+
+
 def crater_state_model(errors: tuple[dict, pd.DataFrame] | None, kw: dict) -> dict:
     """`filter.crater_bias_sigma_px` / `crater_drift_sigma_pxps` / `crater_white_sigma_px` = auto: the bias +
     drift + white fit of the detector's errors along the truths' frames (`trn.eval.correlation.drift_fit`).
@@ -382,7 +387,7 @@ def crater_state_model(errors: tuple[dict, pd.DataFrame] | None, kw: dict) -> di
         return {}
     white = {"crater_bias_sigma_px": 0.0, "crater_drift_sigma_pxps": 0.0, "crater_white_sigma_px": None,
              "common_offset_sigma_px": 0.0, "common_bias_sigma_px": 0.0, "common_bias_time_s": None}  # fmt: skip
-    stats = errors[0] if errors is not None and errors[0].get("drift_tracks") else None
+    stats = _fitted(errors) or None
     out = {k: (stats[v] if stats else white[k]) if kw.get(k) == "auto" else kw.get(k) for k, v in keys.items()}
     if out["common_bias_time_s"] is not None and not np.isfinite(out["common_bias_time_s"]):
         out["common_bias_time_s"] = None  # constant over the lags measured
