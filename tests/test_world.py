@@ -198,3 +198,24 @@ def test_bad_world_configs_are_refused(tmp_path):
         World(sun={"azimuth_deg": 45.0}, cache_dir=tmp_path)
     with pytest.raises(FileNotFoundError, match=r"world.inputs.dem: no such file .*nowhere.tif"):
         World(inputs={"dem": str(tmp_path / "nowhere.tif")}, cache_dir=tmp_path).prepare()
+
+
+def _prepare_and_build_tiny(cache_dir: str) -> int:
+    """One sweep job's first steps on a world nobody has built yet: its catalog, then a tile."""
+    w = World(name="tiny", pixels_per_degree=8, tile_deg=30, small_craters={"min_diameter_km": 8.0},
+              cache_dir=cache_dir, n_jobs=1)  # fmt: skip
+    cat = world_catalog(w)
+    w.build([(2, 5)])
+    return len(cat)
+
+
+def test_jobs_building_the_same_world_at_once_all_succeed(tmp_path):
+    # A joblib sweep starts its jobs together on a fresh cache: they used to share one '.tmp' name per file, so
+    # one job's replace took away the file another was writing (FileNotFoundError in world_catalog, seen in CI).
+    import multiprocessing as mp
+
+    with mp.get_context("spawn").Pool(3) as pool:
+        sizes = pool.map(_prepare_and_build_tiny, [str(tmp_path)] * 3)
+    assert len(set(sizes)) == 1 and sizes[0] > 1000
+    folder = next(tmp_path.iterdir())
+    assert not list(folder.rglob("*.tmp*")), "a scratch file was left behind"

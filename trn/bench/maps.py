@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from trn import REPO_ROOT
+from trn.atomic import scratch_path
 
 WIDTH, HEIGHT = 21_600, 10_800  # 60 px/deg: "large" (>= 20,000 px wide), 233 MB of uint8
 N_PATCHES = 60
@@ -34,7 +35,7 @@ def large_geotiff() -> Path:
         return path
     rng = np.random.default_rng(0)
     tile = (rng.random((512, 512)) * 60 + 90).astype(np.uint8)
-    tmp = path.with_suffix(".tmp.tif")
+    tmp = scratch_path(path)
     profile = dict(driver="GTiff", width=WIDTH, height=HEIGHT, count=1, dtype="uint8", crs="IAU_2015:30100",
                    transform=from_origin(-180, 90, 360 / WIDTH, 180 / HEIGHT), tiled=True, blockxsize=512,
                    blockysize=512, compress="deflate", BIGTIFF="IF_SAFER")  # fmt: skip
@@ -140,8 +141,9 @@ def _catalog_numbers() -> dict:
         df["LAT_CIRC_IMG"] = np.round(np.degrees(np.arcsin(rng.uniform(-1, 1, n))), 5)
         df["LON_CIRC_IMG"] = np.round(rng.uniform(0, 360, n), 5)
         df["DIAM_CIRC_IMG"] = np.round(1 + rng.pareto(1.8, n), 4)
-        df.to_csv(csv.with_suffix(".tmp"), index=False)
-        csv.with_suffix(".tmp").replace(csv)
+        tmp = scratch_path(csv)
+        df.to_csv(tmp, index=False)
+        tmp.replace(csv)
     cache = bench_dir() / "robbins_cache"
     for old in cache.glob("catalogs/*.parquet"):
         old.unlink()

@@ -8,6 +8,7 @@ import cv2
 import rasterio
 from rasterio.transform import from_origin
 
+from trn.atomic import scratch_path
 from trn.data.maps import GeoTiffMap, MapError
 from trn.geo.constants import MOON_GEOGRAPHIC
 
@@ -25,7 +26,7 @@ def lroc_color_map(jpeg: str | Path, cache_dir: str | Path) -> GeoTiffMap:
             raise MapError(f"{jpeg}: not a readable image")
         h, w = grey.shape
         out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_suffix(".tmp.tif")
+        tmp = scratch_path(out)
         with rasterio.open(
             tmp, "w", driver="GTiff", width=w, height=h, count=1, dtype="uint8", crs=MOON_GEOGRAPHIC,
             transform=from_origin(-180.0, 90.0, 360.0 / w, 180.0 / h), tiled=True, compress="deflate",

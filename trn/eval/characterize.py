@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from trn.atomic import scratch_path
 from trn.eval.metrics import crater_table, metrics_from_table
 
 LAT_BANDS_DEG = (-90, -60, -30, 0, 30, 60, 90)
@@ -49,7 +50,7 @@ def run_chunk(folder: Path, k: int, frames: pd.DataFrame, truth: pd.DataFrame, d
     by_frame = dict(zip(frames["frame"].astype(int), dets, strict=True))
     craters, images = crater_table(by_frame, truth[truth["frame"].isin(frames["frame"])], tau_px)
     for df, path in zip((craters, images), chunk_paths(folder, k), strict=True):
-        tmp = path.with_suffix(".tmp")
+        tmp = scratch_path(path)
         df.to_parquet(tmp, index=False)
         os.replace(tmp, path)
 

@@ -19,6 +19,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from trn.atomic import scratch_path
 from trn.data.cache import config_hash, file_digest
 from trn.data.catalog.index import CraterIndex
 from trn.eval.correlation import along_sources
@@ -136,7 +137,7 @@ def _render_truth(poses: list, path: Path, chunk: int, progress=None) -> int:
             tables.append(d.assign(frame=lo + k))
         if progress is not None:
             progress(len(images))
-    tmp = path.with_suffix(".tmp")
+    tmp = scratch_path(path)
     kept = [d for d in tables if len(d)] or tables[:1]  # empty frames add no rows (nor dtypes)
     pd.concat(kept, ignore_index=True).to_parquet(tmp, index=False)
     tmp.replace(path)  # a truth's detections exist only whole

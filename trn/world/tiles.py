@@ -16,6 +16,7 @@ import rasterio
 from rasterio.transform import from_origin
 from scipy.ndimage import map_coordinates
 
+from trn.atomic import scratch_path
 from trn.data.catalog.index import CraterIndex
 from trn.data.maps import GeoTiffMap
 from trn.geo.constants import MOON_GEOGRAPHIC, R_MOON
@@ -230,7 +231,7 @@ def _ring_references(spec: TileSpec, centers: np.ndarray, radii_m: np.ndarray) -
 
 def _write_tile(path: Path, data: np.ndarray, transform) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.tif")
+    tmp = scratch_path(path)
     profile = dict(
         driver="GTiff",
         width=data.shape[1],

@@ -23,6 +23,7 @@ from scipy.ndimage import gaussian_filter
 from tqdm import tqdm
 
 from trn import REPO_ROOT
+from trn.atomic import scratch_path
 from trn.data.cache import config_hash
 from trn.data.maps import GeoTiffMap, MapError
 from trn.geo.constants import MOON_GEOGRAPHIC, R_MOON
@@ -139,8 +140,9 @@ class World:
                 table, self.morphology["transition_km"], self.morphology["max_draw_diameter_km"]
             )
             write_robbins_csv(table, self.folder / "catalog_robbins2018.csv")
-            table.to_parquet(craters.with_suffix(".tmp"), index=False)
-            craters.with_suffix(".tmp").replace(craters)
+            tmp = scratch_path(craters)
+            table.to_parquet(tmp, index=False)
+            tmp.replace(craters)
         self.spec = TileSpec(
             folder=str(self.folder),
             seed=self.seed,
@@ -288,7 +290,7 @@ class WorldMap(GeoTiffMap):
 
 def _write_global(path: Path, data: np.ndarray) -> None:
     h, w = data.shape
-    tmp = path.with_suffix(".tmp.tif")
+    tmp = scratch_path(path)
     with rasterio.open(
         tmp,
         "w",
@@ -324,7 +326,7 @@ def _write_vrt(path: Path, spec: TileSpec, layer: str, dtype: str, tiles: list[t
         f'<VRTRasterBand dataType="{gdal_type}" band="1"><NoDataValue>{nodata}</NoDataValue>{sources}'
         "</VRTRasterBand></VRTDataset>"
     )
-    tmp = path.with_suffix(".tmp")
+    tmp = scratch_path(path)
     tmp.write_text(xml)
     tmp.replace(path)
     (path.parent / "world.json").write_text(json.dumps({"tiles": len(tiles), "ppd": spec.ppd}))
