@@ -72,6 +72,28 @@ def test_drift_fit_recovers_each_craters_bias_drift_and_white_rest():
     assert fit["drift_tracks"] == 400
 
 
+def test_drift_fit_finds_the_drift_the_craters_of_a_truth_share():
+    """40 truths, each with a drift every one of its craters shares (0.002 px/s: N(0, sigma) per truth) on top
+    of the craters' own (0.005 px/s): the common part's sigma is recovered, and the craters' own is not
+    inflated by it."""
+    from trn.eval.correlation import drift_fit
+
+    rng = np.random.default_rng(6)
+    rows = []
+    for r in range(40):
+        shared = rng.normal(0, 0.002, 2)
+        for c in range(60):
+            n = int(rng.integers(40, 81))
+            k = np.arange(n)
+            b, d = rng.normal(0, 0.3, 2), rng.normal(0, 0.005, 2) + shared
+            e = b + d * k[:, None] + rng.normal(0, 0.2, (n, 2))
+            rows.append(pd.DataFrame({"realization": r, "frame": k + 100 * c, "crater": c, "ex": e[:, 0],
+                                      "ey": e[:, 1], "a": 6.0}))  # fmt: skip
+    fit = drift_fit(pd.concat(rows, ignore_index=True), gate_px=5.0)
+    assert fit["drift_common_sigma_pxps"] == pytest.approx(0.002, rel=0.25)
+    assert fit["drift_sigma_pxps"] == pytest.approx(0.005, rel=0.1)  # the craters' own, the shared part apart
+
+
 def test_drift_fit_of_white_errors_finds_no_bias_and_no_drift():
     from trn.eval.correlation import drift_fit
 

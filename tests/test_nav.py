@@ -156,6 +156,9 @@ def test_nees_stays_inside_its_95_percent_band(tmp_path):
     inside = ((stats["nees"] >= lo) & (stats["nees"] <= hi)).mean()
     assert inside >= 0.85, f"mean NEES inside its band on {inside:.0%} of frames"
     assert 4.5 < stats["nees"].iloc[20:].mean() < 7.5
+    # ... and so are its parts: position and velocity 3 dof each, the radial position 1
+    assert 2.2 < stats["nees_pos"].iloc[20:].mean() < 3.8 and 2.2 < stats["nees_vel"].iloc[20:].mean() < 3.8
+    assert 0.6 < stats["nees_alt"].iloc[20:].mean() < 1.4
 
 
 def test_nees_in_band_and_error_at_the_bound_on_the_true_orbit(tmp_path):

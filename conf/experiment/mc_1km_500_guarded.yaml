@@ -29,3 +29,4 @@ filter:
   common_offset_sigma_px: auto
   common_bias_sigma_px: auto
   common_bias_time_s: auto
+  common_drift_sigma_pxps: auto

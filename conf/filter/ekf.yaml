@@ -38,6 +38,10 @@ crater_white_sigma_px: null
 common_offset_sigma_px: null
 common_bias_sigma_px: null
 common_bias_time_s: null
+# A drift every crater's bias shares (px/s, per axis; two constant states): the detector's error changing alike
+# as every crater crosses the image. auto: the spread over truths of their craters' mean drift
+# (trn.eval.correlation.drift_fit). Needs the crater states. null: off.
+common_drift_sigma_pxps: null
 # State the common-mode offsets the filter cannot estimate (camera misalignment x altitude, the catalog's
 # mean error over the craters in view) in the covariance it reports (a Schmidt consider term).
 consider_biases: true

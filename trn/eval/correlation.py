@@ -87,7 +87,10 @@ def drift_fit(
     frame (its value when the filter first sees the crater), of the drift d (px/s), and of the white rest w --
     the last inflated by its own short memory (1 + 2 sum of its autocorrelation over the first lags, to its
     first zero), the variance of the drift and bias estimates corrected for what w alone puts into them; and
-    the drifts' mean per axis (a drift every crater shares is not a crater's own: the filter does not model it)."""
+    the drifts' mean per axis; and the sigma of a drift every crater of a truth shares (`drift_common_sigma_pxps`:
+    the rms over truths of each truth's mean drift, both axes, less what the craters' own drifts and the white
+    rest put into a mean of that many tracks; zero with fewer than two truths), which the craters' own drift
+    sigma then leaves out."""
     keys = [k for k in keys if k in tracks]
     t = tracks[np.hypot(tracks["ex"], tracks["ey"]) <= gate_px]
     t = t[t.groupby(keys)["frame"].transform("size") >= min_frames].sort_values([*keys, "frame"])
@@ -117,10 +120,18 @@ def drift_fit(
     d, b = np.concatenate(d_all), np.concatenate(b_all)
     S2, n2, t02 = np.tile(S, 2), np.tile(n, 2), np.tile(first, 2)
     drift2 = max(float(d.var() - np.mean(white2 * memory / S2)), 0.0)
+    common2 = 0.0
+    if "realization" in keys and t["realization"].nunique() > 1:
+        truth = t.groupby(keys)["realization"].first().to_numpy()
+        per_truth = [(dd[truth == r].mean(), len(dd[truth == r])) for dd in d_all for r in np.unique(truth)]
+        means, counts = np.array(per_truth).T
+        common2 = max(float(np.mean(means**2) - np.mean((drift2 + np.mean(white2 * memory / S)) / counts)), 0.0)
+        drift2 = max(drift2 - common2, 0.0)  # a crater's own drift: the shared part is the common state's
     bias2 = max(float(b.var() - np.mean(white2 * memory * (1.0 / n2 + t02**2 / S2))), 0.0)
     return {"drift_bias_sigma_px": float(np.sqrt(bias2)), "drift_sigma_pxps": float(np.sqrt(drift2)),
             "drift_white_sigma_px": float(np.sqrt(white2 * memory)), "drift_white_memory": memory,
             "drift_mean_x_pxps": float(d_all[0].mean()), "drift_mean_y_pxps": float(d_all[1].mean()),
+            "drift_common_sigma_pxps": float(np.sqrt(common2)),
             "drift_tracks": float(len(n)), "drift_gate_px": float(gate_px)}  # fmt: skip
 
 

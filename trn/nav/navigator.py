@@ -83,6 +83,7 @@ class CraterNavigator:
         common_offset_sigma_px: float | str | None = None,
         common_bias_sigma_px: float | str | None = None,
         common_bias_time_s: float | str | None = None,
+        common_drift_sigma_pxps: float | str | None = None,
     ):
         self.camera, self.index, self.matcher, self.dt = camera, index, matcher, float(dt)
         self.model = CraterMeasurement(camera, attitude, jacobian)
@@ -170,6 +171,7 @@ class CraterNavigator:
             common_offset_sigma_px=common_offset_sigma_px,
             common_bias_sigma_px=common_bias_sigma_px,
             common_bias_time_s=common_bias_time_s,
+            common_drift_sigma_pxps=common_drift_sigma_pxps,
         )
         # (sigma, phi) of each common image-plane offset in x, in order: the pointing offset, the detector's
         # constant offset, its Gauss-Markov part g.
@@ -179,6 +181,12 @@ class CraterNavigator:
         if common_bias_sigma_px:
             phi = 1.0 if not common_bias_time_s else float(np.exp(-self.dt / float(common_bias_time_s)))
             self.common_blocks.append((float(common_bias_sigma_px), phi))
+        # A drift every crater's bias shares (px/s; the detector's error changing alike as every crater crosses
+        # the image): two constant states D after the offsets, b_i <- b_i + (d_i + D) dt. Needs crater states.
+        self.common_drift_sigma = float(common_drift_sigma_pxps or 0.0)
+        if self.common_drift_sigma and self.crater_bias_sigma is None:
+            raise ValueError("filter.common_drift_sigma_pxps drifts the crater states: it needs "
+                             "filter.crater_bias_sigma_px")  # fmt: skip
 
     def with_view(self, index: CraterIndex, camera: Camera) -> CraterNavigator:
         """This filter with another catalog and camera model (a Monte Carlo realization's erroneous ones)."""
@@ -196,7 +204,7 @@ class CraterNavigator:
     def n_states(self) -> int:
         """The states every flight has: the dynamic ones, then the pointing offset c when estimated (the
         crater states follow while craters are in view)."""
-        return self.n_dynamic + 2 * len(self.common_blocks)
+        return self.n_dynamic + 2 * len(self.common_blocks) + (2 if self.common_drift_sigma else 0)
 
     @property
     def crater_biases(self) -> bool:
@@ -222,6 +230,8 @@ class CraterNavigator:
         for i, (sigma, _phi) in enumerate(self.common_blocks):
             j = self.n_dynamic + 2 * i
             P[j : j + 2, j : j + 2] = sigma**2 * np.eye(2)
+        if self.common_drift_sigma:
+            P[self.n_states - 2 :, self.n_states - 2 :] = self.common_drift_sigma**2 * np.eye(2)
         return P
 
     def reported_covariance(self, x: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -269,9 +279,11 @@ class CraterNavigator:
         # The pointing offset stays; each crater's bias moves by its drift.
         F = np.eye(len(x))
         F[:nd, :nd] = self.F(x[:nd])
+        b = np.arange(n, len(x), self.per_crater)  # each crater's bias (u)
         if self.crater_drift_sigma:
-            b = np.arange(n, len(x), 4)
             F[b, b + 2] = F[b + 1, b + 3] = self.dt
+        if self.common_drift_sigma:
+            F[b, n - 2] = F[b + 1, n - 1] = self.dt
         Q = np.zeros((len(x), len(x)))
         Q[:nd, :nd] = self.Q
         for i, (sigma, phi) in enumerate(self.common_blocks):  # the common offsets: Gauss-Markov (phi 1: constant)
@@ -354,7 +366,8 @@ class CraterNavigator:
             # Residual gating in the image plane: each crater's 2-D residual against its own predicted spread.
             y = (z - hx).reshape(-1, 2)
             Hr = H.reshape(-1, 2, len(x))
-            S_blocks = np.einsum("iak,kl,ibl->iab", Hr, P, Hr)
+            # H P first, as one matrix product: a three-operand einsum loops over every index at once
+            S_blocks = np.einsum("iak,ibk->iab", (H @ P).reshape(Hr.shape), Hr)
             r2 = self.measurement_variance(landmarks, frame.C, x)
             S_blocks += r2[:, None, None] * np.eye(2)
             d2 = np.einsum("ia,iab,ib->i", y, np.linalg.inv(S_blocks), y)

@@ -92,21 +92,24 @@ def simulated_system_bound(mc, sigma_px: float, omega: float, rho: float = 0.0, 
 def crater_state_bound(mc, white_sigma_px: float, bias_sigma_px: float, drift_sigma_pxps: float = 0.0,
                        landmark_sigma_m: float = 0.0, common_sigma_px: float = 0.0, shading_sigma_px: float = 0.0,
                        shading_time_s: float | None = None, transitions: np.ndarray | None = None,
-                       omega: float = 0.0, mu: float | None = None) -> np.ndarray:  # fmt: skip
+                       omega: float = 0.0, mu: float | None = None,
+                       common_drift_sigma_pxps: float = 0.0) -> np.ndarray:  # fmt: skip
     """Bound covariances (N, 6, 6) with per-crater biases and drifts, catalog errors, a constant common
     pointing offset and a Gauss-Markov common detector offset (`shading_*`: the same sun moves every centre of
-    a frame alike) -- the module docstring's last model -- along truth 0 of `mc`."""
+    a frame alike) and a drift every crater's bias shares (`common_drift_sigma_pxps`) -- the module docstring's
+    last model -- along truth 0 of `mc`."""
     nav, source, x_true = mc.navigator, mc.source, mc.x_true
     dt = float(np.median(np.diff(mc.t))) if len(mc.t) > 1 else 1.0
     if transitions is None:
         transitions = dynamics.truth_transition(x_true, dt, nav.mu if mu is None else mu, omega)
     per = 4 if drift_sigma_pxps else 2  # bias (u, v), drift (u, v)
-    base = 10  # [v, r], the common pointing offset, the common detector offset
+    base = 12  # [v, r], the common pointing offset, the common detector offset, the common drift
     phi_g = 1.0 if not shading_time_s else float(np.exp(-dt / float(shading_time_s)))
     P = np.zeros((base, base))
     P[:6, :6] = mc.initial.P0()
     P[6:8, 6:8] = common_sigma_px**2 * np.eye(2)
     P[8:10, 8:10] = shading_sigma_px**2 * np.eye(2)
+    P[10:12, 10:12] = common_drift_sigma_pxps**2 * np.eye(2)
     rows = np.zeros(0, dtype=np.int64)
     p_detect = float(getattr(source, "detection_probability", 1.0))
     out = np.empty((len(x_true), 6, 6))
@@ -149,9 +152,10 @@ def crater_state_bound(mc, white_sigma_px: float, bias_sigma_px: float, drift_si
             F = np.eye(len(P))
             F[:6, :6] = transitions[k]
             F[8:10, 8:10] *= phi_g
+            b = np.arange(base, len(P), per)
             if per == 4:
-                b = np.arange(base, len(P), 4)
                 F[b, b + 2] = F[b + 1, b + 3] = dt
+            F[b, 10], F[b + 1, 11] = dt, dt
             P = F @ P @ F.T
             P[8:10, 8:10] += shading_sigma_px**2 * (1.0 - phi_g**2) * np.eye(2)
             P = 0.5 * (P + P.T)

@@ -29,7 +29,7 @@ log = logging.getLogger(__name__)
 
 COLUMNS = ["trial", "frame", "t", "err_pos_prior", "err_pos", "err_horiz", "err_alt", "err_vel", "sig3_pos",
            "sig3_horiz", "sig3_alt", "sig3_vel", "nees", "matched", "used", "correct", "nis", "r_scale",
-           "healthy", "regated"]  # fmt: skip
+           "healthy", "regated", "nees_pos", "nees_vel", "nees_alt"]  # fmt: skip
 
 
 @dataclass
@@ -130,7 +130,7 @@ class MonteCarlo:
                       3 * np.sqrt(max(np.trace(Prr) - var_up, 0.0)), 3 * np.sqrt(var_up),
                       3 * np.sqrt(np.trace(P[:3, :3])), nees(x[:6], P_rep[:6, :6], xt) if info.healthy else np.nan,
                       info.matched, info.used, info.correct, info.nis, info.r_scale, info.healthy,
-                      info.regated]  # fmt: skip
+                      info.regated, *_nees_parts(x, P_rep, xt, up, info.healthy)]  # fmt: skip
             if not info.healthy or out[k, 4] > self.diverged_m:
                 break
             if k + 1 < N:
@@ -138,6 +138,16 @@ class MonteCarlo:
         df = pd.DataFrame(out, columns=COLUMNS)
         df["trial"], df["frame"] = trial, np.arange(N)
         return df
+
+
+def _nees_parts(x: np.ndarray, P: np.ndarray, xt: np.ndarray, up: np.ndarray, healthy: bool) -> list[float]:
+    """NEES of the position (3 dof), the velocity (3) and the radial position (1) on their own: which part of
+    the state the filter is overconfident about, where the 6-state NEES says only that it is."""
+    if not healthy:
+        return [np.nan] * 3
+    e_r = x[3:6] - xt[3:]
+    return [nees(x[3:6], P[3:6, 3:6], xt[3:]), nees(x[:3], P[:3, :3], xt[:3]),
+            float((e_r @ up) ** 2 / (up @ P[3:6, 3:6] @ up))]  # fmt: skip
 
 
 # -- running many trials ------------------------------------------------------------------------------

@@ -352,7 +352,8 @@ def build_monte_carlo(
         B = crater_state_bound(mc, fit.get("drift_white_sigma_px", sigma_true), fit.get("drift_bias_sigma_px", 0.0),
                                fit.get("drift_sigma_pxps", 0.0), landmark_sigma_m, constant,
                                fit.get("common_sigma_px", 0.0), tau_g if tau_g and np.isfinite(tau_g) else None,
-                               transitions=Phi)  # fmt: skip
+                               transitions=Phi,
+                               common_drift_sigma_pxps=fit.get("drift_common_sigma_pxps", 0.0))  # fmt: skip
         bound = pd.concat([bound, summary.bound_curves(B, first.x_true, prefix="pcrb_corr")], axis=1)
     return mc, bound
 
@@ -383,22 +384,26 @@ def crater_state_model(errors: tuple[dict, pd.DataFrame] | None, kw: dict) -> di
     catalog error either, there are none)."""
     keys = {"crater_bias_sigma_px": "drift_bias_sigma_px", "crater_drift_sigma_pxps": "drift_sigma_pxps",
             "crater_white_sigma_px": "drift_white_sigma_px", "common_offset_sigma_px": "common_offset_px",
-            "common_bias_sigma_px": "common_sigma_px", "common_bias_time_s": "common_time_s"}  # fmt: skip
+            "common_bias_sigma_px": "common_sigma_px", "common_bias_time_s": "common_time_s",
+            "common_drift_sigma_pxps": "drift_common_sigma_pxps"}  # fmt: skip
     if "auto" not in (kw.get(k) for k in keys):
         return {}
     white = {"crater_bias_sigma_px": 0.0, "crater_drift_sigma_pxps": 0.0, "crater_white_sigma_px": None,
-             "common_offset_sigma_px": 0.0, "common_bias_sigma_px": 0.0, "common_bias_time_s": None}  # fmt: skip
+             "common_offset_sigma_px": 0.0, "common_bias_sigma_px": 0.0, "common_bias_time_s": None,
+             "common_drift_sigma_pxps": 0.0}  # fmt: skip
     stats = _fitted(errors) or None
-    out = {k: (stats[v] if stats else white[k]) if kw.get(k) == "auto" else kw.get(k) for k, v in keys.items()}
+    out = {k: (stats.get(v, white[k]) if stats else white[k]) if kw.get(k) == "auto" else kw.get(k)
+           for k, v in keys.items()}  # fmt: skip
     if out["common_bias_time_s"] is not None and not np.isfinite(out["common_bias_time_s"]):
         out["common_bias_time_s"] = None  # constant over the lags measured
     if not out["crater_bias_sigma_px"] and not out["crater_drift_sigma_pxps"] and not kw.get("landmark_sigma_m"):
         out["crater_bias_sigma_px"] = None  # nothing persistent per crater: no crater states
     if kw.get("crater_bias_sigma_px") is None:  # no crater states asked for: their other keys mean nothing
-        for k in ("crater_bias_sigma_px", "crater_drift_sigma_pxps", "crater_white_sigma_px"):
+        for k in ("crater_bias_sigma_px", "crater_drift_sigma_pxps", "crater_white_sigma_px",
+                  "common_drift_sigma_pxps"):  # fmt: skip
             out[k] = None
     log.info("filter: crater states, bias %s px, drift %s px/s, white %s px; common offset %s px constant, %s px "
-             "Gauss-Markov of %s s (%s)",
+             "Gauss-Markov of %s s, common drift %s px/s (%s)",
              *(out[k] for k in keys), "fitted along the truths' frames" if stats else "white errors")  # fmt: skip
     return out
 

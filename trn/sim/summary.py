@@ -48,6 +48,9 @@ def per_frame(table: pd.DataFrame) -> pd.DataFrame:
     out["rms_alt"] = g["err_alt"].agg(rms)
     out["sig3_alt"] = g["sig3_alt"].mean()
     out["nees"] = g["nees"].mean()
+    for part in ("pos", "vel", "alt"):  # the position's, velocity's and radial NEES (3, 3 and 1 dof)
+        if f"nees_{part}" in t:
+            out[f"nees_{part}"] = g[f"nees_{part}"].mean()
     # The band of a mean over the trials whose NEES is defined at this frame (the alive ones, less a trial's
     # unhealthy last frame), not over every trial started.
     out["nees_lo"], out["nees_hi"] = nees_band(g["nees"].count().to_numpy())
@@ -122,6 +125,11 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         "diverged_trials": float((last["frame"] < n - 1).sum()),
         "nees_in_band_fraction": float(((stats["nees"] >= lo) & (stats["nees"] <= hi))[valid].mean()),
         "steady_nees_mean": float(steady["nees"].mean()),
+        **{
+            f"steady_nees_{part}_mean": float(steady[f"nees_{part}"].mean())
+            for part in ("pos", "vel", "alt")
+            if f"nees_{part}" in steady
+        },  # fmt: skip
         "inside_3sigma_fraction": inside_3sigma_fraction(table),
         "steady_nis_per_dof": steady_nis_per_dof(table, first_steady),
         "matches_per_frame": float(table["used"].mean()),

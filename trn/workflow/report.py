@@ -27,6 +27,13 @@ class Report:
     notes: str = ""
 
 
+#: Where the filter's overconfidence sits: the NEES of the state's parts on their own.
+NEES_PART_ROWS = [
+    Row("steady-state NEES of the position alone (mean; 3 expected)", "steady_nees_pos_mean", fmt="{:.2f}"),
+    Row("steady-state NEES of the velocity alone (mean; 3 expected)", "steady_nees_vel_mean", fmt="{:.2f}"),
+    Row("steady-state NEES of the radial position alone (mean; 1 expected)", "steady_nees_alt_mean", fmt="{:.2f}"),
+]
+
 #: Beside each Monte Carlo's headline: lock loss, the converged trials alone, the truths flown, the gate bypass.
 MC_STAT_ROWS = [
     Row("lock lost (fraction: stopped, or final error above the limit)", "lock_loss_fraction", fmt="{:.3f}"),
@@ -37,6 +44,7 @@ MC_STAT_ROWS = [
     Row("3D error inside the filter's 3 sigma (fraction of trial-frames)", "inside_3sigma_fraction", fmt="{:.3f}"),
     Row("NEES inside its 95% band (fraction of frames)", "nees_in_band_fraction", fmt="{:.2f}"),
     Row("steady-state NEES (mean; 6 expected)", "steady_nees_mean", fmt="{:.2f}"),
+    *NEES_PART_ROWS,
     Row("steady-state NIS per degree of freedom (1 expected)", "steady_nis_per_dof", fmt="{:.2f}"),
     Row("Cramer-Rao bound with AR(1) errors of the measured correlation time (m)", "pcrb_ar1_steady_pos_m"),
     Row(
@@ -74,9 +82,14 @@ MC_STAT_ROWS = [
         fmt="{:.3f}",
     ),
     Row(
-        "detector error per crater: mean drift along image x, shared by every crater (px/s; not modelled)",
+        "detector error per crater: mean drift along image x over every truth's craters (px/s)",
         "drift_mean_x_pxps",
         fmt="{:+.4f}",
+    ),
+    Row(
+        "detector error: drift every crater of a truth shares, 1 sigma per axis over truths (px/s)",
+        "drift_common_sigma_pxps",
+        fmt="{:.4f}",
     ),
     Row(
         "detector error common to a frame's craters: constant offset, 1 sigma per axis (px)",
@@ -124,15 +137,18 @@ ERROR_MODEL_NOTES = (
     "(drift_fit: least-squares line per crater track, 2 px gate), a white rest inflated for its few frames of "
     "memory, and an offset common to every crater of a frame -- constant plus Gauss-Markov (common_mode_fit: "
     "the covariance between different craters' errors, so no crater's own bias enters it; the same sun moves "
-    "every centre alike). The crater states live in x while the crater is in view (added on its first match, "
-    "marginalised when it leaves); the camera misalignment stays a consider term. The correlated Cramer-Rao "
-    "bound is that same model's covariance recursion along truth 0 (catalog and pointing errors included). "
-    "What the measured model still misses shows as a NEES "
-    "above 6 with a NIS below 1 -- an error the "
-    "state absorbs rather than one the residuals show, i.e. common to the craters in view. Measured but not "
-    "modelled: the per-crater drifts' non-zero mean (every crater drifting the same way as it crosses the image, "
-    "the row above) and the camera model's scale error (task.intrinsics_error); the velocity error is where "
-    "the filter is furthest from its own covariance."
+    "every centre alike) -- and a drift every crater of a truth shares (drift_fit: the spread over truths of "
+    "their craters' mean drift, less what the craters' own drifts put into a mean of that many; two constant "
+    "states that move every crater's bias). The crater states live in x while the crater is in view (added on "
+    "its first match, marginalised when it leaves); the camera misalignment stays a consider term. The "
+    "correlated Cramer-Rao bound is that same model's covariance recursion along truth 0 (catalog and pointing "
+    "errors included). Why the shared drift: without it (mc_5km's filter of 2026-12-16, `python -m trn.run "
+    "+experiment=mc_5km filter.common_drift_sigma_pxps=null`, rerun 2026-12-17) the steady-state NEES of the "
+    "position alone was 2.98 (3 expected) and of the velocity alone 3.94, NEES in band on 0.10 of frames: the "
+    "overconfidence was all in the velocity, and a drift every crater shares is, to crater fixes, a velocity "
+    "(0.0006 px/s is 0.23 m/s at 390 m/px). The NIS below 1 is the white rest's inflation for its few frames of "
+    "memory (R is the variance a short-memory error carries into a fix, more than one frame's). Measured but "
+    "not modelled: the camera model's scale error (task.intrinsics_error, 1e-4)."
 )
 
 #: mc_5km's previous filter, beside the one it has now (numbers published at git 2f735a9).
@@ -143,8 +159,7 @@ MC_5KM_PREDECESSOR = (
     "filter.common_offset_sigma_px=null filter.common_bias_sigma_px=null`), gave NEES in band on 0.58 of "
     "frames and a mean near 6 only by being under-confident where few craters are in view and over-confident "
     "elsewhere, with a NIS of 0.02 per degree of freedom and an RMS error 2.07x its own AR(1) bound (final "
-    "velocity error 0.118 m/s there, 0.150 here: worse, the price of trusting the crater tracks more): a "
-    "better-looking band fraction from a wrong model."
+    "velocity error 0.118 m/s there): a better-looking band fraction from a wrong model."
 )
 
 #: mc_1km_500_guarded's previous filter (the paper's R: r_scale 2), beside the one it has now (git 2f735a9).
@@ -191,6 +206,7 @@ REPORTS = [
             Row("NEES inside its 95% band (fraction of frames; target >= 0.85)", "nees_in_band_fraction",
                 fmt="{:.3f}"),
             Row("steady-state NEES (mean; 6 expected)", "steady_nees_mean", fmt="{:.2f}"),
+            *NEES_PART_ROWS,
             Row("steady-state NIS per degree of freedom (1 expected)", "steady_nis_per_dof", fmt="{:.2f}"),
             Row("3D error inside the filter's 3 sigma (fraction of trial-frames)", "inside_3sigma_fraction",
                 fmt="{:.3f}"),
