@@ -11,7 +11,7 @@ from scipy.stats import chi2
 BOUND_LABELS = {
     "pcrb": "PCRB: truth dynamics, no process noise, white pixel errors",
     "pcrb_ar1": "PCRB: as above, AR(1) pixel errors (R inflated over a crater's track)",
-    "pcrb_corr": "PCRB: as above, crater bias + drift, catalog errors, common pointing + detector offsets",
+    "pcrb_corr": "PCRB: as above, crater bias + drift, catalog errors, common offsets + drift",
 }
 
 
