@@ -90,3 +90,17 @@ def test_realizations_and_their_spread_with_and_without_the_column():
     table["realization"] = 0
     m = summarize(table, stats)
     assert m["realizations"] == 1 and np.isnan(m["between_realization_std_m"])
+
+
+def test_nees_band_of_one_trial_per_truth_counts_only_independent_trials():
+    """Four trials on two truths: trials 0, 1 (one per truth) are consistent (NEES 6); trials 2, 3 are far over.
+    Over all four the band is missed everywhere; over one per truth it holds everywhere."""
+    table = _trial_table({k: [100.0] * N for k in range(4)}, N)
+    table["realization"] = table["trial"] % 2
+    table["nees"] = np.where(table["trial"] < 2, 6.0, 60.0)
+    m = summarize(table, per_frame(table))
+    assert m["nees_in_band_fraction"] == 0.0
+    assert m["nees_in_band_fraction_one_per_truth"] == 1.0
+    assert np.isnan(
+        summarize(table.drop(columns="realization"), per_frame(table))["nees_in_band_fraction_one_per_truth"]
+    )

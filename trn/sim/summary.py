@@ -136,6 +136,7 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         "correct_match_fraction": float(table["correct"].clip(lower=0).sum() / max(1.0, table["used"].sum())),
         "regated_fraction": regated_fraction(table),
         **realization_spread(table, first_steady),
+        "nees_in_band_fraction_one_per_truth": nees_in_band_one_per_truth(table),
     }
     if "pcrb_pos" in stats:
         m["pcrb_final_pos_m"] = float(stats["pcrb_pos"].iloc[-1])
@@ -149,6 +150,18 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
             if "steady_rms_pos_m" in m:
                 m[f"steady_rms_over_pcrb_{name}"] = m["steady_rms_pos_m"] / m[f"pcrb_{name}_steady_pos_m"]
     return m
+
+
+def nees_in_band_one_per_truth(table: pd.DataFrame) -> float:
+    """`nees_in_band_fraction` over one trial per truth (trial i flies truth i mod K, so trials 0..K-1): the
+    band of a mean assumes independent trials, and trials flying the same truth share its detections. The
+    same number as over all trials when each trial has its own truth."""
+    if "realization" not in table:
+        return float("nan")
+    sub = table[table["trial"] < table["realization"].nunique()]
+    stats = per_frame(sub)
+    valid = stats["nees"].notna()
+    return float(((stats["nees"] >= stats["nees_lo"]) & (stats["nees"] <= stats["nees_hi"]))[valid].mean())
 
 
 def regated_fraction(table: pd.DataFrame) -> float:

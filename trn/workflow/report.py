@@ -43,6 +43,11 @@ MC_STAT_ROWS = [
     Row("gate bypassed, regated (fraction of trial-frames)", "regated_fraction", fmt="{:.3f}"),
     Row("3D error inside the filter's 3 sigma (fraction of trial-frames)", "inside_3sigma_fraction", fmt="{:.3f}"),
     Row("NEES inside its 95% band (fraction of frames)", "nees_in_band_fraction", fmt="{:.2f}"),
+    Row(
+        "NEES inside its 95% band, one trial per truth (fraction of frames; independent trials)",
+        "nees_in_band_fraction_one_per_truth",
+        fmt="{:.2f}",
+    ),
     Row("steady-state NEES (mean; 6 expected)", "steady_nees_mean", fmt="{:.2f}"),
     *NEES_PART_ROWS,
     Row("steady-state NIS per degree of freedom (1 expected)", "steady_nis_per_dof", fmt="{:.2f}"),
@@ -168,7 +173,13 @@ MC_1KM_GUARDED_PREDECESSOR = (
     "velocity 0.421 m/s, 0.98 converged, NEES in band on 0.148 of frames, inside 3 sigma 0.99996 "
     "(`python -m trn.run +experiment=mc_1km_500_guarded filter.r_scale=2 filter.crater_bias_sigma_px=null "
     "filter.common_offset_sigma_px=null filter.common_bias_sigma_px=null`): the error model gains accuracy and "
-    "loses the band, as in mc_5km."
+    "loses the band, as in mc_5km. The drift every crater shares (added 2026-12-17; without it, "
+    "`filter.common_drift_sigma_pxps=null`, the error model of 2026-12-16 gave a steady-state NEES of 9.03) "
+    "brings the NEES down but not into its band here: the position, the velocity and the radial position "
+    "(no altimeter on this descent) are each above their expected value in the rows above, and the band of a "
+    "mean over trials 10 of which share each truth is narrower than their independence warrants -- but one "
+    "trial per truth (50, the row above) is not in band either. The descent's pinhole camera and its "
+    "attitude errors hold an error the model does not; not yet found."
 )
 
 REPORTS = [
