@@ -28,7 +28,8 @@ task:
 filter:
   # The paper: "a fixed pixel-level covariance". trn: the detector's errors as measured along these very frames
   # (trn.eval.correlation): each crater's own bias and drift as states while it is in view, the offset common
-  # to every crater of a frame (constant + Gauss-Markov) as states, a white rest in R. R inflated for an AR(1)
+  # to every crater of a frame (constant + Gauss-Markov) and a drift every crater shares as states, a white
+  # rest in R (experiments/mc_5km/README.md has the evidence for each). R inflated for an AR(1)
   # correlation instead: filter.error_correlation_time_s=auto filter.crater_bias_sigma_px=null
   # filter.common_offset_sigma_px=null filter.common_bias_sigma_px=null.
   r_scale: 1.0
