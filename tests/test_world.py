@@ -219,3 +219,17 @@ def test_jobs_building_the_same_world_at_once_all_succeed(tmp_path):
     assert len(set(sizes)) == 1 and sizes[0] > 1000
     folder = next(tmp_path.iterdir())
     assert not list(folder.rglob("*.tmp*")), "a scratch file was left behind"
+
+
+def test_a_failed_cache_write_leaves_the_old_file_and_no_scratch(tmp_path):
+    from trn.atomic import atomic_write
+
+    path = tmp_path / "cache.parquet"
+    path.write_text("old")
+    with pytest.raises(RuntimeError), atomic_write(path) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("killed mid-write")
+    assert path.read_text() == "old" and list(tmp_path.iterdir()) == [path]
+    with atomic_write(path) as tmp:
+        tmp.write_text("new")
+    assert path.read_text() == "new" and list(tmp_path.iterdir()) == [path]

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from trn import REPO_ROOT
-from trn.atomic import scratch_path
+from trn.atomic import atomic_write
 
 WIDTH, HEIGHT = 21_600, 10_800  # 60 px/deg: "large" (>= 20,000 px wide), 233 MB of uint8
 N_PATCHES = 60
@@ -35,17 +35,15 @@ def large_geotiff() -> Path:
         return path
     rng = np.random.default_rng(0)
     tile = (rng.random((512, 512)) * 60 + 90).astype(np.uint8)
-    tmp = scratch_path(path)
     profile = dict(driver="GTiff", width=WIDTH, height=HEIGHT, count=1, dtype="uint8", crs="IAU_2015:30100",
                    transform=from_origin(-180, 90, 360 / WIDTH, 180 / HEIGHT), tiled=True, blockxsize=512,
                    blockysize=512, compress="deflate", BIGTIFF="IF_SAFER")  # fmt: skip
-    with rasterio.open(tmp, "w", **profile) as ds:
+    with atomic_write(path) as tmp, rasterio.open(tmp, "w", **profile) as ds:
         for row in range(0, HEIGHT, 512):
             h = min(512, HEIGHT - row)
             strip = np.tile(tile[:h], (1, WIDTH // 512 + 1))[:, :WIDTH]
             strip = strip + (np.arange(WIDTH) // 97 % 7).astype(np.uint8)[None] * 8  # something to resample
             ds.write(strip, 1, window=Window(0, row, WIDTH, h))
-    tmp.replace(path)
     return path
 
 
@@ -141,9 +139,8 @@ def _catalog_numbers() -> dict:
         df["LAT_CIRC_IMG"] = np.round(np.degrees(np.arcsin(rng.uniform(-1, 1, n))), 5)
         df["LON_CIRC_IMG"] = np.round(rng.uniform(0, 360, n), 5)
         df["DIAM_CIRC_IMG"] = np.round(1 + rng.pareto(1.8, n), 4)
-        tmp = scratch_path(csv)
-        df.to_csv(tmp, index=False)
-        tmp.replace(csv)
+        with atomic_write(csv) as tmp:
+            df.to_csv(tmp, index=False)
     cache = bench_dir() / "robbins_cache"
     for old in cache.glob("catalogs/*.parquet"):
         old.unlink()

@@ -8,7 +8,7 @@ import cv2
 import rasterio
 from rasterio.transform import from_origin
 
-from trn.atomic import scratch_path
+from trn.atomic import atomic_write
 from trn.data.maps import GeoTiffMap, MapError
 from trn.geo.constants import MOON_GEOGRAPHIC
 
@@ -26,11 +26,9 @@ def lroc_color_map(jpeg: str | Path, cache_dir: str | Path) -> GeoTiffMap:
             raise MapError(f"{jpeg}: not a readable image")
         h, w = grey.shape
         out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = scratch_path(out)
-        with rasterio.open(
+        with atomic_write(out) as tmp, rasterio.open(
             tmp, "w", driver="GTiff", width=w, height=h, count=1, dtype="uint8", crs=MOON_GEOGRAPHIC,
             transform=from_origin(-180.0, 90.0, 360.0 / w, 180.0 / h), tiled=True, compress="deflate",
         ) as ds:  # fmt: skip
             ds.write(grey, 1)
-        tmp.replace(out)
     return GeoTiffMap(out)

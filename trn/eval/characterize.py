@@ -10,7 +10,6 @@ interrupted run resumes from the chunks already done.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -18,7 +17,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from trn.atomic import scratch_path
+from trn.atomic import atomic_write
 from trn.eval.metrics import crater_table, metrics_from_table
 
 LAT_BANDS_DEG = (-90, -60, -30, 0, 30, 60, 90)
@@ -50,9 +49,8 @@ def run_chunk(folder: Path, k: int, frames: pd.DataFrame, truth: pd.DataFrame, d
     by_frame = dict(zip(frames["frame"].astype(int), dets, strict=True))
     craters, images = crater_table(by_frame, truth[truth["frame"].isin(frames["frame"])], tau_px)
     for df, path in zip((craters, images), chunk_paths(folder, k), strict=True):
-        tmp = scratch_path(path)
-        df.to_parquet(tmp, index=False)
-        os.replace(tmp, path)
+        with atomic_write(path) as tmp:
+            df.to_parquet(tmp, index=False)
 
 
 def load_chunks(folder: Path, n_chunks: int) -> tuple[pd.DataFrame, pd.DataFrame] | None:

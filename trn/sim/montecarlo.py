@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from trn.atomic import scratch_path
+from trn.atomic import atomic_write
 from trn.nav.ekf import nees
 from trn.nav.navigator import CraterNavigator
 from trn.sim.sources import frame_at
@@ -181,9 +181,8 @@ def trial_path(folder: Path, trial: int) -> Path:
 
 def _save(folder: Path, df: pd.DataFrame) -> None:
     path = trial_path(folder, int(df["trial"].iloc[0]))
-    tmp = scratch_path(path)
-    df.to_parquet(tmp, index=False)
-    os.replace(tmp, path)  # a trial file exists only whole
+    with atomic_write(path) as tmp:  # a trial file exists only whole
+        df.to_parquet(tmp, index=False)
 
 
 def run_trials(

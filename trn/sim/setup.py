@@ -19,7 +19,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from trn.atomic import scratch_path
+from trn.atomic import atomic_write
 from trn.data.cache import config_hash, file_digest
 from trn.data.catalog.index import CraterIndex
 from trn.eval.correlation import along_sources
@@ -137,10 +137,9 @@ def _render_truth(poses: list, path: Path, chunk: int, progress=None) -> int:
             tables.append(d.assign(frame=lo + k))
         if progress is not None:
             progress(len(images))
-    tmp = scratch_path(path)
     kept = [d for d in tables if len(d)] or tables[:1]  # empty frames add no rows (nor dtypes)
-    pd.concat(kept, ignore_index=True).to_parquet(tmp, index=False)
-    tmp.replace(path)  # a truth's detections exist only whole
+    with atomic_write(path) as tmp:  # a truth's detections exist only whole
+        pd.concat(kept, ignore_index=True).to_parquet(tmp, index=False)
     return len(poses)
 
 

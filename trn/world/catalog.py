@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from trn.atomic import scratch_path
+from trn.atomic import atomic_write
 from trn.data.catalog import read_head, read_lroc
 from trn.data.catalog.loaders import ROBBINS_COLUMNS
 from trn.geo.constants import R_MOON
@@ -119,7 +119,6 @@ def write_robbins_csv(craters: pd.DataFrame, path: str | Path) -> Path:
     out["DIAM_CIRC_IMG"] = craters["diameter_km"].round(5).to_numpy()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = scratch_path(path)
-    out.to_csv(tmp, index=False)
-    tmp.replace(path)
+    with atomic_write(path) as tmp:
+        out.to_csv(tmp, index=False)
     return path

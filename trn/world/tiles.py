@@ -16,7 +16,7 @@ import rasterio
 from rasterio.transform import from_origin
 from scipy.ndimage import map_coordinates
 
-from trn.atomic import scratch_path
+from trn.atomic import atomic_write
 from trn.data.catalog.index import CraterIndex
 from trn.data.maps import GeoTiffMap
 from trn.geo.constants import MOON_GEOGRAPHIC, R_MOON
@@ -231,7 +231,6 @@ def _ring_references(spec: TileSpec, centers: np.ndarray, radii_m: np.ndarray) -
 
 def _write_tile(path: Path, data: np.ndarray, transform) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = scratch_path(path)
     profile = dict(
         driver="GTiff",
         width=data.shape[1],
@@ -246,6 +245,5 @@ def _write_tile(path: Path, data: np.ndarray, transform) -> None:
         compress="deflate",
         predictor=3 if data.dtype.kind == "f" else 2,
     )
-    with rasterio.open(tmp, "w", **profile) as ds:
+    with atomic_write(path) as tmp, rasterio.open(tmp, "w", **profile) as ds:
         ds.write(data, 1)
-    tmp.replace(path)

@@ -23,7 +23,7 @@ from scipy.ndimage import gaussian_filter
 from tqdm import tqdm
 
 from trn import REPO_ROOT
-from trn.atomic import scratch_path
+from trn.atomic import atomic_write
 from trn.data.cache import config_hash
 from trn.data.maps import GeoTiffMap, MapError
 from trn.geo.constants import MOON_GEOGRAPHIC, R_MOON
@@ -140,9 +140,8 @@ class World:
                 table, self.morphology["transition_km"], self.morphology["max_draw_diameter_km"]
             )
             write_robbins_csv(table, self.folder / "catalog_robbins2018.csv")
-            tmp = scratch_path(craters)
-            table.to_parquet(tmp, index=False)
-            tmp.replace(craters)
+            with atomic_write(craters) as tmp:
+                table.to_parquet(tmp, index=False)
         self.spec = TileSpec(
             folder=str(self.folder),
             seed=self.seed,
@@ -290,21 +289,22 @@ class WorldMap(GeoTiffMap):
 
 def _write_global(path: Path, data: np.ndarray) -> None:
     h, w = data.shape
-    tmp = scratch_path(path)
-    with rasterio.open(
-        tmp,
-        "w",
-        driver="GTiff",
-        width=w,
-        height=h,
-        count=1,
-        dtype=data.dtype.name,
-        crs=MOON_GEOGRAPHIC,
-        transform=from_origin(-180, 90, 360 / w, 180 / h),
-        compress="deflate",
-    ) as ds:
+    with (
+        atomic_write(path) as tmp,
+        rasterio.open(
+            tmp,
+            "w",
+            driver="GTiff",
+            width=w,
+            height=h,
+            count=1,
+            dtype=data.dtype.name,
+            crs=MOON_GEOGRAPHIC,
+            transform=from_origin(-180, 90, 360 / w, 180 / h),
+            compress="deflate",
+        ) as ds,
+    ):
         ds.write(data, 1)
-    tmp.replace(path)
 
 
 def _write_vrt(path: Path, spec: TileSpec, layer: str, dtype: str, tiles: list[tuple[int, int]]) -> None:
@@ -326,9 +326,8 @@ def _write_vrt(path: Path, spec: TileSpec, layer: str, dtype: str, tiles: list[t
         f'<VRTRasterBand dataType="{gdal_type}" band="1"><NoDataValue>{nodata}</NoDataValue>{sources}'
         "</VRTRasterBand></VRTDataset>"
     )
-    tmp = scratch_path(path)
-    tmp.write_text(xml)
-    tmp.replace(path)
+    with atomic_write(path) as tmp:
+        tmp.write_text(xml)
     (path.parent / "world.json").write_text(json.dumps({"tiles": len(tiles), "ppd": spec.ppd}))
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from trn.atomic import scratch_path
+from trn.atomic import atomic_write
 from trn.data.catalog.schema import ELLIPSE, CatalogError, numeric, require_columns, validate
 
 log = logging.getLogger(__name__)
@@ -102,9 +102,8 @@ def read_robbins(path: str | Path, cache_dir: str | Path | None = None, min_diam
         log.info("%s: %d row(s) without ellipse fits kept with NaN ellipse columns", path, n_no_ellipse)
     if cached is not None:
         cached.parent.mkdir(parents=True, exist_ok=True)
-        tmp = scratch_path(cached)
-        cat.to_parquet(tmp, index=False)
-        tmp.replace(cached)
+        with atomic_write(cached) as tmp:
+            cat.to_parquet(tmp, index=False)
     cat.attrs.update(source=str(path), rows_without_ellipse=n_no_ellipse)
     return cat[cat["diameter_km"] >= min_diameter_km].reset_index(drop=True)
 
