@@ -22,7 +22,7 @@ EXTRAS ?= dev
 # Test processes (pytest-xdist): one per core; most tests start `python -m trn.run` in a subprocess.
 TEST_WORKERS ?= auto
 
-.PHONY: help install test test-full test-slow lint format bench ui info world data train characterize mc mc-1km mc-1km-guarded compare report smoke clean clean-all
+.PHONY: help install test test-full test-slow lint format bench ui info world data train characterize quantize mc mc-1km mc-1km-guarded compare report smoke clean clean-all
 
 help: ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z0-9_-]+:.*## / {printf "  %-13s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -71,6 +71,9 @@ train: $(STAMP) ## train the CPU detector on the train dataset (python -m trn.ru
 
 characterize: $(STAMP) ## the paper's 6,500-image sensor characterization (writes experiments/characterize_6500/)
 	$(PY) -m trn.run +experiment=characterize_6500
+
+quantize: $(STAMP) ## the shipped detector's int8 network (models/unetpp_cpu/detector_int8.pt), checked against the float one
+	$(PY) -m trn.run task=quantize
 
 mc: $(STAMP) ## the main job: the paper's 50-trial Monte Carlo from 5 km (python -m trn.run +experiment=mc_5km)
 	$(PY) -m trn.run +experiment=mc_5km

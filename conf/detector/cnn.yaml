@@ -4,6 +4,7 @@ checkpoint: ${paths.root_dir}/models/unetpp_cpu/detector.ckpt
 rim_threshold: 0.5
 center_threshold: 0.7  # this and extraction: chosen by +experiment=tune_extraction on the training hold-out
 batch_size: 8
+precision: fp32  # or int8: its int8 network beside the checkpoint (task=quantize writes it), ~1.8x faster on a CPU
 extraction:  # the rest of trn.detect.extract.extract_craters
   min_center_px: 4
   drop_border: true  # a center cut by the frame edge has a biased centroid

@@ -15,7 +15,6 @@ import numpy as np
 import pyproj
 import rasterio
 from rasterio.windows import Window
-from scipy.ndimage import map_coordinates
 
 from trn.geo.cameras import Camera, Pose
 from trn.geo.constants import R_MOON
@@ -44,6 +43,21 @@ def moon_crs(crs, path: str | Path) -> pyproj.CRS:
             "trn refuses Earth (or other) CRSs rather than sample the wrong places"
         )
     return pcrs
+
+
+def bilinear(block: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Bilinear values of `block` (H, W) at fractional (rows, cols), clamped to its edges: what
+    scipy.ndimage.map_coordinates(order=1, mode="nearest") gives, to float32 rounding, at half its cost (four
+    gathers, no spline machinery: the render's hot loop)."""
+    H, W = block.shape
+    rows, cols = np.clip(rows, 0.0, H - 1.0), np.clip(cols, 0.0, W - 1.0)
+    r0, c0 = np.minimum(rows.astype(np.intp), max(H - 2, 0)), np.minimum(cols.astype(np.intp), max(W - 2, 0))
+    fr, fc = (rows - r0).astype(np.float32), (cols - c0).astype(np.float32)
+    flat, i = block.ravel(), r0 * W + c0
+    down, right = (W if H > 1 else 0), (1 if W > 1 else 0)
+    top = flat[i] * (1 - fc) + flat[i + right] * fc
+    bottom = flat[i + down] * (1 - fc) + flat[i + down + right] * fc
+    return top * (1 - fr) + bottom * fr
 
 
 def normalize_percentile(image: np.ndarray, low: float = 1.0, high: float = 99.0) -> np.ndarray:
@@ -149,14 +163,16 @@ class GeoTiffMap:
         if not self.is_global:
             col1 = min(col1, W - 1)
         block = self._read(row0, row1, col0, col1)
-        out[inside] = map_coordinates(block, [r - row0, c - col0], order=1, mode="nearest")
+        out[inside] = bilinear(block, r - row0, c - col0)
         return out.reshape(shape)
 
     def render(self, camera: Camera, pose: Pose) -> np.ndarray:
         """The raw map values seen by every pixel (H, W) float32; NaN where the camera sees no surface."""
         pts, ok = camera.surface_points(pose)
         # Points on the sphere: latitude from z alone is cheaper than the general unit_to_latlon.
-        lat = np.degrees(np.arcsin(np.clip(pts[..., 2] / np.linalg.norm(pts, axis=-1), -1.0, 1.0)))
+        norm = np.sqrt(np.einsum("...i,...i->...", pts, pts))
+        with np.errstate(invalid="ignore", divide="ignore"):  # a pixel that sees no surface: masked below
+            lat = np.degrees(np.arcsin(np.clip(pts[..., 2] / norm, -1.0, 1.0)))
         lon = np.degrees(np.arctan2(pts[..., 1], pts[..., 0]))
         image = self.sample(lat, lon)
         image[~ok] = np.nan

@@ -32,6 +32,10 @@ EXTRACTION_KEYS = {
 }
 
 
+#: detector.precision of a CNN detector: its float network, or its int8 copy (trn.detect.quantize)
+PRECISIONS = ("fp32", "int8")
+
+
 class CnnDetector:
     """A trained U-Net++ checkpoint of either head: `masks` (rim + center masks -> `extract_craters`) or
     `centernet` (heatmap + log-radius -> `extract_peaks`); `extraction` holds the rest of the settings of
@@ -44,10 +48,14 @@ class CnnDetector:
 
     def __init__(self, checkpoint: str | Path, rim_threshold: float = 0.5, center_threshold: float = 0.5,
                  batch_size: int = 8, extraction: dict | None = None, tta: str = "none",
-                 radius_scale: float = 1.0):  # fmt: skip
+                 radius_scale: float = 1.0, precision: str = "fp32"):  # fmt: skip
         from trn.detect.model import check_tta  # torch: imported when a CNN detector is configured, not before
 
         check_tta(tta)
+        if precision not in PRECISIONS:
+            raise ValueError(f"detector.precision={precision!r}: expected one of {PRECISIONS}")
+        # int8: the network's int8 copy saved beside the checkpoint (trn.detect.quantize), on the CPU
+        self.precision = precision
         self.checkpoint, self._model = Path(checkpoint), None  # loaded on first use
         self.rim_threshold, self.center_threshold = rim_threshold, center_threshold
         # tta: test-time augmentation (trn.detect.model.CraterDetector.probabilities). radius_scale: reported
@@ -71,6 +79,10 @@ class CnnDetector:
                 raise ValueError(f"detector.extraction: key(s) {wrong} do not apply to {self.checkpoint} (head "
                                  f"{model.head!r}, whose extractor takes "
                                  f"{sorted(EXTRACTION_KEYS[model.head])})")  # fmt: skip
+            if self.precision == "int8":
+                from trn.detect.quantize import load_int8
+
+                model.use_int8(load_int8(model.net, self.checkpoint))
             self._model = model
         self._model.frozen_inference = bool(self.frozen_inference)
         return self._model

@@ -62,7 +62,7 @@ def extract_craters(
         x1, y1 = min(stats[k, 0] + stats[k, 2] + 2, W), min(stats[k, 1] + stats[k, 3] + 2, H)
         lab = labels[y0:y1, x0:x1]
         p = center_prob[y0:y1, x0:x1] * ((lab == k) | (lab == 0))
-        v, u = np.mgrid[y0:y1, x0:x1]
+        u, v = np.arange(x0, x1, dtype=float), np.arange(y0, y1, dtype=float)[:, None]
         x, y = float((p * u).sum() / p.sum()), float((p * v).sum() / p.sum())
         a = b = theta = np.nan
         # Contours whose bounding box holds the center, then the exact inside test on those alone.
@@ -139,11 +139,12 @@ def circle_support(rim_prob: np.ndarray, x: float, y: float, r: float, threshold
     it, radially), and whether the whole circle is in the frame."""
     t = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
     H, W = rim_prob.shape
-    on = np.zeros(n, bool)
-    for dr in np.arange(-band_px, band_px + 1e-9, 0.5):
-        u, v = x + (r + dr) * np.cos(t), y + (r + dr) * np.sin(t)
-        ok = (u >= 0) & (u <= W - 1) & (v >= 0) & (v <= H - 1)
-        on[ok] |= rim_prob[np.rint(v[ok]).astype(int), np.rint(u[ok]).astype(int)] >= threshold
+    radii = r + np.arange(-band_px, band_px + 1e-9, 0.5)[:, None]  # every radial offset at once: (offsets, n)
+    u, v = x + radii * np.cos(t), y + radii * np.sin(t)
+    ok = (u >= 0) & (u <= W - 1) & (v >= 0) & (v <= H - 1)
+    hit = np.zeros(u.shape, bool)
+    hit[ok] = rim_prob[np.rint(v[ok]).astype(int), np.rint(u[ok]).astype(int)] >= threshold
+    on = hit.any(axis=0)
     whole = x - r >= 0 and y - r >= 0 and x + r <= W - 1 and y + r <= H - 1
     return float(on.mean()), bool(whole)
 

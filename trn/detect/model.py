@@ -172,6 +172,7 @@ class CraterDetector(pl.LightningModule):
         state = super().__getstate__() if hasattr(super(), "__getstate__") else self.__dict__.copy()
         state = dict(state)
         state.pop("_inference_cache", None)
+        state.pop("_int8", None)
         return state
 
     #: Trace and freeze the network for inference (`inference_net`): ~5 s per input shape, so it pays off
@@ -186,6 +187,9 @@ class CraterDetector(pl.LightningModule):
         to ~1e-5; `python -m trn.bench frames` measures it. Elsewhere, or if tracing fails: the module."""
         if batch.device.type != "cpu":
             return self.net, batch
+        int8 = self.__dict__.get("_int8")
+        if int8 is not None:  # trn.detect.quantize: contiguous memory runs its int8 kernels faster
+            return self._frozen(int8, batch.contiguous(), "int8"), batch.contiguous()
         batch = batch.contiguous(memory_format=torch.channels_last)
         net = self.net
         if not self.__dict__.get("_channels_last"):  # converted once, not every batch
@@ -193,12 +197,25 @@ class CraterDetector(pl.LightningModule):
             self.__dict__["_channels_last"] = True
         if not self.frozen_inference:
             return net, batch
-        versions = tuple(p._version for p in net.parameters())
+        return self._frozen(net, batch, "fp32"), batch
+
+    def use_int8(self, qnet) -> None:
+        """Run inference on the CPU through `qnet`, the int8 network of this one (trn.detect.quantize), or
+        back on the float network (None)."""
+        self.__dict__["_int8"] = qnet
+        self.__dict__.pop("_inference_cache", None)
+
+    def _frozen(self, net, batch: torch.Tensor, kind: str):
+        """`net` traced on `batch`'s shape and frozen, once per shape and weight version (with
+        `frozen_inference`; else `net` itself)."""
+        if not self.frozen_inference:
+            return net
+        versions = tuple(p._version for p in self.net.parameters())
         cache = self.__dict__.setdefault("_inference_cache", {})
         if cache.get("versions") != versions:
             cache.clear()
             cache["versions"] = versions
-        key = tuple(batch.shape)
+        key = (kind, *batch.shape)
         if key not in cache:
             try:
                 with warnings.catch_warnings():
@@ -207,7 +224,7 @@ class CraterDetector(pl.LightningModule):
             except Exception as err:  # noqa: BLE001 -- any tracing failure: run the module as it is
                 log.warning("frozen trace of the detector failed (%s): running it unfrozen", err)
                 cache[key] = net
-        return cache[key], batch
+        return cache[key]
 
     def _maps(self, batch: torch.Tensor) -> torch.Tensor:
         net, batch = self.inference_net(batch)

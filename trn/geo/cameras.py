@@ -131,9 +131,11 @@ class OrthoCamera(Camera):
         return pts, ok
 
     def surface_points(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
-        if getattr(self, "_grid", None) is None:  # every frame uses the same pixel grid: compute it once
-            self._grid = self._plane(self.pixel_grid())
-        return self._to_world(pose, *self._grid)
+        if getattr(self, "_grid", None) is None:  # every frame uses the same pixel grid: compute it once,
+            x, y, depth, ok = self._plane(self.pixel_grid())  # as (x, y, -depth) rows: one matrix product a frame
+            self._grid = np.stack([x, y, -depth], axis=-1), ok
+        grid, ok = self._grid
+        return grid @ pose.C, ok
 
 
 class PinholeCamera(Camera):

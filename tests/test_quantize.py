@@ -1,0 +1,91 @@
+"""The int8 network (trn.detect.quantize): calibrated, saved and loaded to the same network; close to the
+float one; refused by name when absent or made from another checkpoint. And the render's bilinear sampler
+against scipy's."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import torch
+from scipy.ndimage import map_coordinates
+
+from trn.data.maps import bilinear
+from trn.detect.datasets import to_tensors
+from trn.detect.detectors import CnnDetector
+from trn.detect.model import CraterDetector, export_detector, load_detector
+from trn.detect.quantize import int8_path, load_int8, quantize_int8, save_int8
+
+SHIPPED = Path(__file__).resolve().parents[1] / "models" / "unetpp_cpu" / "detector.ckpt"
+
+
+def crater_scene(seed: int, size: int = 256) -> np.ndarray:
+    """A grey uint8 scene of shaded bowls (dark on the sun side, bright opposite) on smoothed noise."""
+    rng = np.random.default_rng(seed)
+    img = cv2.GaussianBlur(rng.normal(128, 30, (size, size)).astype(np.float32), (0, 0), 3)
+    for _ in range(25):
+        x, y, r = rng.uniform(20, size - 20), rng.uniform(20, size - 20), rng.uniform(4, 25)
+        cv2.ellipse(img, (int(x), int(y)), (int(r), int(r)), 0, 90, 270, 40, -1)
+        cv2.ellipse(img, (int(x), int(y)), (int(r), int(r)), 0, -90, 90, 200, 2)
+    return np.clip(img, 0, 255).astype(np.uint8)
+
+
+@pytest.fixture(scope="module")
+def shipped(tmp_path_factory):
+    """A copy of the shipped checkpoint (its int8 file written beside it, not beside the real one) and its
+    int8 network calibrated on four scenes."""
+    folder = tmp_path_factory.mktemp("int8")
+    ckpt = Path(shutil.copy(SHIPPED, folder / "detector.ckpt"))
+    model = load_detector(ckpt)
+    calibration = torch.stack([to_tensors(crater_scene(s))["image"] for s in range(4)])
+    qnet = quantize_int8(model.net, calibration)
+    save_int8(qnet, ckpt)
+    return ckpt, model, qnet
+
+
+def test_the_saved_int8_network_loads_as_the_one_calibrated(shipped):
+    ckpt, model, qnet = shipped
+    x = torch.stack([to_tensors(crater_scene(s))["image"] for s in (10, 11)])
+    loaded = load_int8(model.net, ckpt)
+    with torch.no_grad():
+        assert torch.equal(loaded(x), qnet(x))
+
+
+def test_the_int8_detector_stays_close_to_the_float_one(shipped):
+    ckpt, _, _ = shipped
+    images = [crater_scene(s) for s in (20, 21, 22)]
+    fp32, int8 = (CnnDetector(ckpt, precision=p) for p in ("fp32", "int8"))
+    a = np.stack(list(fp32.model.probabilities(images)))
+    b = np.stack(list(int8.model.probabilities(images)))
+    assert a.shape == b.shape
+    assert np.abs(a - b).mean() < 0.02  # per-pixel probability (a wrong scale would be ~0.3)
+    assert not np.array_equal(a, b)  # it is the int8 network that ran
+
+
+def test_int8_refused_by_name_when_absent_or_made_from_another_checkpoint(shipped, tmp_path):
+    ckpt, model, _ = shipped
+    other = export_detector(CraterDetector(encoder="tu-mobilenetv3_small_100", decoder_channels=(64, 32, 16, 8, 8)),
+                            tmp_path / "other.ckpt")  # fmt: skip
+    with pytest.raises(FileNotFoundError, match=r"other_int8|detector_int8.*task=quantize"):
+        load_int8(load_detector(other).net, other)
+    shutil.copy(int8_path(ckpt), int8_path(other))
+    with pytest.raises(ValueError, match="another checkpoint"):
+        load_int8(load_detector(other).net, other)
+    int8_path(other).write_bytes(b"not a torch file")
+    with pytest.raises(ValueError, match="not a readable int8 network"):
+        load_int8(load_detector(other).net, other)
+    with pytest.raises(ValueError, match="detector.precision='fp16'"):
+        CnnDetector(ckpt, precision="fp16")
+
+
+def test_bilinear_sampling_matches_scipy_to_float32_rounding():
+    rng = np.random.default_rng(0)
+    for shape in [(40, 50), (1, 7), (9, 1)]:
+        block = rng.random(shape).astype(np.float32)
+        rows = rng.uniform(-2, shape[0] + 1, 5000)  # beyond the edges too: clamped
+        cols = rng.uniform(-2, shape[1] + 1, 5000)
+        expected = map_coordinates(block, [rows, cols], order=1, mode="nearest")
+        np.testing.assert_allclose(bilinear(block, rows, cols), expected, atol=1e-6)
