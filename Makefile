@@ -73,7 +73,7 @@ characterize: $(STAMP) ## the paper's 6,500-image sensor characterization (write
 	$(PY) -m trn.run +experiment=characterize_6500
 
 quantize: $(STAMP) ## the shipped detector's int8 network (models/unetpp_cpu/detector_int8.pt), checked against the float one
-	$(PY) -m trn.run task=quantize
+	$(PY) -m trn.run +experiment=quantize
 
 mc: $(STAMP) ## the main job: the paper's 50-trial Monte Carlo from 5 km (python -m trn.run +experiment=mc_5km)
 	$(PY) -m trn.run +experiment=mc_5km

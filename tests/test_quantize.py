@@ -9,6 +9,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 from scipy.ndimage import map_coordinates
@@ -89,3 +90,22 @@ def test_bilinear_sampling_matches_scipy_to_float32_rounding():
         cols = rng.uniform(-2, shape[1] + 1, 5000)
         expected = map_coordinates(block, [rows, cols], order=1, mode="nearest")
         np.testing.assert_allclose(bilinear(block, rows, cols), expected, atol=1e-6)
+
+
+def test_the_side_by_side_scores_on_constructed_detections():
+    from trn.tasks.quantize import agreement, truth_scores
+
+    truth = {"x": np.array([50.0, 120.0, 200.0, 3.0]), "y": np.array([60.0, 128.0, 90.0, 3.0]),
+             "a": np.array([8.0, 20.0, 4.0, 10.0]), "catalog_row": np.arange(4)}  # fmt: skip
+    # the third is too small (8 px across), the fourth's rim leaves the frame: two craters count
+    exact = pd.DataFrame({"x": truth["x"], "y": truth["y"]})
+    s = truth_scores([exact], [truth])
+    assert s["catalog_craters"] == 2 and s["recall"] == 1.0 and s["centre_error_std_px"] == 0.0
+    shifted = exact.assign(x=exact["x"] + 3.0)  # beyond the 2 px rule
+    assert truth_scores([shifted], [truth])["recall"] == 0.0
+    near = exact.assign(x=exact["x"] + np.array([0.5, -0.5, 0.0, 0.0]))
+    assert truth_scores([near], [truth])["centre_error_std_px"] == pytest.approx(np.std([0.5, -0.5, 0, 0]))
+    a = agreement([exact], [exact])
+    assert a["kept_fraction"] == 1.0 and a["count_ratio"] == 1.0 and a["centre_shift_std_px"] == 0.0
+    b = agreement([exact], [shifted.iloc[:2]])
+    assert b["kept_fraction"] == 0.0 and b["count_ratio"] == 0.5

@@ -87,3 +87,27 @@ def test_training_resumes_from_the_last_checkpoint(outdir):
     assert metrics["epochs"] == 2.0
     missing = run_trn(*args, f"task.resume_from={outdir / 'nowhere'}", output_dir=outdir)
     assert missing.returncode != 0 and "task.resume_from=" in missing.stderr and "nowhere" in missing.stderr
+
+
+def _blas_threads_in_child():
+    import os
+
+    import numpy  # noqa: F401 -- imported as a worker imports it
+
+    return {k: os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
+
+
+def test_spawned_workers_run_one_blas_thread_and_the_parent_keeps_its_own(monkeypatch):
+    from concurrent.futures import ProcessPoolExecutor
+
+    from trn.sim.montecarlo import one_thread_per_worker, spawn_context
+
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")  # a user's own choice is kept
+    with ProcessPoolExecutor(1, mp_context=spawn_context()) as pool:
+        with one_thread_per_worker():
+            future = pool.submit(_blas_threads_in_child)
+        assert future.result() == {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "3"}
+    import os
+
+    assert "OPENBLAS_NUM_THREADS" not in os.environ and os.environ["OMP_NUM_THREADS"] == "3"

@@ -9,6 +9,11 @@ defaults:
   - override /camera: ortho
   - override /measurement: cnn
   - override /matcher: hungarian
+  # The shipped detector's int8 network (trn.detect.quantize): ~1.9x the float network's frames/s on a CPU, so
+  # the 25,000 frames fit `make mc`'s time. Its detections differ a little from the float network's
+  # (models/unetpp_cpu/MODEL_CARD.md); the filter's error model is measured along these very frames, whatever
+  # detector made them. detector=cnn: the float network.
+  - override /detector: cnn_int8
 
 name: mc_5km
 
@@ -24,13 +29,6 @@ task:
   paper:
     initial_pos_mean_m: 5000
     final_pos_mean_m: a few hundred m
-
-detector:
-  # The shipped detector's int8 network (trn.detect.quantize; `make quantize` remakes it): ~1.8x the float
-  # network's frames/s on a CPU, so 25,000 frames fit `make mc`'s time. Its detections differ a little from the
-  # float network's (models/unetpp_cpu/README.md: 97 % kept, centres 0.13 px apart); the filter's error model
-  # is measured along these very frames, whatever detector made them. detector.precision=fp32: the float one.
-  precision: int8
 
 filter:
   # The paper: "a fixed pixel-level covariance". trn: the detector's errors as measured along these very frames

@@ -1,5 +1,5 @@
 # The trained detector (config group `detector`, default: the shipped checkpoint) on the rendered truth
-# frames: rendered and detected once, cached; every trial reuses the detections.
+# frames: rendered and detected per truth (trial i flies truth i mod task.realizations), cached per truth.
 _target_: trn.sim.sources.CnnSource
 # The detector's per-axis sigma as measured by `make characterize` (its sigma.json); the paper's 0.4285
 # until that has been run. Sets R (times filter.r_scale) and the Cramer-Rao bound.

@@ -1,7 +1,8 @@
 """The Monte Carlo's render + detect path (`measurement=cnn`: every truth's frames rendered in memory and
 detected in batches, trn.sim.setup.render_and_detect), frames/s side by side in one run: each stage alone
-on one core (rendering, the network as it runs there, the ellipse extraction), the network before this
-path's optimisations (eager, contiguous memory, two threads), and the whole path as the Monte Carlo runs
+on one core (rendering, the network as it runs there -- int8 where the experiment sets detector.precision=int8,
+beside its float network --, the ellipse extraction), the network before this path's optimisations (eager,
+contiguous memory, two threads), and the whole path as the Monte Carlo runs
 it -- truths shared among one process per core -- against the ~30 frames/s that `make mc`'s 25,000 frames
 in 15 minutes need."""
 
@@ -56,6 +57,13 @@ def run(n_frames: int = 64, path_frames: int = 250) -> dict[str, float]:
         timed("network_before", lambda: [net(b) for b in batches], n_frames)
     torch.set_num_threads(1)
     for_many_frames(detector)
+    precision = getattr(detector, "precision", "fp32")
+    int8 = model.__dict__.get("_int8")
+    if int8 is not None:  # the float network as the path ran it before int8 (channels-last, frozen trace)
+        model.use_int8(None)
+        list(model.probabilities(images[: detector.batch_size], detector.batch_size))
+        timed("network_fp32", lambda: list(model.probabilities(images, detector.batch_size)), n_frames)
+        model.use_int8(int8)
     list(model.probabilities(images[: detector.batch_size], detector.batch_size))  # trace + warm-up
     probs = timed("network", lambda: list(model.probabilities(images, detector.batch_size)), n_frames)
     timed("extract", lambda: [extract_craters(p[0], p[1], **detector.thresholds) for p in probs], n_frames)
@@ -79,7 +87,12 @@ def run(n_frames: int = 64, path_frames: int = 250) -> dict[str, float]:
     print(f"render + detect (mc_5km frames, detector={cfg.detector.checkpoint.split('/')[-2]}, {threads} cores)")
     print(f"  render alone, 1 core               {rates['render']:7.1f} frames/s")
     print(f"  network before (eager, {threads} threads)    {rates['network_before']:7.1f} frames/s")
-    print(f"  network alone, 1 core              {rates['network']:7.1f} frames/s   (channels-last, frozen trace)")
+    if "network_fp32" in rates:
+        fp32 = rates["network_fp32"]
+        print(f"  network alone, 1 core, fp32        {fp32:7.1f} frames/s   (channels-last, frozen trace)")
+    how = "int8 (trn.detect.quantize), frozen trace" if precision == "int8" else "channels-last, frozen trace"
+    vs = f", {rates['network'] / rates['network_fp32']:.2f}x fp32" if "network_fp32" in rates else ""
+    print(f"  network alone, 1 core, {precision}        {rates['network']:7.1f} frames/s   ({how}{vs})")
     print(f"  extraction alone, 1 core           {rates['extract']:7.1f} frames/s")
     print(f"  render + detect, {threads} processes      {rates['path']:7.1f} frames/s   (2 x {path_frames} frames, "
           f"worker start-up included: {seconds[20]:.0f} s for 2 x 20)")  # fmt: skip

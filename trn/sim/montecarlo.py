@@ -13,6 +13,7 @@ import logging
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -157,7 +158,30 @@ _WORKER: MonteCarlo | None = None
 def _init_worker(mc: MonteCarlo) -> None:
     global _WORKER
     _WORKER = mc
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+#: The thread pools of the numerical libraries, read once when each is imported.
+THREAD_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextmanager
+def one_thread_per_worker():
+    """Spawned workers started inside this block run their BLAS (and OpenMP) on one thread: there is a process
+    per core already, and two processes each spinning a BLAS pool over the same two cores on the filter's small
+    matrices ran the Monte Carlo's trials 3.1x slower (16 trials of mc_5km: 61.5 s, 19.9 s on one thread).
+    The variables must be set when a child imports numpy, so they stay set while the pool starts its
+    workers; the parent's own pools (already loaded) are untouched. A value the user set is kept."""
+    saved = {k: os.environ.get(k) for k in THREAD_ENV}
+    for k in THREAD_ENV:
+        os.environ.setdefault(k, "1")
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 def _work(trial: int) -> pd.DataFrame:
@@ -203,10 +227,12 @@ def run_trials(
                 _save(folder, mc.run_trial(i))
                 bar.update()
         elif todo:
-            pool = ProcessPoolExecutor(workers, mp_context=spawn_context(), initializer=_init_worker,
-                                       initargs=(mc,))  # fmt: skip
+            with one_thread_per_worker():
+                pool = ProcessPoolExecutor(workers, mp_context=spawn_context(), initializer=_init_worker,
+                                           initargs=(mc,))  # fmt: skip
+                futures = [pool.submit(_work, i) for i in todo]
             try:
-                for fut in as_completed([pool.submit(_work, i) for i in todo]):
+                for fut in as_completed(futures):
                     _save(folder, fut.result())
                     bar.update()
             except BaseException:  # interrupted: keep what is saved, do not wait for the queued trials

@@ -120,6 +120,10 @@ def _init_renderer(map_cfg, detector_cfg: dict, normalize: dict, camera, many: b
     import torch
 
     torch.set_num_threads(threads)
+    if threads == 1:  # a process per core: OpenCV's own pool (the extraction's Hough, contours) stays in it
+        import cv2
+
+        cv2.setNumThreads(1)
     detector = instantiate(detector_cfg)
     world_map = instantiate(map_cfg) if isinstance(map_cfg, dict) else map_cfg
     _RENDERER = (world_map, for_many_frames(detector) if many else detector, normalize, camera)
@@ -178,11 +182,12 @@ def render_and_detect(cfg: DictConfig, camera, jobs: list[tuple[dict, list, np.n
                 for i in todo:
                     _render_truth(jobs[i][1], paths[i], chunk, bar.update)
             else:
-                from trn.sim.montecarlo import spawn_context
+                from trn.sim.montecarlo import one_thread_per_worker, spawn_context
 
                 with ProcessPoolExecutor(n_workers, mp_context=spawn_context(), initializer=_init_renderer,
                                          initargs=(*resolved, 1)) as pool:  # fmt: skip
-                    futures = [pool.submit(_render_truth, jobs[i][1], paths[i], chunk) for i in todo]
+                    with one_thread_per_worker():
+                        futures = [pool.submit(_render_truth, jobs[i][1], paths[i], chunk) for i in todo]
                     try:
                         for fut in as_completed(futures):
                             bar.update(fut.result())

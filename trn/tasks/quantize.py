@@ -1,9 +1,11 @@
 """``task=quantize``: the configured CNN detector's int8 network (trn.detect.quantize), calibrated on frames
 rendered from `map` at the first `n_calibration` places of the detector's training set, saved beside its
 checkpoint -- then both networks run on `n_check` held-out test places, side by side: what int8 keeps of
-the float detector's detections, how far their centres move, and how fast each runs on one core.
+the float detector's detections, how far their centres move, each one's recall and centre error against the
+catalog's projected craters, and how fast each runs on one core.
 
-    python -m trn.run task=quantize                 (make quantize; the shipped models/unetpp_cpu)
+    python -m trn.run +experiment=quantize          (make quantize; the shipped models/unetpp_cpu, published)
+    python -m trn.run task=quantize detector.checkpoint=PATH
 """
 
 from __future__ import annotations
@@ -18,11 +20,13 @@ import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
+from trn.data.catalog import CraterIndex
 from trn.data.maps import normalize_percentile
 from trn.detect.datasets import to_tensors
 from trn.detect.extract import extract_craters
 from trn.detect.quantize import quantize_int8, save_int8
 from trn.geo.cameras import nadir_pose
+from trn.workflow.publish import publish as publish_files
 
 log = logging.getLogger(__name__)
 
@@ -57,7 +61,32 @@ def agreement(reference: list[pd.DataFrame], other: list[pd.DataFrame], match_px
             "reference_detections": float(n_ref)}  # fmt: skip
 
 
-def run(cfg: DictConfig, tracker, n_calibration: int = 64, n_check: int = 64, output: str | None = None):
+def truth_scores(found: list[pd.DataFrame], truths: list[dict], min_diameter_px: float = 10.0,
+                 tol_px: float = 2.0) -> dict[str, float]:  # fmt: skip
+    """Recall of the catalog craters >= min_diameter_px with their whole rim in the frame (the nearest detection
+    within tol_px, one-to-one not enforced: the same rule for both networks) and the matched centres' error
+    (per axis std, px) against the catalog's projected centres."""
+    n_true = n_found = 0
+    err = []
+    for det, truth in zip(found, truths, strict=True):
+        x, y, a = truth["x"], truth["y"], truth["a"]
+        keep = (2 * a >= min_diameter_px) & (x - a >= 0) & (y - a >= 0) & (x + a <= 255) & (y + a <= 255)
+        x, y = x[keep], y[keep]
+        n_true += len(x)
+        if not len(x) or not len(det):
+            continue
+        d = np.hypot(x[:, None] - det.x.to_numpy()[None], y[:, None] - det.y.to_numpy()[None])
+        j = d.argmin(axis=1)
+        ok = d[np.arange(len(x)), j] < tol_px
+        n_found += int(ok.sum())
+        err += [det.x.to_numpy()[j[ok]] - x[ok], det.y.to_numpy()[j[ok]] - y[ok]]
+    err = np.concatenate(err) if err else np.zeros(0)
+    return {"recall": n_found / max(n_true, 1), "centre_error_std_px": float(err.std()) if len(err) else float("nan"),
+            "catalog_craters": float(n_true)}  # fmt: skip
+
+
+def run(cfg: DictConfig, tracker, n_calibration: int = 64, n_check: int = 64, output: str | None = None,
+        publish_dir: str | None = None, publish: bool | None = None):  # fmt: skip
     detector = instantiate(cfg.detector)
     if not hasattr(detector, "checkpoint") or not hasattr(detector, "thresholds"):
         raise ValueError(f"task=quantize needs a CNN detector (detector={cfg.detector.get('_target_')}); "
@@ -72,7 +101,10 @@ def run(cfg: DictConfig, tracker, n_calibration: int = 64, n_check: int = 64, ou
     path = save_int8(qnet, detector.checkpoint, output)
     log.info("int8 network: %s", path)
 
-    check = render_places(cfg, instantiate(cfg.data.datasets.test).iloc[:n_check], world_map, camera)
+    test = instantiate(cfg.data.datasets.test).iloc[:n_check]
+    check = render_places(cfg, test, world_map, camera)
+    index = CraterIndex(instantiate(cfg.catalog))
+    truths = [index.seen_craters(camera, nadir_pose(np.array([r.x, r.y, r.z]))) for r in test.itertuples(index=False)]
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # as the Monte Carlo's workers run it
     model.frozen_inference = True
@@ -89,11 +121,18 @@ def run(cfg: DictConfig, tracker, n_calibration: int = 64, n_check: int = 64, ou
         torch.set_num_threads(threads)
         model.use_int8(None)
     metrics = {f"int8_{k}": v for k, v in agreement(found["fp32"], found["int8"]).items()}
+    for kind in ("fp32", "int8"):
+        metrics.update({f"{kind}_{k}": v for k, v in truth_scores(found[kind], truths).items()})
     metrics.update({"fp32_network_img_s": rates["fp32"], "int8_network_img_s": rates["int8"],
                     "int8_speedup": rates["int8"] / rates["fp32"]})  # fmt: skip
     log.info("int8 vs fp32 on %d held-out frames: %.3f of detections kept (count ratio %.3f), centre shift std "
              "%.3f px; network %.1f vs %.1f img/s on one core (%.2fx)", n_check, metrics["int8_kept_fraction"],
              metrics["int8_count_ratio"], metrics["int8_centre_shift_std_px"], rates["int8"], rates["fp32"],
              metrics["int8_speedup"])  # fmt: skip
+    log.info("against the catalog (craters >= 10 px, whole rim in the frame, nearest within 2 px): recall %.3f "
+             "fp32, %.3f int8; centre error std %.3f / %.3f px", metrics["fp32_recall"], metrics["int8_recall"],
+             metrics["fp32_centre_error_std_px"], metrics["int8_centre_error_std_px"])  # fmt: skip
+    table = pd.DataFrame([{"quantity": k, "value": v} for k, v in metrics.items()])
+    publish_files(tracker, publish_dir, {"summary.csv": table}, flag=publish)
     tracker.log_artifact(str(Path(path)))
     return metrics

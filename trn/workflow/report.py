@@ -186,7 +186,9 @@ REPORTS = [
     Report("mc_5km", "Monte Carlo from a 5 km initial error (50 trials)",
            "Sec. IV-A/B of the paper: orthographic 100 km patches along a 100 km orbit, the CNN detector, linear "
            "assignment + consensus (relaxed, then tight), altimeter sigma 1 m; initial error 5 km in a random "
-           "direction, velocity 10 m/s per axis.",
+           "direction, velocity 10 m/s per axis. Deviation: the detector is the shipped network's int8 copy "
+           "(detector.precision=int8, for the 25,000 frames' time; models/unetpp_cpu/MODEL_CARD.md compares it "
+           "with the float network); the filter's detector error model below is measured on its own detections.",
            "make mc    # = python -m trn.run +experiment=mc_5km",
            [Row("initial 3D position error (m, mean)", "initial_pos_mean_m", "5000"),
             Row("final 3D position error (m, mean)", "final_pos_mean_m", "a few hundred m"),
@@ -332,6 +334,27 @@ REPORTS = [
             Row("held-out check: recall, r 10-20 px", "cv_recall_r10-20", ">= 0.50", "{:.3f}"),
             Row("held-out check: recall, r 20-60 px", "cv_recall_r20-60", ">= 0.50", "{:.3f}")],
            ["calibration.png"]),
+    Report("quantize", "The shipped detector's int8 network (mc_5km's detector.precision=int8)",
+           "Not in the paper: post-training static int8 quantization of models/unetpp_cpu (PyTorch FX, x86 engine), "
+           "calibrated on 64 training places, for the Monte Carlo's 25,000 frames. Both networks run on the first "
+           "64 held-out test places (150-180 E) with the same extraction; catalog craters >= 10 px with the whole "
+           "rim in the frame, nearest detection within 2 px (not eval_detector's one-to-one rule nor its relief "
+           "filter: a side-by-side check, not the detector's headline score). Network rates on one core.",
+           "python -m trn.run +experiment=quantize",
+           [Row("float detections int8 keeps (nearest within 2 px)", "int8_kept_fraction", "", "{:.3f}"),
+            Row("int8 detections / float detections", "int8_count_ratio", "", "{:.3f}"),
+            Row("int8 - float centre shift of kept detections (std per axis, px)", "int8_centre_shift_std_px", "",
+                "{:.3f}"),
+            Row("recall of catalog craters: float", "fp32_recall", "", "{:.3f}"),
+            Row("recall of catalog craters: int8", "int8_recall", "", "{:.3f}"),
+            Row("centre error against the catalog (std per axis, px): float", "fp32_centre_error_std_px", "",
+                "{:.3f}"),
+            Row("centre error against the catalog (std per axis, px): int8", "int8_centre_error_std_px", "",
+                "{:.3f}"),
+            Row("network, one core: float (channels-last, frozen trace), img/s", "fp32_network_img_s", "", "{:.1f}"),
+            Row("network, one core: int8, img/s", "int8_network_img_s", "", "{:.1f}"),
+            Row("int8 speed-up", "int8_speedup", "", "{:.2f}x"),
+            Row("catalog craters scored", "fp32_catalog_craters", "", "{:,.0f}")]),
     Report("eval_detector_real", "The real-image detector on the synthetic Moon's held-out band",
            "The real-image detector (models/unetpp_real_cpu, trained on domain-randomised scenes) scored exactly as "
            "eval_detector scores the synthetic-Moon detector: 300 patches of the held-out 150-180 E band, one-to-one "
