@@ -8,8 +8,8 @@ in 15 minutes need."""
 
 from __future__ import annotations
 
-import tempfile
 import time
+import uuid
 
 import numpy as np
 import torch
@@ -19,14 +19,13 @@ from trn.bench.navigation import _compose
 TARGET_FRAMES_S = 30.0
 
 
-def run(n_frames: int = 64, path_frames: int = 250) -> dict[str, float]:
+def run(n_frames: int = 64, path_frames: int = 500, short_frames: int = 200) -> dict[str, float]:
     from hydra.utils import instantiate
-    from omegaconf import open_dict
 
     from trn.data.maps import normalize_percentile
     from trn.detect.extract import extract_craters
     from trn.geo.cameras import nadir_pose
-    from trn.sim.setup import for_many_frames, render_and_detect
+    from trn.sim.setup import detections_path, for_many_frames, render_and_detect
 
     cfg = _compose(["+experiment=mc_5km", "logger=none"])
     world_map, camera, detector = instantiate(cfg.map), instantiate(cfg.camera), instantiate(cfg.detector)
@@ -70,19 +69,24 @@ def run(n_frames: int = 64, path_frames: int = 250) -> dict[str, float]:
     torch.set_num_threads(threads)
 
     # The whole path: two truths of `path_frames` frames rendered and detected by render_and_detect into a
-    # scratch cache (worker start-up and tracing included, as in a Monte Carlo), and again with 20 frames
-    # each: the difference is the steady rate of a long run, start-up excluded.
+    # scratch cache (worker start-up and tracing included, as in a Monte Carlo), and again with `short_frames`
+    # each -- both at least MANY_FRAMES in all, so both start the same workers and trace the same network: the
+    # difference is the steady rate of a long run, start-up excluded.
+    from trn.sim.setup import MANY_FRAMES
+
+    short_frames = max(int(short_frames), -(-MANY_FRAMES // 2))
     seconds = {}
-    for n in (20, path_frames):
-        with tempfile.TemporaryDirectory() as scratch:
-            with open_dict(cfg):
-                cfg.paths.cache_dir = scratch
-            jobs = [({"bench": j}, poses[j * 10 : j * 10 + n], np.zeros((n, 3))) for j in range(2)]
-            start = time.perf_counter()
-            render_and_detect(cfg, camera, jobs, progress=False)
-            seconds[n] = time.perf_counter() - start
+    for n in (short_frames, path_frames):
+        # truths of their own (a fresh token: never found cached), in the world's own cache (its tiles built)
+        token = uuid.uuid4().hex
+        jobs = [({"bench": j, "token": token}, poses[:n], np.zeros((n, 3))) for j in range(2)]
+        start = time.perf_counter()
+        render_and_detect(cfg, camera, jobs, progress=False)
+        seconds[n] = time.perf_counter() - start
+        for j in jobs:
+            detections_path(cfg, j).unlink(missing_ok=True)
     rates["path"] = 2 * path_frames / seconds[path_frames]
-    rates["path_steady"] = 2 * (path_frames - 20) / (seconds[path_frames] - seconds[20])
+    rates["path_steady"] = 2 * (path_frames - short_frames) / (seconds[path_frames] - seconds[short_frames])
 
     print(f"render + detect (mc_5km frames, detector={cfg.detector.checkpoint.split('/')[-2]}, {threads} cores)")
     print(f"  render alone, 1 core               {rates['render']:7.1f} frames/s")
@@ -95,7 +99,7 @@ def run(n_frames: int = 64, path_frames: int = 250) -> dict[str, float]:
     print(f"  network alone, 1 core, {precision}        {rates['network']:7.1f} frames/s   ({how}{vs})")
     print(f"  extraction alone, 1 core           {rates['extract']:7.1f} frames/s")
     print(f"  render + detect, {threads} processes      {rates['path']:7.1f} frames/s   (2 x {path_frames} frames, "
-          f"worker start-up included: {seconds[20]:.0f} s for 2 x 20)")  # fmt: skip
+          f"worker start-up included; 2 x {short_frames}: {seconds[short_frames]:.0f} s)")  # fmt: skip
     vs_net, vs_target = rates["path_steady"] / rates["network_before"], rates["path_steady"] / TARGET_FRAMES_S
     print(f"  render + detect, steady               {rates['path_steady']:7.1f} frames/s   = {vs_net:.2f}x the network "
           f"before alone, {vs_target:.2f}x the {TARGET_FRAMES_S:g} frames/s target")  # fmt: skip

@@ -96,7 +96,18 @@ def _detections_key(cfg: DictConfig, truth: dict, phi: np.ndarray) -> dict:
            "render": RENDER_VERSION}  # fmt: skip
     if "checkpoint" in det_cfg:
         key["checkpoint_sha256"] = file_digest(Path(det_cfg["checkpoint"]))
+        if det_cfg.get("precision") == "int8":  # its int8 network is a file of its own (make quantize)
+            from trn.detect.quantize import int8_path
+
+            int8 = int8_path(det_cfg["checkpoint"])
+            key["int8_sha256"] = file_digest(int8) if int8.is_file() else None  # absent: the load says so
     return key
+
+
+def detections_path(cfg: DictConfig, job: tuple) -> Path:
+    """Where render_and_detect caches the detections of one job (truth_orbit arguments, poses, pointing errors)."""
+    truth, _, phi = job
+    return Path(cfg.paths.cache_dir) / "truths" / f"detections-{config_hash(_detections_key(cfg, truth, phi))}.parquet"
 
 
 def for_many_frames(detector):
@@ -158,7 +169,7 @@ def render_and_detect(cfg: DictConfig, camera, jobs: list[tuple[dict, list, np.n
     cores busy where one process with two torch threads leaves one idle for a third of each frame."""
     folder = Path(cfg.paths.cache_dir) / "truths"
     folder.mkdir(parents=True, exist_ok=True)
-    paths = [folder / f"detections-{config_hash(_detections_key(cfg, t, phi))}.parquet" for t, _, phi in jobs]
+    paths = [detections_path(cfg, job) for job in jobs]
     todo = [i for i, p in enumerate(paths) if not p.exists()]
     if todo:
         world_map = instantiate(cfg.map)
