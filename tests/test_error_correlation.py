@@ -132,3 +132,26 @@ def test_common_mode_fit_finds_the_offset_shared_by_every_crater_of_a_frame():
     assert shifted["common_cov_lag240"] > fit["common_cov_lag240"] + 0.002  # + 0.08^2 / 2 at every lag
     none = common_mode_fit(_ar1_tracks(0.0, 0.4).assign(realization=0), gate_px=5.0)
     assert np.hypot(none["common_offset_px"], none["common_sigma_px"]) < 0.03
+
+
+def test_autocorrelation_by_search_equals_the_join_on_tracks_with_gaps():
+    from trn.eval.correlation import _autocorrelation_merge, autocorrelation
+
+    rng = np.random.default_rng(4)
+    rows = []
+    for realization in range(3):
+        for crater in range(40):
+            frames = np.sort(rng.choice(200, size=rng.integers(1, 60), replace=False))  # gaps of any length
+            n = len(frames)
+            rows.append(pd.DataFrame({"realization": realization, "crater": crater, "frame": frames,
+                                      "ex": rng.normal(0.3, 0.4, n), "ey": rng.normal(size=n)}))  # fmt: skip
+    table = pd.concat(rows, ignore_index=True).sample(frac=1.0, random_state=1)  # any row order
+    keys = ("realization", "crater")
+    fast = autocorrelation(table, 25, track_key=keys)
+    slow = _autocorrelation_merge(table, 25, list(keys))
+    assert (fast["pairs"].to_numpy() == slow["pairs"].to_numpy()).all() and fast["pairs"].iloc[5] > 0
+    np.testing.assert_allclose(fast["rho"].to_numpy(), slow["rho"].to_numpy(), rtol=1e-12)
+    # a track seen twice in one frame: the join's own answer (its cross products)
+    dup = pd.concat([table, table.iloc[:1]], ignore_index=True)
+    np.testing.assert_allclose(autocorrelation(dup, 5, track_key=keys)["rho"],
+                               _autocorrelation_merge(dup, 5, list(keys))["rho"], rtol=1e-12)  # fmt: skip

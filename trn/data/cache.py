@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import shutil
 from collections.abc import Callable
 from pathlib import Path
@@ -25,12 +26,21 @@ def config_hash(tree: Any, length: int = 12) -> str:
 
 
 def file_digest(path: str | Path, length: int = 16) -> str:
-    """Content hash of a file (e.g. a checkpoint): results made with it are keyed by its bytes, not its name."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()[:length]
+    """Content hash of a file (e.g. a checkpoint): results made with it are keyed by its bytes, not its name.
+    Remembered per (path, size, modification time): a Monte Carlo keys each of its 50 truths by the same
+    8 MB of detector files."""
+    st = os.stat(path)
+    memo = (str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
+    if memo not in _DIGESTS:
+        h = hashlib.sha256()
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+        _DIGESTS[memo] = h.hexdigest()
+    return _DIGESTS[memo][:length]
+
+
+_DIGESTS: dict[tuple, str] = {}
 
 
 def cached_folder(root: str | Path, name: str, tree: Any, build: Callable[[Path], None]) -> tuple[Path, bool]:

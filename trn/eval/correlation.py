@@ -47,6 +47,36 @@ def autocorrelation(tracks: pd.DataFrame, max_lag: int = 60, track_key: str | tu
     pairs present at both frames, normalised by the pairs' energies. The error is not de-meaned per
     crater: a crater's constant bias is exactly the correlated part the filter must know about."""
     keys = [track_key] if isinstance(track_key, str) else list(track_key)
+    if not len(tracks):
+        return _autocorrelation_merge(tracks, max_lag, keys)
+    # Each (track, frame) as one integer code, sorted: the row `lag` frames later in the same track is found by
+    # a binary search for code + lag (the span leaves room for the largest lag, so no search reaches the next
+    # track). The same pairs as joining the table with itself on (track, frame + lag), at a fraction of the
+    # cost of 61 joins of ~10^6 rows (Monte Carlo set-up: 21 s -> ~1 s).
+    track = tracks.groupby(keys, sort=False).ngroup().to_numpy(np.int64)
+    frame = tracks["frame"].to_numpy(np.int64)
+    span = int(frame.max() - frame.min()) + int(max_lag) + 1
+    code = track * span + (frame - frame.min())
+    order = np.argsort(code, kind="stable")
+    code = code[order]
+    if np.any(code[1:] == code[:-1]):  # a track seen twice in a frame: the join's cross products
+        return _autocorrelation_merge(tracks, max_lag, keys)
+    ex, ey = tracks["ex"].to_numpy(float)[order], tracks["ey"].to_numpy(float)[order]
+    out = []
+    for lag in range(int(max_lag) + 1):
+        j = np.searchsorted(code, code + lag)
+        i = np.flatnonzero(j < len(code))
+        i = i[code[j[i]] == code[i] + lag]
+        if not len(i):
+            out.append((lag, np.nan, 0))
+            continue
+        a, b = np.concatenate([ex[i], ey[i]]), np.concatenate([ex[j[i]], ey[j[i]]])
+        out.append((lag, float((a * b).sum() / np.sqrt((a * a).sum() * (b * b).sum())), len(i)))
+    return pd.DataFrame(out, columns=["lag", "rho", "pairs"])
+
+
+def _autocorrelation_merge(tracks: pd.DataFrame, max_lag: int, keys: list) -> pd.DataFrame:
+    """`autocorrelation` by joining the table with itself at each lag (any table, duplicates included)."""
     t = tracks.sort_values([*keys, "frame"])
     out = []
     for lag in range(int(max_lag) + 1):
