@@ -189,7 +189,8 @@ class CraterDetector(pl.LightningModule):
             return self.net, batch
         int8 = self.__dict__.get("_int8")
         if int8 is not None:  # trn.detect.quantize: contiguous memory runs its int8 kernels faster
-            return self._frozen(int8, batch.contiguous(), "int8"), batch.contiguous()
+            batch = batch.contiguous()
+            return self._frozen(int8, batch, "int8"), batch
         batch = batch.contiguous(memory_format=torch.channels_last)
         net = self.net
         if not self.__dict__.get("_channels_last"):  # converted once, not every batch

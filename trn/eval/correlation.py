@@ -51,8 +51,8 @@ def autocorrelation(tracks: pd.DataFrame, max_lag: int = 60, track_key: str | tu
         return _autocorrelation_merge(tracks, max_lag, keys)
     # Each (track, frame) as one integer code, sorted: the row `lag` frames later in the same track is found by
     # a binary search for code + lag (the span leaves room for the largest lag, so no search reaches the next
-    # track). The same pairs as joining the table with itself on (track, frame + lag), at a fraction of the
-    # cost of 61 joins of ~10^6 rows (Monte Carlo set-up: 21 s -> ~1 s).
+    # track). The same pairs as joining the table with itself on (track, frame + lag), without 61 joins of
+    # ~10^6 rows (a few seconds of mc_5km's set-up).
     track = tracks.groupby(keys, sort=False).ngroup().to_numpy(np.int64)
     frame = tracks["frame"].to_numpy(np.int64)
     span = int(frame.max() - frame.min()) + int(max_lag) + 1

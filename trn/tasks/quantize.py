@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import logging
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -48,17 +47,25 @@ def agreement(reference: list[pd.DataFrame], other: list[pd.DataFrame], match_px
     shift = []
     for a, b in zip(reference, other, strict=True):
         n_ref, n_other = n_ref + len(a), n_other + len(b)
-        if not len(a) or not len(b):
-            continue
-        d = np.hypot(a.x.to_numpy()[:, None] - b.x.to_numpy()[None], a.y.to_numpy()[:, None] - b.y.to_numpy()[None])
-        j = d.argmin(axis=1)
-        ok = d[np.arange(len(a)), j] < match_px
-        n_kept += int(ok.sum())
-        shift += [a.x.to_numpy()[ok] - b.x.to_numpy()[j[ok]], a.y.to_numpy()[ok] - b.y.to_numpy()[j[ok]]]
+        kept, moved = _nearest_within(a.x.to_numpy(), a.y.to_numpy(), b, match_px)
+        n_kept += kept
+        shift += moved
     shift = np.concatenate(shift) if shift else np.zeros(0)
     return {"kept_fraction": n_kept / max(n_ref, 1), "count_ratio": n_other / max(n_ref, 1),
             "centre_shift_std_px": float(shift.std()) if len(shift) else float("nan"),
             "reference_detections": float(n_ref)}  # fmt: skip
+
+
+def _nearest_within(x: np.ndarray, y: np.ndarray, det: pd.DataFrame, tol_px: float) -> tuple[int, list]:
+    """Of the points (x, y), how many have their nearest detection of `det` closer than tol_px (one-to-one
+    not enforced), and those points' offsets from it: [x - det.x, y - det.y]."""
+    if not len(x) or not len(det):
+        return 0, []
+    dx, dy = det.x.to_numpy(), det.y.to_numpy()
+    d = np.hypot(x[:, None] - dx[None], y[:, None] - dy[None])
+    j = d.argmin(axis=1)
+    ok = d[np.arange(len(x)), j] < tol_px
+    return int(ok.sum()), [x[ok] - dx[j[ok]], y[ok] - dy[j[ok]]]
 
 
 def truth_scores(found: list[pd.DataFrame], truths: list[dict], min_diameter_px: float = 10.0,
@@ -71,15 +78,10 @@ def truth_scores(found: list[pd.DataFrame], truths: list[dict], min_diameter_px:
     for det, truth in zip(found, truths, strict=True):
         x, y, a = truth["x"], truth["y"], truth["a"]
         keep = (2 * a >= min_diameter_px) & (x - a >= 0) & (y - a >= 0) & (x + a <= 255) & (y + a <= 255)
-        x, y = x[keep], y[keep]
-        n_true += len(x)
-        if not len(x) or not len(det):
-            continue
-        d = np.hypot(x[:, None] - det.x.to_numpy()[None], y[:, None] - det.y.to_numpy()[None])
-        j = d.argmin(axis=1)
-        ok = d[np.arange(len(x)), j] < tol_px
-        n_found += int(ok.sum())
-        err += [det.x.to_numpy()[j[ok]] - x[ok], det.y.to_numpy()[j[ok]] - y[ok]]
+        n_true += int(keep.sum())
+        found_here, off = _nearest_within(x[keep], y[keep], det, tol_px)
+        n_found += found_here
+        err += [-e for e in off]  # detection minus truth
     err = np.concatenate(err) if err else np.zeros(0)
     return {"recall": n_found / max(n_true, 1), "centre_error_std_px": float(err.std()) if len(err) else float("nan"),
             "catalog_craters": float(n_true)}  # fmt: skip
@@ -134,5 +136,5 @@ def run(cfg: DictConfig, tracker, n_calibration: int = 64, n_check: int = 64, ou
              metrics["fp32_centre_error_std_px"], metrics["int8_centre_error_std_px"])  # fmt: skip
     table = pd.DataFrame([{"quantity": k, "value": v} for k, v in metrics.items()])
     publish_files(tracker, publish_dir, {"summary.csv": table}, flag=publish)
-    tracker.log_artifact(str(Path(path)))
+    tracker.log_artifact(str(path))
     return metrics
