@@ -224,3 +224,23 @@ def test_the_frozen_inference_net_gives_the_modules_outputs_and_follows_weight_u
         after = torch.sigmoid(model.net(batch)).numpy()
     np.testing.assert_allclose(np.stack(list(model.probabilities(images, batch_size=2))), after, atol=1e-4)
     pickle.loads(pickle.dumps(model))  # the traced nets stay out of a pickled detector
+
+
+def test_ring_refinement_stops_only_at_a_fixed_point():
+    """refine_ring stops early once the same rim points are chosen twice (every further fit would repeat):
+    what it returns from a start 1.5 px off is a fit that refining once more does not move, and the same
+    fit as many more iterations give."""
+    from trn.detect.extract import refine_ring
+
+    rng = np.random.default_rng(3)
+    t = rng.uniform(0, 2 * np.pi, 400)
+    ring = np.stack([60 + 20 * np.cos(t), 70 + 17 * np.sin(t)], axis=1) + rng.normal(0, 0.4, (400, 2))
+    touching = np.stack([85 + 6 * np.cos(t[:80]), 70 + 6 * np.sin(t[:80])], axis=1)  # a small crater's rim
+    pts = np.vstack([ring, touching])
+    start = ((61.5, 69.0), (38.0, 38.0), 0.0)
+    fit = refine_ring(pts, start)
+    assert fit is not None and abs(fit[0][0] - 60) < 0.5 and abs(fit[0][1] - 70) < 0.5
+    again = refine_ring(pts, fit, iterations=1)
+    np.testing.assert_allclose(np.hstack([again[0], again[1], again[2]]), np.hstack([fit[0], fit[1], fit[2]]))
+    longer = refine_ring(pts, start, iterations=50)
+    np.testing.assert_allclose(np.hstack([longer[0], longer[1], longer[2]]), np.hstack([fit[0], fit[1], fit[2]]))

@@ -119,3 +119,15 @@ def test_two_trials_on_different_truths_get_different_detections_and_reuse_them(
     assert np.allclose(mc2.truths[1].source.frames[3]["x"], b.source.frames[3]["x"])
     # trial i flies truth i mod K, and says so
     assert [int(mc.run_trial(i)["realization"].iloc[0]) for i in range(3)] == [0, 1, 0]
+
+
+def test_a_truths_cached_detections_split_into_frames_keep_empty_frames_and_dtypes():
+    from trn.sim.setup import _per_frame
+
+    table = pd.DataFrame({"x": [1.0, 2.0, 3.0, 4.0], "y": [5.0, 6.0, 7.0, 8.0],
+                          "score": np.float32([0.9, 0.8, 0.7, 0.6]), "frame": [2, 0, 0, 2]})  # fmt: skip
+    frames = _per_frame(table, 4)
+    assert [len(f["x"]) for f in frames] == [2, 0, 2, 0]
+    np.testing.assert_array_equal(frames[0]["x"], [2.0, 3.0])  # in the table's order within a frame
+    np.testing.assert_array_equal(frames[2]["y"], [5.0, 8.0])
+    assert set(frames[1]) == {"x", "y", "score"} and frames[1]["score"].dtype == np.float32

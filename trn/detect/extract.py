@@ -121,9 +121,13 @@ def refine_ring(pts: np.ndarray, fit, band_px: float = 3.5, iterations: int = 5)
     to those near the new fit, a few times: a start ~1 px off converges, and a smaller crater's rim
     touching this one (beyond the band) does not pull it. None if too few points or it degenerates."""
     pts = np.asarray(pts, np.float32)
+    chosen = None
     for _ in range(iterations):
-        d = ellipse_distance(pts, fit)
-        near = pts[d <= band_px]
+        inside = ellipse_distance(pts, fit) <= band_px
+        if chosen is not None and np.array_equal(inside, chosen):
+            break  # the same points as the last fit: every further fit would be this one
+        chosen = inside
+        near = pts[inside]
         if len(near) < 12:
             return None
         fit = cv2.fitEllipse(near)

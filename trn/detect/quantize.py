@@ -94,7 +94,9 @@ def load_int8(net: torch.nn.Module, checkpoint: str | Path, path: str | Path | N
     if not engine_available():
         raise RuntimeError(_no_engine(f"{path}: int8 inference"))
     try:
-        saved = torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # quantized tensors' and TypedStorage's deprecation notices
+            saved = torch.load(path, map_location="cpu", weights_only=True)
         state, digest = saved["state_dict"], saved["checkpoint_sha256"]
     except Exception as exc:
         raise ValueError(f"{path}: not a readable int8 network ({type(exc).__name__}: {exc})") from exc
@@ -107,4 +109,8 @@ def load_int8(net: torch.nn.Module, checkpoint: str | Path, path: str | Path | N
         qnet.load_state_dict(state)
     except (RuntimeError, KeyError) as exc:
         raise ValueError(f"{path}: does not fit the network of {checkpoint}: {exc}") from exc
+    # U-Net++'s decoder concatenates feature maps quantized with scales of their own; the quantized cat
+    # requantizes them to one and torch says so on every call (hundreds of lines in a Monte Carlo's log). The
+    # accuracy it costs is measured against the float network (task=quantize, experiments/quantize).
+    warnings.filterwarnings("ignore", message="All inputs of this cat operator must share the same quantization")
     return qnet

@@ -19,7 +19,8 @@ MAD_TO_SIGMA = 1.4826
 def error_tracks(detections: list[dict], truth: list[dict], gate_px: float = 5.0) -> pd.DataFrame:
     """One row per (frame, true crater) whose nearest detection lies within `gate_px`: frame, crater (the
     catalog row), ex, ey (detection minus truth, px), and the crater's apparent radius a (px)."""
-    rows = []
+    cols = ["frame", "crater", "ex", "ey", "a"]
+    parts = {c: [] for c in cols}  # arrays per frame, one table at the end (not a DataFrame per frame)
     for k, (det, tru) in enumerate(zip(detections, truth, strict=True)):
         if not len(det["x"]) or not len(tru["x"]):
             continue
@@ -27,11 +28,14 @@ def error_tracks(detections: list[dict], truth: list[dict], gate_px: float = 5.0
         j = d.argmin(axis=1)
         ok = d[np.arange(len(j)), j] <= gate_px
         if ok.any():
-            rows.append(pd.DataFrame({"frame": k, "crater": np.asarray(tru["catalog_row"])[ok],
-                                      "ex": det["x"][j[ok]] - tru["x"][ok], "ey": det["y"][j[ok]] - tru["y"][ok],
-                                      "a": np.asarray(tru["a"])[ok]}))  # fmt: skip
-    cols = ["frame", "crater", "ex", "ey", "a"]
-    return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame(columns=cols)
+            parts["frame"].append(np.full(int(ok.sum()), k, np.int64))
+            parts["crater"].append(np.asarray(tru["catalog_row"])[ok])
+            parts["ex"].append(det["x"][j[ok]] - tru["x"][ok])
+            parts["ey"].append(det["y"][j[ok]] - tru["y"][ok])
+            parts["a"].append(np.asarray(tru["a"])[ok])
+    if not parts["frame"]:
+        return pd.DataFrame(columns=cols)
+    return pd.DataFrame({c: np.concatenate(v) for c, v in parts.items()})
 
 
 def robust_sigma(e: np.ndarray) -> float:

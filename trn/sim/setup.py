@@ -159,10 +159,11 @@ def _render_truth(poses: list, path: Path, chunk: int, progress=None) -> int:
 
 
 def render_and_detect(cfg: DictConfig, camera, jobs: list[tuple[dict, list, np.ndarray]], progress: bool = True,
-                      chunk: int = 64, workers: int | None = None) -> list[list[pd.DataFrame]]:  # fmt: skip
+                      chunk: int = 64, workers: int | None = None) -> list[list[dict[str, np.ndarray]]]:  # fmt: skip
     """The detector on every frame each truth sees: per job (truth_orbit arguments, render poses, pointing
     errors), the frames rendered in memory from `cfg.map` and detected in batches, the detections cached per
-    truth (a content hash of everything that decides them). Returns per job the detections per frame.
+    truth (a content hash of everything that decides them). Returns per job the detections per frame, each a
+    detection table as a dict of arrays (x, y, a, b, theta_deg, score).
 
     Truths are shared among `workers` processes (None: one per core), each rendering and detecting its truths
     with one torch thread: rendering and extraction are single-threaded, so a process per core keeps both
@@ -208,14 +209,19 @@ def render_and_detect(cfg: DictConfig, camera, jobs: list[tuple[dict, list, np.n
         finally:
             bar.close()
         log.info("render + detect: %.1f frames/s", total / (time.perf_counter() - start))
-    out = []
-    for (_, poses, _), path in zip(jobs, paths, strict=True):
-        table = pd.read_parquet(path)
-        groups = dict(tuple(table.groupby("frame")))
-        empty = table.iloc[:0].drop(columns="frame")
-        out.append([groups[k].drop(columns="frame").reset_index(drop=True) if k in groups else empty
-                    for k in range(len(poses))])  # fmt: skip
-    return out
+    return [_per_frame(pd.read_parquet(path), len(poses)) for (_, poses, _), path in zip(jobs, paths, strict=True)]
+
+
+def _per_frame(table: pd.DataFrame, n_frames: int) -> list[dict[str, np.ndarray]]:
+    """A truth's detections table (a `frame` column) split into one dict of arrays per frame 0..n_frames-1:
+    slices of each column's array at the frames' boundaries (25,000 small DataFrames, and a Series lookup per
+    column of each, were half of mc_5km's set-up after render + detect)."""
+    frame = table["frame"].to_numpy()
+    order = np.argsort(frame, kind="stable")  # written in frame order already: the identity, kept for safety
+    frame = frame[order]
+    columns = {c: table[c].to_numpy()[order] for c in table.columns if c != "frame"}
+    bounds = np.searchsorted(frame, np.arange(n_frames + 1))
+    return [{c: v[lo:hi] for c, v in columns.items()} for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
 
 
 def setup_of(task: DictConfig) -> dict:
