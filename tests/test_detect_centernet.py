@@ -22,6 +22,32 @@ def _heatmap(centres, shape=(128, 128)):
     return heat, logr
 
 
+def _ring(x, y, a, b, shape=(128, 128), width=1.5):
+    v, u = np.mgrid[0 : shape[0], 0 : shape[1]]
+    rho = np.hypot((u - x) / a, (v - y) / b)
+    return (np.abs(rho - 1.0) * np.sqrt(a * b) <= width).astype(np.float32)
+
+
+def test_large_peaks_move_to_their_rim_fit_and_small_or_unsupported_ones_stay():
+    # Two broad peaks 1.5 px off the centres of their rims; a third large peak has no rim; a small one is below
+    # the refinement's size.
+    heat, logr = _heatmap([(40.0, 40.0, 20.0), (95.5, 88.0, 16.0), (100.0, 25.0, 14.0), (20.0, 105.0, 5.0)])
+    rim = np.maximum(_ring(41.5, 39.0, 20.0, 18.5), _ring(94.0, 89.0, 16.0, 16.0))
+    rim = np.maximum(rim, _ring(21.0, 105.5, 5.0, 5.0))
+    plain = extract_peaks(heat, logr, center_threshold=0.3).sort_values("x").reset_index(drop=True)
+    refined = extract_peaks(heat, logr, center_threshold=0.3, rim=rim, rim_refine_min_px=8.0)
+    refined = refined.sort_values("x").reset_index(drop=True)
+    assert len(refined) == len(plain) == 4
+    np.testing.assert_allclose(refined.loc[0, ["x", "y"]], plain.loc[0, ["x", "y"]])  # r 5: below the size
+    np.testing.assert_allclose(refined.loc[1, ["x", "y"]].astype(float), [41.5, 39.0], atol=0.25)
+    assert abs(refined.loc[1, "a"] - 20.0) < 0.6 and abs(refined.loc[1, "b"] - 18.5) < 0.6
+    np.testing.assert_allclose(refined.loc[2, ["x", "y"]].astype(float), [94.0, 89.0], atol=0.25)
+    np.testing.assert_allclose(refined.loc[3, ["x", "y"]], plain.loc[3, ["x", "y"]])  # no rim: the peak stands
+    # a rim much larger than the peak's radius is another crater's: not taken
+    far = extract_peaks(heat, logr, center_threshold=0.3, rim=_ring(40.0, 40.0, 32.0, 32.0), rim_refine_min_px=8.0)
+    np.testing.assert_allclose(far.sort_values("x")["x"].to_numpy(), plain["x"].to_numpy())
+
+
 def test_peaks_give_sub_pixel_centres_and_radii():
     centres = [(30.3, 40.7, 6.0), (90.6, 30.2, 15.0), (64.1, 100.45, 4.0)]
     det = extract_peaks(*_heatmap(centres), center_threshold=0.3).sort_values("x").reset_index(drop=True)

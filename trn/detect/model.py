@@ -260,7 +260,7 @@ class CraterDetector(pl.LightningModule):
         """Detections (DataFrames of x, y, a, b, theta_deg, score) for grey uint8 images."""
         maps = self.probabilities(images, batch_size, tta)
         if self.head == "centernet":
-            return [extract_peaks(p[1], p[2], **extraction) for p in maps]
+            return [extract_peaks(p[1], p[2], rim=p[0], **extraction) for p in maps]
         return [extract_craters(p[0], p[1], **extraction) for p in maps]
 
 

@@ -4,7 +4,13 @@
 The centre is refined to sub-pixel precision by fitting a parabola to the log of the heatmap through the
 peak and its two neighbours on each axis (exact for the Gaussian the target is drawn as). Of two peaks
 closer than `nms_radius_frac` x the larger radius, the weaker is dropped (size-aware suppression: a large
-crater's broad peak must not hide a small crater on its rim, nor leave duplicates on its floor)."""
+crater's broad peak must not hide a small crater on its rim, nor leave duplicates on its floor).
+
+A large crater's heatmap peak is broad (drawn with sigma = r/5), so its centre is the least precise; its rim
+is hundreds of pixels of the rim map. With `rim_refine_min_px`, each peak at least that large is moved to
+the centre of a robust ellipse fit to the rim pixels along its circle (`trn.detect.extract.refine_ring`, as
+the masks head's rim-only craters), kept only when the fit agrees with the peak (nearly round, about the
+peak's radius and place); otherwise the peak stands."""
 
 from __future__ import annotations
 
@@ -12,7 +18,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from trn.detect.extract import COLUMNS
+from trn.detect.extract import COLUMNS, refine_ring
 
 
 def _parabola_offset(lm: np.ndarray, l0: np.ndarray, lp: np.ndarray) -> np.ndarray:
@@ -24,9 +30,12 @@ def _parabola_offset(lm: np.ndarray, l0: np.ndarray, lp: np.ndarray) -> np.ndarr
 
 def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: float = 0.3,
                   min_radius_px: float = 2.0, nms_radius_frac: float = 0.6, drop_border: bool = False,
-                  max_detections: int = 2000) -> pd.DataFrame:  # fmt: skip
+                  max_detections: int = 2000, rim: np.ndarray | None = None, rim_refine_min_px: float | None = None,
+                  rim_threshold: float = 0.5) -> pd.DataFrame:  # fmt: skip
     """Detections (x, y, a, b, theta_deg, score) from a heatmap in [0, 1] and a log-radius map (H, W).
-    Circles: a = b = the radius at the peak, theta 0; score = the peak's heat."""
+    Circles: a = b = the radius at the peak, theta 0; score = the peak's heat. With `rim` (the head's rim
+    probabilities) and `rim_refine_min_px`, peaks of at least that radius are refined on the rim map
+    (`refine_on_rim`)."""
     H, W = heat.shape
     local_max = heat >= cv2.dilate(heat, np.ones((3, 3), np.uint8))
     iy, ix = np.nonzero(local_max & (heat >= center_threshold))
@@ -57,5 +66,36 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
         d = np.hypot(x[i + 1 :] - x[i], y[i + 1 :] - y[i])
         close = d < nms_radius_frac * np.maximum(r[i + 1 :], r[i]) * (np.abs(np.log(r[i + 1 :] / r[i])) < 0.5)
         kept[i + 1 :] &= ~close
-    return pd.DataFrame({"x": x[kept], "y": y[kept], "a": r[kept], "b": r[kept], "theta_deg": 0.0,
-                         "score": score[kept]})[COLUMNS]  # fmt: skip
+    out = pd.DataFrame({"x": x[kept], "y": y[kept], "a": r[kept], "b": r[kept], "theta_deg": 0.0,
+                        "score": score[kept]})[COLUMNS]  # fmt: skip
+    if rim is not None and rim_refine_min_px is not None:
+        out = refine_on_rim(out, rim, rim_refine_min_px, rim_threshold)
+    return out
+
+
+def refine_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, rim_threshold: float = 0.5,
+                  axis_ratio: float = 0.75, tolerance: float = 0.25) -> pd.DataFrame:  # fmt: skip
+    """Detections of radius >= min_radius_px moved to the ellipse fitted to the rim pixels (rim >=
+    rim_threshold) along their circle, with that ellipse's axes and angle; kept as they are unless the fit
+    is nearly round (b/a >= axis_ratio) and within `tolerance` x the radius (+1 px) of the peak's centre and
+    radius."""
+    big = np.flatnonzero(det["a"].to_numpy(float) >= min_radius_px)
+    if not len(big):
+        return det
+    ys, xs = np.nonzero(rim >= rim_threshold)
+    out = det.to_dict("list")
+    for i in big:
+        x, y, r = out["x"][i], out["y"][i], out["a"][i]
+        reach = 1.3 * r + 8.0  # rim pixels the fit could reach (as rim_circles)
+        box = (np.abs(xs - x) <= reach) & (np.abs(ys - y) <= reach)
+        fit = refine_ring(np.stack([xs[box], ys[box]], axis=1), ((x, y), (2.0 * r, 2.0 * r), 0.0))
+        if fit is None:
+            continue
+        (cx, cy), (w, h), angle = fit
+        a, b = max(w, h) / 2.0, min(w, h) / 2.0
+        limit = tolerance * r + 1.0
+        if b / a < axis_ratio or abs(a - r) > limit or np.hypot(cx - x, cy - y) > limit:
+            continue
+        out["x"][i], out["y"][i], out["a"][i], out["b"][i] = float(cx), float(cy), a, b
+        out["theta_deg"][i] = float((angle if w >= h else angle + 90.0) % 180.0)
+    return pd.DataFrame(out)[COLUMNS]

@@ -2,7 +2,8 @@
 terrain never seen in training -- beside the paper's numbers. Two scores: the headline one for the craters
 an image can show -- >= 10 px, whole rim in the frame (the challenge's "fully observable" rule, which the
 paper supervises with) and keeping >= 20 % of a fresh crater's relief (the labels' `min_relief`) -- and,
-as `catalog_*`, the same for every catalog crater >= 10 px, seen or not."""
+as `catalog_*`, the same for every catalog crater >= 10 px, seen or not, and as `catalog_in_frame_*` for every
+one whose whole rim is in the frame (any relief)."""
 
 from __future__ import annotations
 
@@ -50,6 +51,9 @@ def scores(by_frame: dict, truth: pd.DataFrame, tau_px: float, min_diameter_px: 
     metrics, bins = metrics_from_table(table, counts, min_diameter_px, **rules)
     catalog, catalog_bins = metrics_from_table(table, counts, min_diameter_px)
     metrics.update({f"catalog_{k}": v for k, v in catalog.items()})
+    # issue 15's synthetic-band target: every catalog crater >= the size with its whole rim in the frame, any relief
+    framed, _ = metrics_from_table(table, counts, min_diameter_px, in_frame=True)
+    metrics.update({f"catalog_in_frame_{k}": v for k, v in framed.items()})
     return metrics, pd.concat([bins, catalog_bins], axis=1, keys=["scored", "catalog"]), table
 
 
@@ -119,6 +123,12 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
     print(table[cols].to_string(float_format=fmt))
     print(f"\nevery catalog crater >= {min_diameter_px:g} px ({int(ours['catalog_truth'])}, seen or not):")
     print(table[[f"catalog_{c}" for c in cols[:5]]].rename(columns=lambda c: c[8:]).to_string(float_format=fmt))
+    print(
+        f"\nevery catalog crater >= {min_diameter_px:g} px with its whole rim in the frame "
+        f"({int(ours['catalog_in_frame_truth'])}, any relief):"
+    )
+    print(table[[f"catalog_in_frame_{c}" for c in cols[:5]]].rename(columns=lambda c: c[17:])
+          .to_string(float_format=fmt))  # fmt: skip
     print(f"paper: radial mean {PAPER['radial_mean_px']} px, std {PAPER['radial_std_px']} px; "
           "targets: recall >= 0.90, precision >= 0.90, std <= 0.43 px")  # fmt: skip
     print(f"\n{name} recall by diameter (px):\n" + by_size[name].to_string(float_format=lambda v: f"{v:.3f}"))

@@ -268,15 +268,19 @@ REPORTS = [
            "Sec. II-B/C: the shipped U-Net++ (models/unetpp_cpu) and the OpenCV Hough baseline on 300 patches of the "
            "150-180 E band never used in training, matched within 2 px. Scored: craters >= 10 px whose rim is "
            "wholly in the frame (the challenge's 'fully observable' rule, which the paper supervises with) and that "
-           "keep >= 20 % of a fresh crater's rim-to-floor relief in the DEM (the labels' rule); catalog_* rows "
-           "count every catalog crater >= 10 px, seen or not. A detection of any catalog crater is a match.",
+           "keep >= 20 % of a fresh crater's rim-to-floor relief in the DEM (the labels' rule); the 'every catalog "
+           "crater' rows count them whatever their relief (issue 15's target: those whose whole rim is in the "
+           "frame). A detection of any catalog crater is a match.",
            "python -m trn.run +experiment=eval_detector",
            [Row("recall (scored craters)", "cnn_recall", ">= 0.90 (target)", "{:.3f}"),
             Row("precision", "cnn_precision", ">= 0.90 (target)", "{:.3f}"),
             Row("center error, mean radial (px)", "cnn_radial_mean_px", "0.8163", "{:.3f}"),
             Row("center error, std of radial (px)", "cnn_radial_std_px", "0.4285 (target <= 0.43)", "{:.3f}"),
             Row("scored craters", "cnn_truth", "", "{:,.0f}"),
-            Row("recall, every catalog crater >= 10 px", "cnn_catalog_recall", "", "{:.3f}"),
+            Row("recall, every catalog crater >= 10 px, whole rim in the frame", "cnn_catalog_in_frame_recall",
+                ">= 0.80 (issue 15)", "{:.3f}"),
+            Row("precision, the same", "cnn_catalog_in_frame_precision", "", "{:.3f}"),
+            Row("recall, every catalog crater >= 10 px, in the frame or not", "cnn_catalog_recall", "", "{:.3f}"),
             Row("precision, every catalog crater >= 10 px", "cnn_catalog_precision", "", "{:.3f}"),
             Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
             Row("Hough baseline: precision", "hough_precision", "", "{:.3f}"),
@@ -361,12 +365,14 @@ REPORTS = [
            "within 2 px, craters >= 10 px. It was never trained on this world's look (sun fixed due east at 20 deg, "
            "no sensor model), so this is a domain shift for it, as real images are for the synthetic-Moon detector.",
            "python -m trn.run +experiment=eval_detector_real",
-           [Row("recall (scored craters)", "cnn_real_pyramid_recall", ">= 0.80 every catalog crater (issue 15)",
-                "{:.3f}"),
+           [Row("recall (scored craters)", "cnn_real_pyramid_recall", "", "{:.3f}"),
             Row("precision", "cnn_real_pyramid_precision", ">= 0.90 (issue 15)", "{:.3f}"),
             Row("center error, mean radial (px)", "cnn_real_pyramid_radial_mean_px", "0.8163", "{:.3f}"),
             Row("center error, std of radial (px)", "cnn_real_pyramid_radial_std_px", "<= 0.40 (issue 15)", "{:.3f}"),
-            Row("recall, every catalog crater >= 10 px", "cnn_real_pyramid_catalog_recall", ">= 0.80 (issue 15)",
+            Row("recall, every catalog crater >= 10 px, whole rim in the frame",
+                "cnn_real_pyramid_catalog_in_frame_recall", ">= 0.80 (issue 15)", "{:.3f}"),
+            Row("precision, the same", "cnn_real_pyramid_catalog_in_frame_precision", "", "{:.3f}"),
+            Row("recall, every catalog crater >= 10 px, in the frame or not", "cnn_real_pyramid_catalog_recall", "",
                 "{:.3f}"),
             Row("precision, every catalog crater >= 10 px", "cnn_real_pyramid_catalog_precision", "", "{:.3f}"),
             Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
