@@ -186,9 +186,11 @@ REPORTS = [
     Report("mc_5km", "Monte Carlo from a 5 km initial error (50 trials)",
            "Sec. IV-A/B of the paper: orthographic 100 km patches along a 100 km orbit, the CNN detector, linear "
            "assignment + consensus (relaxed, then tight), altimeter sigma 1 m; initial error 5 km in a random "
-           "direction, velocity 10 m/s per axis. Deviation: the detector is the shipped network's int8 copy "
-           "(detector.precision=int8, for the 25,000 frames' time; models/unetpp_cpu/MODEL_CARD.md compares it "
-           "with the float network); the filter's detector error model below is measured on its own detections.",
+           "direction, velocity 10 m/s per axis. Deviations, both for the 25,000 frames' time: the detector is the "
+           "shipped network's int8 copy (detector=cnn_int8; models/unetpp_cpu/MODEL_CARD.md compares it with the "
+           "float network), and its rim-only circle search stops at 64 px radius (50 km craters; 128 elsewhere: "
+           "conf/detector/cnn_int8.yaml has what that moves); the filter's detector error model below is measured "
+           "on its own detections.",
            "make mc    # = python -m trn.run +experiment=mc_5km",
            [Row("initial 3D position error (m, mean)", "initial_pos_mean_m", "5000"),
             Row("final 3D position error (m, mean)", "final_pos_mean_m", "a few hundred m"),
