@@ -233,3 +233,25 @@ def test_a_failed_cache_write_leaves_the_old_file_and_no_scratch(tmp_path):
     with atomic_write(path) as tmp:
         tmp.write_text("new")
     assert path.read_text() == "new" and list(tmp_path.iterdir()) == [path]
+
+
+def test_rim_erased_fraction_counts_only_younger_craters_large_enough():
+    from trn.world.catalog import rim_erased_fraction
+
+    km_per_deg = np.pi * R_MOON / 1e3 / 180.0
+    # A 10 km crater at (0, 0); a younger 10 km one centred on its east rim covers ~1/3 of its rim; the same
+    # crater older covers none; a younger 2 km one on the rim is too small to count.
+    craters = pd.DataFrame({
+        "id": ["a", "young", "old", "tiny"],
+        "lat": [0.0, 0.0, 0.0, 5.0 / km_per_deg],
+        "lon": [0.0, 5.0 / km_per_deg, -5.0 / km_per_deg, 0.0],
+        "diameter_km": [10.0, 10.0, 10.0, 2.0],
+        "age_rank": [1, 3, 0, 2],
+    })  # fmt: skip
+    f = rim_erased_fraction(craters, np.array([0]))
+    # circles of equal radius, centre on the other's rim: the arc inside spans 2 * 60 deg of 360 (x 0.95 radius)
+    assert 0.27 < f[0] < 1 / 3 + 0.01
+    assert rim_erased_fraction(craters.assign(age_rank=[3, 1, 0, 2]), np.array([0]))[0] == 0.0
+    assert rim_erased_fraction(craters.drop(index=1).reset_index(drop=True), np.array([0]))[0] == 0.0
+    basin = craters.assign(diameter_km=[10.0, 400.0, 10.0, 2.0])  # the younger one a basin: not drawn
+    assert rim_erased_fraction(basin, np.array([0]))[0] == 0.0

@@ -31,11 +31,11 @@ def _parabola_offset(lm: np.ndarray, l0: np.ndarray, lp: np.ndarray) -> np.ndarr
 def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: float = 0.3,
                   min_radius_px: float = 2.0, nms_radius_frac: float = 0.6, drop_border: bool = False,
                   max_detections: int = 2000, rim: np.ndarray | None = None, rim_refine_min_px: float | None = None,
-                  rim_threshold: float = 0.5) -> pd.DataFrame:  # fmt: skip
+                  rim_threshold: float = 0.5, rim_refine_axes: bool = True) -> pd.DataFrame:  # fmt: skip
     """Detections (x, y, a, b, theta_deg, score) from a heatmap in [0, 1] and a log-radius map (H, W).
     Circles: a = b = the radius at the peak, theta 0; score = the peak's heat. With `rim` (the head's rim
     probabilities) and `rim_refine_min_px`, peaks of at least that radius are refined on the rim map
-    (`refine_on_rim`)."""
+    (`refine_on_rim`; rim_refine_axes: also take the fit's axes and angle, else the centre alone)."""
     H, W = heat.shape
     local_max = heat >= cv2.dilate(heat, np.ones((3, 3), np.uint8))
     iy, ix = np.nonzero(local_max & (heat >= center_threshold))
@@ -69,16 +69,16 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
     out = pd.DataFrame({"x": x[kept], "y": y[kept], "a": r[kept], "b": r[kept], "theta_deg": 0.0,
                         "score": score[kept]})[COLUMNS]  # fmt: skip
     if rim is not None and rim_refine_min_px is not None:
-        out = refine_on_rim(out, rim, rim_refine_min_px, rim_threshold)
+        out = refine_on_rim(out, rim, rim_refine_min_px, rim_threshold, axes=rim_refine_axes)
     return out
 
 
 def refine_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, rim_threshold: float = 0.5,
-                  axis_ratio: float = 0.75, tolerance: float = 0.25) -> pd.DataFrame:  # fmt: skip
+                  axis_ratio: float = 0.75, tolerance: float = 0.25, axes: bool = True) -> pd.DataFrame:  # fmt: skip
     """Detections of radius >= min_radius_px moved to the ellipse fitted to the rim pixels (rim >=
-    rim_threshold) along their circle, with that ellipse's axes and angle; kept as they are unless the fit
-    is nearly round (b/a >= axis_ratio) and within `tolerance` x the radius (+1 px) of the peak's centre and
-    radius."""
+    rim_threshold) along their circle, with that ellipse's axes and angle (`axes`; else their own); kept as
+    they are unless the fit is nearly round (b/a >= axis_ratio) and within `tolerance` x the radius (+1 px) of
+    the peak's centre and radius."""
     big = np.flatnonzero(det["a"].to_numpy(float) >= min_radius_px)
     if not len(big):
         return det
@@ -96,6 +96,8 @@ def refine_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, rim_
         limit = tolerance * r + 1.0
         if b / a < axis_ratio or abs(a - r) > limit or np.hypot(cx - x, cy - y) > limit:
             continue
-        out["x"][i], out["y"][i], out["a"][i], out["b"][i] = float(cx), float(cy), a, b
-        out["theta_deg"][i] = float((angle if w >= h else angle + 90.0) % 180.0)
+        out["x"][i], out["y"][i] = float(cx), float(cy)
+        if axes:
+            out["a"][i], out["b"][i] = a, b
+            out["theta_deg"][i] = float((angle if w >= h else angle + 90.0) % 180.0)
     return pd.DataFrame(out)[COLUMNS]

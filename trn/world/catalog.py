@@ -122,3 +122,41 @@ def write_robbins_csv(craters: pd.DataFrame, path: str | Path) -> Path:
     with atomic_write(path) as tmp:
         out.to_csv(tmp, index=False)
     return path
+
+
+def rim_erased_fraction(craters: pd.DataFrame, rows: np.ndarray | None = None, min_size_ratio: float = 0.3,
+                        max_draw_km: float = 300.0, n_points: int = 72) -> np.ndarray:  # fmt: skip
+    """For each crater (`rows` of `craters`, all by default): the fraction of its rim that lies inside a
+    younger crater at least `min_size_ratio` its diameter and drawn by the tiles (<= max_draw_km: larger
+    basins come from the LOLA DEM), within 0.95 of that crater's radius, where the tiles' `erase_weight`
+    replaces the older terrain whole. A crater whose rim is mostly erased this way
+    leaves little to see in the DEM, yet stays in the world's catalog, where a real catalog lists only what
+    a mapper could trace (issue 15: most of the faint catalog craters of the held-out band are such craters).
+    Each crater looks through every crater within half the largest drawn diameter: for diagnostics on
+    thousands of craters, not the whole world at once."""
+    from scipy.spatial import cKDTree
+
+    from trn.geo.frames import latlon_to_unit
+
+    r_km = R_MOON / 1e3
+    unit = latlon_to_unit(np.radians(craters["lat"].to_numpy()), np.radians(craters["lon"].to_numpy()))
+    d, age = craters["diameter_km"].to_numpy(float), craters["age_rank"].to_numpy()
+    drawn = d <= max_draw_km
+    largest = float(d[drawn].max()) if drawn.any() else 0.0
+    tree = cKDTree(unit)
+    rows = np.arange(len(craters)) if rows is None else np.asarray(rows, np.int64)
+    t = np.linspace(0.0, 2.0 * np.pi, n_points, endpoint=False)
+    out = np.zeros(len(rows))
+    for k, j in enumerate(rows):
+        reach = (d[j] / 2 + largest / 2) / r_km  # any drawn crater whose rim could reach j's
+        near = np.asarray(tree.query_ball_point(unit[j], 2 * np.sin(min(reach, np.pi) / 2)), np.int64)
+        near = near[(age[near] > age[j]) & (d[near] >= min_size_ratio * d[j]) & drawn[near]]
+        if not len(near):
+            continue
+        east = np.cross([0.0, 0.0, 1.0], unit[j])
+        east = east / np.linalg.norm(east) if np.linalg.norm(east) > 1e-9 else np.array([1.0, 0.0, 0.0])
+        north = np.cross(unit[j], east)
+        rim = unit[j] + (d[j] / 2 / r_km) * (np.cos(t)[:, None] * east + np.sin(t)[:, None] * north)
+        dist = np.linalg.norm(rim[:, None, :] - unit[near][None], axis=2) * r_km
+        out[k] = float((dist < 0.95 * d[near][None] / 2).any(axis=1).mean())
+    return out
