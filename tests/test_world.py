@@ -255,3 +255,26 @@ def test_rim_erased_fraction_counts_only_younger_craters_large_enough():
     assert rim_erased_fraction(craters.drop(index=1).reset_index(drop=True), np.array([0]))[0] == 0.0
     basin = craters.assign(diameter_km=[10.0, 400.0, 10.0, 2.0])  # the younger one a basin: not drawn
     assert rim_erased_fraction(basin, np.array([0]))[0] == 0.0
+
+
+def test_a_listing_rule_drops_erased_craters_from_the_catalog_and_nothing_else(world, tmp_path):
+    import shutil
+
+    from trn.world.catalog import rim_erased_fraction
+
+    # null (the default) keeps the world's key, so every cache of the default world stays valid
+    assert World(cache_dir=world.folder.parent, listing={"max_rim_erased": None}).folder == world.folder
+    listed = World(cache_dir=tmp_path, n_jobs=1, listing={"max_rim_erased": 0.5})
+    assert listed.folder.name != world.folder.name
+    listed.folder.mkdir(parents=True)  # the same drawn craters and inputs: only the catalog is derived anew
+    shutil.copytree(world.folder / "inputs", listed.folder / "inputs")
+    shutil.copy(world.folder / "craters.parquet", listed.folder / "craters.parquet")
+    listed.prepare()
+    drawn = pd.read_parquet(world.folder / "craters.parquet")
+    erased = rim_erased_fraction(drawn)
+    every = pd.read_csv(world.catalog_csv, usecols=["CRATER_ID"])["CRATER_ID"]
+    kept = pd.read_csv(listed.catalog_csv, usecols=["CRATER_ID"])["CRATER_ID"]
+    assert set(every) == set(drawn["id"])
+    assert set(kept) == set(drawn["id"][erased <= 0.5]) and 0 < (erased > 0.5).sum() < 0.5 * len(drawn)
+    with pytest.raises(ValueError, match="world.listing.max_rim_erased"):
+        World(cache_dir=tmp_path, listing={"max_rim_erased": 1.5})

@@ -129,11 +129,12 @@ def rim_erased_fraction(craters: pd.DataFrame, rows: np.ndarray | None = None, m
     """For each crater (`rows` of `craters`, all by default): the fraction of its rim that lies inside a
     younger crater at least `min_size_ratio` its diameter and drawn by the tiles (<= max_draw_km: larger
     basins come from the LOLA DEM), within 0.95 of that crater's radius, where the tiles' `erase_weight`
-    replaces the older terrain whole. A crater whose rim is mostly erased this way
-    leaves little to see in the DEM, yet stays in the world's catalog, where a real catalog lists only what
-    a mapper could trace (issue 15: most of the faint catalog craters of the held-out band are such craters).
-    Each crater looks through every crater within half the largest drawn diameter: for diagnostics on
-    thousands of craters, not the whole world at once."""
+    replaces the older terrain whole. A crater whose rim is mostly erased this way leaves little to see in
+    the DEM, yet a catalog of every drawn crater still lists it, where a real catalog lists only what a
+    mapper could trace (issue 15: most of the faint catalog craters of the held-out band are such craters).
+
+    Found from the erasers' side, in one tree query: an eraser of diameter D can reach the rims of craters
+    up to D / min_size_ratio across, so within (0.95 / 2 + 1 / (2 min_size_ratio)) D of its centre."""
     from scipy.spatial import cKDTree
 
     from trn.geo.frames import latlon_to_unit
@@ -141,22 +142,30 @@ def rim_erased_fraction(craters: pd.DataFrame, rows: np.ndarray | None = None, m
     r_km = R_MOON / 1e3
     unit = latlon_to_unit(np.radians(craters["lat"].to_numpy()), np.radians(craters["lon"].to_numpy()))
     d, age = craters["diameter_km"].to_numpy(float), craters["age_rank"].to_numpy()
-    drawn = d <= max_draw_km
-    largest = float(d[drawn].max()) if drawn.any() else 0.0
-    tree = cKDTree(unit)
-    rows = np.arange(len(craters)) if rows is None else np.asarray(rows, np.int64)
-    t = np.linspace(0.0, 2.0 * np.pi, n_points, endpoint=False)
-    out = np.zeros(len(rows))
-    for k, j in enumerate(rows):
-        reach = (d[j] / 2 + largest / 2) / r_km  # any drawn crater whose rim could reach j's
-        near = np.asarray(tree.query_ball_point(unit[j], 2 * np.sin(min(reach, np.pi) / 2)), np.int64)
-        near = near[(age[near] > age[j]) & (d[near] >= min_size_ratio * d[j]) & drawn[near]]
-        if not len(near):
-            continue
-        east = np.cross([0.0, 0.0, 1.0], unit[j])
-        east = east / np.linalg.norm(east) if np.linalg.norm(east) > 1e-9 else np.array([1.0, 0.0, 0.0])
-        north = np.cross(unit[j], east)
-        rim = unit[j] + (d[j] / 2 / r_km) * (np.cos(t)[:, None] * east + np.sin(t)[:, None] * north)
-        dist = np.linalg.norm(rim[:, None, :] - unit[near][None], axis=2) * r_km
-        out[k] = float((dist < 0.95 * d[near][None] / 2).any(axis=1).mean())
-    return out
+    n = len(craters)
+    wanted = np.zeros(n, bool)
+    wanted[np.arange(n) if rows is None else np.asarray(rows, np.int64)] = True
+    erased = np.zeros((n, n_points), bool)
+    erasers = np.flatnonzero(d <= max_draw_km)
+    if len(erasers):
+        reach = (0.95 / 2 + 1 / (2 * min_size_ratio)) * d[erasers] / r_km
+        near = cKDTree(unit).query_ball_point(unit[erasers], 2 * np.sin(np.minimum(reach, np.pi) / 2))
+        i = np.repeat(erasers, [len(x) for x in near])
+        j = np.concatenate([np.asarray(x, np.int64) for x in near]) if len(i) else np.zeros(0, np.int64)
+        keep = wanted[j] & (age[i] > age[j]) & (d[i] >= min_size_ratio * d[j])
+        i, j = i[keep], j[keep]
+        # each crater's rim: n_points on the sphere around its centre (a local east/north basis)
+        east = np.cross([0.0, 0.0, 1.0], unit)
+        norm = np.linalg.norm(east, axis=1, keepdims=True)
+        east = np.where(norm > 1e-9, east / np.maximum(norm, 1e-12), [1.0, 0.0, 0.0])
+        north = np.cross(unit, east)
+        t = np.linspace(0.0, 2.0 * np.pi, n_points, endpoint=False)
+        for lo in range(0, len(i), 20000):  # pairs in chunks: (chunk, n_points, 3) at a time
+            ii, jj = i[lo : lo + 20000], j[lo : lo + 20000]
+            rad = (d[jj] / 2 / r_km)[:, None, None]
+            ring = np.cos(t)[None, :, None] * east[jj][:, None] + np.sin(t)[None, :, None] * north[jj][:, None]
+            rim = unit[jj][:, None] + rad * ring
+            inside = np.linalg.norm(rim - unit[ii][:, None], axis=2) * r_km < 0.95 * d[ii][:, None] / 2
+            np.logical_or.at(erased, jj, inside)
+    out = erased.mean(axis=1)
+    return out if rows is None else out[np.asarray(rows, np.int64)]

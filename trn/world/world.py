@@ -27,7 +27,7 @@ from trn.atomic import atomic_write
 from trn.data.cache import config_hash
 from trn.data.maps import GeoTiffMap, MapError
 from trn.geo.constants import MOON_GEOGRAPHIC, R_MOON
-from trn.world.catalog import reference_offsets, world_craters, write_robbins_csv
+from trn.world.catalog import reference_offsets, rim_erased_fraction, world_craters, write_robbins_csv
 from trn.world.tiles import LAYERS, TileSpec, _highlandness, build_tile
 
 log = logging.getLogger(__name__)
@@ -46,6 +46,7 @@ class World:
         roughness: dict | None = None,
         sun: dict | None = None,
         photometry: dict | None = None,
+        listing: dict | None = None,
         cache_dir: str | Path | None = None,
         n_jobs: int = -1,
     ):
@@ -76,6 +77,12 @@ class World:
                 "sweep other directions with map=world_dem_sun"
             )
         self.photometry = {"lunar_lambert_L": 0.7, "fresh_ejecta_brightening": 0.35, **(photometry or {})}
+        # Which drawn craters the catalog lists: max_rim_erased (0-1), those with at most that share of their rim
+        # inside younger drawn craters (trn.world.catalog.rim_erased_fraction); null: every drawn crater.
+        self.listing = {"max_rim_erased": None, **(listing or {})}
+        cut = self.listing["max_rim_erased"]
+        if cut is not None and not 0.0 <= float(cut) <= 1.0:
+            raise ValueError(f"world.listing.max_rim_erased={cut}: expected a fraction in [0, 1] or null")
         self.name, self.seed, self.ppd, self.tile_deg = name, int(seed), int(pixels_per_degree), int(tile_deg)
         self.n_jobs = (os.cpu_count() or 1) if n_jobs in (-1, None) else int(n_jobs)
         # Inputs enter the key by name and size, not path, so clones elsewhere share the same key.
@@ -95,6 +102,8 @@ class World:
             "photometry": self.photometry,
             "v": 2,
         }
+        if cut is not None:  # a listing rule makes another catalog (the drawn craters, so the tiles, are the same)
+            key["listing"] = {"max_rim_erased": float(cut)}
         root = Path(cache_dir) if cache_dir else REPO_ROOT / "outputs" / "cache" / "worlds"
         self.folder = root / f"{name}-{config_hash(key)}"
         self.spec: TileSpec | None = None
@@ -139,9 +148,12 @@ class World:
             table["ref_offset_m"] = reference_offsets(
                 table, self.morphology["transition_km"], self.morphology["max_draw_diameter_km"]
             )
-            write_robbins_csv(table, self.folder / "catalog_robbins2018.csv")
             with atomic_write(craters) as tmp:
                 table.to_parquet(tmp, index=False)
+        catalog = self.folder / "catalog_robbins2018.csv"
+        if not catalog.is_file():  # the listed craters among the drawn ones
+            table = pd.read_parquet(craters)
+            write_robbins_csv(table[self.listed(table)], catalog)
         self.spec = TileSpec(
             folder=str(self.folder),
             seed=self.seed,
@@ -162,6 +174,18 @@ class World:
             fresh_ejecta_brightening=self.photometry["fresh_ejecta_brightening"],
         )
         return self.spec
+
+    def listed(self, table: pd.DataFrame) -> np.ndarray:
+        """Which of the drawn craters (craters.parquet) the catalog lists (world.listing)."""
+        cut = self.listing["max_rim_erased"]
+        if cut is None:
+            return np.ones(len(table), bool)
+        # A catalog lists the craters a mapper can trace today: not those whose rim younger craters erased.
+        erased = rim_erased_fraction(table, max_draw_km=self.morphology["max_draw_diameter_km"])
+        listed = erased <= float(cut)
+        log.info("world %s: %d of %d drawn craters listed (rim erased <= %g)", self.name, int(listed.sum()), len(table),
+                 cut)  # fmt: skip
+        return listed
 
     @property
     def catalog_csv(self) -> Path:
