@@ -278,3 +278,25 @@ def test_a_listing_rule_drops_erased_craters_from_the_catalog_and_nothing_else(w
     assert set(kept) == set(drawn["id"][erased <= 0.5]) and 0 < (erased > 0.5).sum() < 0.5 * len(drawn)
     with pytest.raises(ValueError, match="world.listing.max_rim_erased"):
         World(cache_dir=tmp_path, listing={"max_rim_erased": 1.5})
+
+
+def test_tiles_carry_their_code_and_a_tile_built_by_other_code_is_reported(world, caplog):
+    import logging
+
+    from trn.world.tiles import tile_code, tile_code_digest
+
+    spec = world.prepare()
+    world.build([(9, 3)], n_jobs=1)
+    path = spec.tile_path("shaded", 9, 3)
+    assert tile_code(path) == tile_code_digest()
+    again = World(cache_dir=world.folder.parent, n_jobs=1)  # the same world, checked afresh
+    with caplog.at_level(logging.WARNING, logger="trn.world.world"):
+        again.build([(9, 3)])
+    assert not [r for r in caplog.records if "other tile code" in r.getMessage()]
+    with rasterio.open(path, "r+") as ds:  # as if an older checkout had built it
+        ds.update_tags(TRN_TILE_CODE="0123456789abcdef")
+    again = World(cache_dir=world.folder.parent, n_jobs=1)
+    with caplog.at_level(logging.WARNING, logger="trn.world.world"):
+        again.build([(9, 3)])
+    warned = [r.getMessage() for r in caplog.records if "other tile code" in r.getMessage()]
+    assert len(warned) == 1 and "1 of the 1 cached tiles" in warned[0] and str(world.folder / "tiles") in warned[0]

@@ -247,3 +247,26 @@ def _write_tile(path: Path, data: np.ndarray, transform) -> None:
     )
     with atomic_write(path) as tmp, rasterio.open(tmp, "w", **profile) as ds:
         ds.write(data, 1)
+        ds.update_tags(TRN_TILE_CODE=tile_code_digest())
+
+
+def tile_code_digest() -> str:
+    """Hash of the code a tile's values come from (the tile builder, crater profiles, noise, shading, and the
+    map sampling it reads its inputs with).
+    Written into each tile: a tile cached by other code keeps the world's key but may differ from a fresh
+    build (a changed interpolation moved values at float rounding once, and a fresh clone's Monte Carlo with
+    them), so `World.build` says so."""
+    import hashlib
+
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    files = [root / "world" / f"{m}.py" for m in ("tiles", "morphology", "noise", "shading")]
+    for f in [*files, root / "data" / "maps.py"]:
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def tile_code(path: Path) -> str | None:
+    """The code digest a tile was built with (None: a tile from before the tag)."""
+    with rasterio.open(path) as ds:
+        return ds.tags().get("TRN_TILE_CODE")

@@ -28,7 +28,7 @@ from trn.data.cache import config_hash
 from trn.data.maps import GeoTiffMap, MapError
 from trn.geo.constants import MOON_GEOGRAPHIC, R_MOON
 from trn.world.catalog import reference_offsets, rim_erased_fraction, world_craters, write_robbins_csv
-from trn.world.tiles import LAYERS, TileSpec, _highlandness, build_tile
+from trn.world.tiles import LAYERS, TileSpec, _highlandness, build_tile, tile_code, tile_code_digest
 
 log = logging.getLogger(__name__)
 
@@ -107,6 +107,7 @@ class World:
         root = Path(cache_dir) if cache_dir else REPO_ROOT / "outputs" / "cache" / "worlds"
         self.folder = root / f"{name}-{config_hash(key)}"
         self.spec: TileSpec | None = None
+        self._code_checked = False  # cached tiles compared with this checkout's tile code (once)
 
     # -- inputs and catalog (cheap, global) ----------------------------------------------------------
     def prepare(self) -> TileSpec:
@@ -213,7 +214,10 @@ class World:
     def build(self, tiles: list[tuple[int, int]] | None = None, n_jobs: int | None = None) -> dict[str, float]:
         """Build the missing tiles among `tiles` (all by default), in parallel, then refresh the VRTs."""
         spec = self.prepare()
-        todo = [t for t in (tiles if tiles is not None else self.all_tiles()) if not self.built(*t)]
+        wanted = tiles if tiles is not None else self.all_tiles()
+        todo = [t for t in wanted if not self.built(*t)]
+        missing = set(todo)
+        self._check_tile_code([t for t in wanted if t not in missing])
         start = time.perf_counter()
         n_jobs = max(1, min(n_jobs or self.n_jobs, len(todo)))
         peaks = [0.0]
@@ -235,6 +239,19 @@ class World:
             "workers": float(n_jobs if todo else 0),
             "worker_peak_mb": float(max(peaks)),
         }
+
+    def _check_tile_code(self, tiles: list[tuple[int, int]]) -> None:
+        """Warn (once per world) when cached tiles were built by other tile code than this checkout's."""
+        if not tiles or self._code_checked:
+            return
+        self._code_checked = True
+        current = tile_code_digest()
+        other = [t for t in tiles if tile_code(self.spec.tile_path("shaded", *t)) != current]
+        if other:
+            log.warning("world %s: %d of the %d cached tiles asked for were built by other tile code than this "
+                        "checkout's (trn.world.tiles.tile_code_digest); their values may differ from a fresh build. "
+                        "Delete %s to rebuild them.", self.name, len(other), len(tiles),
+                        self.folder / "tiles")  # fmt: skip
 
     def write_vrts(self) -> None:
         spec = self.prepare()
