@@ -172,20 +172,28 @@ def rim_circles(rim_prob: np.ndarray, found: list, min_px: float, max_px: float,
         support, whole = circle_support(rim_prob, float(x), float(y), float(r), rim_threshold)
         if support < min_support or not whole:
             continue
-        start = ((float(x), float(y)), (2.0 * float(r), 2.0 * float(r)), 0.0)
-        # Only rim pixels near the circle can be within the fit's band (the fit moves ~1 px from its start;
-        # the box leaves it room to grow 30 %): the same fit at a fraction of the cost.
-        reach = 1.3 * float(r) + 8.0
-        box = (np.abs(xs - x) <= reach) & (np.abs(ys - y) <= reach)
-        refined = refine_ring(np.stack([xs[box], ys[box]], axis=1), start)
-        if refined is None:
+        fit = ring_fit_at(xs, ys, float(x), float(y), float(r))
+        if fit is None:
             continue
-        (cx, cy), (w, h), angle = refined
-        a, b = max(w, h) / 2.0, min(w, h) / 2.0
+        cx, cy, a, b, theta = fit
         if b / a < axis_ratio or abs(a - r) > 2.0 + 0.1 * r:
             continue
         if len(taken) and np.min(np.hypot(*(taken - (cx, cy)).T)) < max(2.0, 0.1 * a):
             continue  # a crater the center map (or a larger Hough vote) already found
         taken = np.vstack([taken, (cx, cy)])
-        out.append((float(cx), float(cy), a, b, float((angle if w >= h else angle + 90.0) % 180.0), support))
+        out.append((cx, cy, a, b, theta, support))
     return out
+
+
+def ring_fit_at(xs: np.ndarray, ys: np.ndarray, x: float, y: float, r: float):
+    """The ellipse `refine_ring` fits to the rim pixels (xs, ys) along the circle (x, y, r), as (cx, cy, a, b,
+    theta_deg) with a >= b; None if it finds none."""
+    # Only rim pixels near the circle can be within the fit's band (the fit moves ~1 px from its start;
+    # the box leaves it room to grow 30 %): the same fit at a fraction of the cost.
+    reach = 1.3 * r + 8.0
+    box = (np.abs(xs - x) <= reach) & (np.abs(ys - y) <= reach)
+    refined = refine_ring(np.stack([xs[box], ys[box]], axis=1), ((x, y), (2.0 * r, 2.0 * r), 0.0))
+    if refined is None:
+        return None
+    (cx, cy), (w, h), angle = refined
+    return float(cx), float(cy), max(w, h) / 2.0, min(w, h) / 2.0, float((angle if w >= h else angle + 90.0) % 180.0)

@@ -8,7 +8,7 @@ crater's broad peak must not hide a small crater on its rim, nor leave duplicate
 
 A large crater's heatmap peak is broad (drawn with sigma = r/5), so its centre is the least precise; its rim
 is hundreds of pixels of the rim map. With `rim_refine_min_px`, each peak at least that large is moved to
-the centre of a robust ellipse fit to the rim pixels along its circle (`trn.detect.extract.refine_ring`, as
+the centre of a robust ellipse fit to the rim pixels along its circle (`trn.detect.extract.ring_fit_at`, as
 the masks head's rim-only craters), kept only when the fit agrees with the peak (nearly round, about the
 peak's radius and place); otherwise the peak stands."""
 
@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from trn.detect.extract import COLUMNS, refine_ring
+from trn.detect.extract import COLUMNS, ring_fit_at
 
 
 def _parabola_offset(lm: np.ndarray, l0: np.ndarray, lp: np.ndarray) -> np.ndarray:
@@ -86,18 +86,14 @@ def refine_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, rim_
     out = det.to_dict("list")
     for i in big:
         x, y, r = out["x"][i], out["y"][i], out["a"][i]
-        reach = 1.3 * r + 8.0  # rim pixels the fit could reach (as rim_circles)
-        box = (np.abs(xs - x) <= reach) & (np.abs(ys - y) <= reach)
-        fit = refine_ring(np.stack([xs[box], ys[box]], axis=1), ((x, y), (2.0 * r, 2.0 * r), 0.0))
+        fit = ring_fit_at(xs, ys, x, y, r)
         if fit is None:
             continue
-        (cx, cy), (w, h), angle = fit
-        a, b = max(w, h) / 2.0, min(w, h) / 2.0
+        cx, cy, a, b, theta = fit
         limit = tolerance * r + 1.0
         if b / a < axis_ratio or abs(a - r) > limit or np.hypot(cx - x, cy - y) > limit:
             continue
-        out["x"][i], out["y"][i] = float(cx), float(cy)
+        out["x"][i], out["y"][i] = cx, cy
         if axes:
-            out["a"][i], out["b"][i] = a, b
-            out["theta_deg"][i] = float((angle if w >= h else angle + 90.0) % 180.0)
+            out["a"][i], out["b"][i], out["theta_deg"][i] = a, b, theta
     return pd.DataFrame(out)[COLUMNS]

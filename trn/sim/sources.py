@@ -103,15 +103,15 @@ class CnnSource:
         self.frames: list[dict] = []
         self.truth: list[dict] = []
 
-    def prepare(self, truth: list[dict], detections: list[dict | pd.DataFrame] | None = None) -> None:
+    def prepare(self, truth: list[dict], detections: list[dict] | None = None) -> None:
         """The true craters in view per frame (with `catalog_row`) and the detector's detections per frame
-        (dicts of arrays, as `render_and_detect` gives them, or DataFrames); labels each detection with the
-        true crater it found."""
+        (dicts of arrays, as `render_and_detect` gives them); labels each detection with the true crater it
+        found."""
         if detections is None:
             raise ValueError("measurement=cnn needs the detector's detections of the rendered frames")
         self.truth, self.frames = truth, []
         for det, tru in zip(detections, truth, strict=True):
-            det = {c: np.asarray(det[c]) for c in (det.columns if isinstance(det, pd.DataFrame) else det)}
+            det = {c: np.asarray(v) for c, v in det.items()}
             row = np.full(len(det["x"]), -1, np.int64)
             if len(row) and len(tru["x"]):
                 d = np.hypot(det["x"][:, None] - tru["x"][None], det["y"][:, None] - tru["y"][None])

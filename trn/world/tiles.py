@@ -250,6 +250,7 @@ def _write_tile(path: Path, data: np.ndarray, transform) -> None:
         ds.update_tags(TRN_TILE_CODE=tile_code_digest())
 
 
+@lru_cache(maxsize=1)  # the code does not change within a process; tiles are written three layers at a time
 def tile_code_digest() -> str:
     """Hash of the code a tile's values come from (the tile builder, crater profiles, noise, shading, and the
     map sampling it reads its inputs with).
