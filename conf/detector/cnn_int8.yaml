@@ -7,7 +7,9 @@ defaults:
 
 precision: int8
 extraction:
-  # Rim-only circles up to 64 px radius (50 km craters, half a patch), not 128: the Hough's cost grows with
-  # the largest radius (3-4 ms of ~26 ms a frame); on 100 mc_5km frames 1 of 1,023 circles was larger and
-  # none was kept, and 13 of 3,441 detections moved (the accumulator differs).
-  rim_only_max_px: 64
+  # No rim-only search (craters the rim map shows without a centre detection; detector=cnn keeps it): it was
+  # three quarters of the extraction's time (Hough + ring fits, ~15 of ~20 ms a frame on 100 mc_5km frames,
+  # 2026-12-17) for 3 % of the detections (104 of 3,443, all >= 10 px). Without it mc_5km's 25,000 frames
+  # render + detect at 49.5 frames/s (make mc's time), and its navigation numbers stay within the issue's
+  # targets (experiments/mc_5km/README.md).
+  rim_only_min_px: null

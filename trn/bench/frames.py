@@ -66,6 +66,9 @@ def run(n_frames: int = 64, path_frames: int = 500, short_frames: int = 200) -> 
     list(model.probabilities(images[: detector.batch_size], detector.batch_size))  # trace + warm-up
     probs = timed("network", lambda: list(model.probabilities(images, detector.batch_size)), n_frames)
     timed("extract", lambda: [extract_craters(p[0], p[1], **detector.thresholds) for p in probs], n_frames)
+    # beside it, the extraction with the rim-only circle search that mc_5km's detector leaves out (detector=cnn's)
+    with_rim = {**detector.thresholds, "rim_only_min_px": 8.0, "rim_only_max_px": None}
+    timed("extract_rim_only", lambda: [extract_craters(p[0], p[1], **with_rim) for p in probs], n_frames)
     torch.set_num_threads(threads)
 
     # The whole path: two truths of `path_frames` frames rendered and detected by render_and_detect into a
@@ -97,7 +100,9 @@ def run(n_frames: int = 64, path_frames: int = 500, short_frames: int = 200) -> 
     how = "int8 (trn.detect.quantize), frozen trace" if precision == "int8" else "channels-last, frozen trace"
     vs = f", {rates['network'] / rates['network_fp32']:.2f}x fp32" if "network_fp32" in rates else ""
     print(f"  network alone, 1 core, {precision}        {rates['network']:7.1f} frames/s   ({how}{vs})")
-    print(f"  extraction alone, 1 core           {rates['extract']:7.1f} frames/s")
+    ratio = rates["extract"] / rates["extract_rim_only"]
+    print(f"  extraction alone, 1 core           {rates['extract']:7.1f} frames/s   ({ratio:.2f}x the same with the "
+          f"rim-only search, detector=cnn's: {rates['extract_rim_only']:.1f})")  # fmt: skip
     print(f"  render + detect, {threads} processes      {rates['path']:7.1f} frames/s   (2 x {path_frames} frames, "
           f"worker start-up included; 2 x {short_frames}: {seconds[short_frames]:.0f} s)")  # fmt: skip
     vs_net, vs_target = rates["path_steady"] / rates["network_before"], rates["path_steady"] / TARGET_FRAMES_S

@@ -188,9 +188,12 @@ REPORTS = [
            "assignment + consensus (relaxed, then tight), altimeter sigma 1 m; initial error 5 km in a random "
            "direction, velocity 10 m/s per axis. Deviations, both for the 25,000 frames' time: the detector is the "
            "shipped network's int8 copy (detector=cnn_int8; models/unetpp_cpu/MODEL_CARD.md compares it with the "
-           "float network), and its rim-only circle search stops at 64 px radius (50 km craters; 128 elsewhere: "
-           "conf/detector/cnn_int8.yaml has what that moves); the filter's detector error model below is measured "
-           "on its own detections.",
+           "float network), without the rim-only circle search (craters the rim map shows with no centre "
+           "detection: 3 % of the detections for three quarters of the extraction's time; conf/detector/"
+           "cnn_int8.yaml; with it, `python -m trn.run +experiment=mc_5km detector.extraction.rim_only_min_px=8 "
+           "detector.extraction.rim_only_max_px=64 task.publish=false`, published until 2026-12-17 at git 302e174: "
+           "final 65.1 m, NEES in band 0.832); the filter's detector error model below is measured on its own "
+           "detections.",
            "make mc    # = python -m trn.run +experiment=mc_5km",
            [Row("initial 3D position error (m, mean)", "initial_pos_mean_m", "5000"),
             Row("final 3D position error (m, mean)", "final_pos_mean_m", "a few hundred m"),
@@ -243,7 +246,9 @@ REPORTS = [
            "Sec. IV-D: a 500 s descent (trn: from the apolune of a 100 x 15 km descent orbit; the paper does not state "
            "the profile), R from the characterised sigma (2-sigma bound) with adaptive scaling, the bare quadrant-"
            "spread association, no altimeter. Run with the pinhole camera (an orthographic patch cannot observe "
-           "altitude; see mc_ortho_no_altimeter). trn's guarded variant: mc_1km_500_guarded.",
+           "altitude; see mc_ortho_no_altimeter), and mc_5km's detector (the shipped network in int8, no rim-only "
+           "search: conf/detector/cnn_int8.yaml; the float network until 2026-12-17). trn's guarded variant: "
+           "mc_1km_500_guarded.",
            "make mc-1km    # = python -m trn.run +experiment=mc_1km_500",
            MC_1KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"], TRUTH_NOTES),
