@@ -67,6 +67,19 @@ def test_metrics_recover_injected_noise_and_count_false_alarms():
     extra = {f: pd.concat([d, pd.DataFrame({"x": [1.0], "y": [1.0]})]) for f, d in perfect.items()}
     m, _ = score_images(extra, truth)
     assert m["false_alarms"] == 50 and m["precision"] == pytest.approx(2000 / 2050)
+    assert m["false_alarms_off_centre"] == 0  # (1, 1) is inside no crater's half radius
+
+
+def test_false_alarms_on_a_crater_off_centre_are_told_apart_from_the_rest():
+    truth = pd.DataFrame({"frame": [0, 0], "x": [60.0, 180.0], "y": [60.0, 180.0], "a": [30.0, 4.0]})
+    # the big crater found 5 px off (beyond the 2 px rule, inside half its radius), the small one 3 px off
+    # (outside half its 4 px radius), one detection on empty ground
+    det = {0: pd.DataFrame({"x": [65.0, 183.0, 120.0], "y": [60.0, 180.0, 20.0]})}
+    m, _ = score_images(det, truth)
+    assert m["false_alarms"] == 3 and m["false_alarms_off_centre"] == 1
+    assert m["off_centre_fraction"] == pytest.approx(1 / 3)
+    m, _ = score_images(det, truth, tau_px=6.0)  # a wide rule: the big crater is a hit, the small one too
+    assert m["false_alarms"] == 1 and m["false_alarms_off_centre"] == 0
 
 
 @pytest.fixture(scope="module")

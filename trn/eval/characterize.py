@@ -153,6 +153,9 @@ def gated(craters: pd.DataFrame, images: pd.DataFrame, tau_px: float) -> tuple[p
     extra = craters[far].groupby("frame").size()
     i = images.copy()
     i["false_alarms"] = i["false_alarms"] + i["frame"].map(extra).fillna(0).astype(int)
+    if "off_centre" in i:  # those of them inside half their crater's radius: off-centre, as crater_table counts
+        near = far & (np.hypot(craters["dx"], craters["dy"]) <= 0.25 * craters["diameter_px"])
+        i["off_centre"] = i["off_centre"] + i["frame"].map(craters[near].groupby("frame").size()).fillna(0).astype(int)
     return c, i
 
 

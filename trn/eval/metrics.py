@@ -26,12 +26,15 @@ def crater_table(detections: dict[int, pd.DataFrame], truth: pd.DataFrame, tau_p
                  size: tuple[int, int] = (256, 256)) -> tuple[pd.DataFrame, pd.DataFrame]:  # fmt: skip
     """One row per true crater (frame, diameter_px, hit, dx, dy: detection - truth where matched; relief
     from the labels, NaN if unknown; in_frame: the whole rim inside the (width, height) image) and one row
-    per image (frame, detections, false_alarms). Tables of image subsets concatenate exactly."""
+    per image (frame, detections, false_alarms, off_centre: the false alarms that lie inside half the radius
+    of a catalog crater, i.e. detections of a catalog crater with the centre off by more than tau -- a
+    detector's centring, not its finding, failed there). Tables of image subsets concatenate exactly."""
     rows, counts = [], []
     for frame, tr in truth.groupby("frame"):
         det = detections.get(int(frame), pd.DataFrame(columns=["x", "y"]))
-        i, j = match(det[["x", "y"]].to_numpy(float), tr[["x", "y"]].to_numpy(float), tau_px)
-        counts.append((int(frame), len(det), len(det) - len(i)))
+        P, T = det[["x", "y"]].to_numpy(float), tr[["x", "y"]].to_numpy(float)
+        i, j = match(P, T, tau_px)
+        counts.append((int(frame), len(det), len(det) - len(i), _off_centre(P, i, T, tr["a"].to_numpy(float))))
         hit = np.zeros(len(tr), bool)
         hit[j] = True
         dx = np.full(len(tr), np.nan)
@@ -44,12 +47,21 @@ def crater_table(detections: dict[int, pd.DataFrame], truth: pd.DataFrame, tau_p
         rows.append(pd.DataFrame({"frame": int(frame), "diameter_px": 2.0 * a, "hit": hit, "dx": dx, "dy": dy,
                                   "relief": relief, "in_frame": in_frame}))  # fmt: skip
     for frame in sorted(set(detections) - set(truth["frame"].astype(int))):  # no catalog crater in view
-        counts.append((int(frame), len(detections[frame]), len(detections[frame])))
+        counts.append((int(frame), len(detections[frame]), len(detections[frame]), 0))
     dtypes = {"frame": int, "diameter_px": float, "hit": bool, "dx": float, "dy": float, "relief": float,
               "in_frame": bool}  # fmt: skip
     empty = pd.DataFrame({c: pd.Series(dtype=t) for c, t in dtypes.items()})
     table = pd.concat(rows, ignore_index=True) if rows else empty
-    return table, pd.DataFrame(counts, columns=["frame", "detections", "false_alarms"])
+    return table, pd.DataFrame(counts, columns=["frame", "detections", "false_alarms", "off_centre"])
+
+
+def _off_centre(P: np.ndarray, matched: np.ndarray, T: np.ndarray, a: np.ndarray) -> int:
+    """How many unmatched detections P (not in `matched`) lie within half the radius a of a true crater T."""
+    free = np.setdiff1d(np.arange(len(P)), matched)
+    if not len(free) or not len(T):
+        return 0
+    d = np.hypot(P[free, None, 0] - T[None, :, 0], P[free, None, 1] - T[None, :, 1])
+    return int((d <= 0.5 * a[None]).any(axis=1).sum())
 
 
 def scored(table: pd.DataFrame, min_diameter_px: float = 10.0, min_relief: float | None = None,
@@ -74,6 +86,7 @@ def metrics_from_table(table: pd.DataFrame, counts: pd.DataFrame, min_diameter_p
     Every crater is matched (a detection of an unscored one is not a false alarm), but only the scored
     ones count in recall, in precision's hits and in the residuals."""
     n_det, n_fp = int(counts["detections"].sum()), int(counts["false_alarms"].sum())
+    n_off = int(counts["off_centre"].sum()) if "off_centre" in counts else 0
     big = table[scored(table, min_diameter_px, min_relief, in_frame)]
     tp_big = int(big["hit"].sum())
     # Precision for the scored sizes: hits on scored craters against those hits plus the false alarms.
@@ -87,6 +100,8 @@ def metrics_from_table(table: pd.DataFrame, counts: pd.DataFrame, min_diameter_p
         "precision": precision, "recall": recall, "f1": f1, "matches": float(len(hits)),
         "truth": float(len(big)), "detections": float(n_det), "false_alarms": float(n_fp),
         "false_detection_rate": n_fp / n_det if n_det else nan,
+        # of the false alarms, those on a catalog crater with the centre off by more than tau
+        "false_alarms_off_centre": float(n_off), "off_centre_fraction": n_off / n_fp if n_fp else nan,
         "radial_mean_px": float(radial.mean()) if len(hits) else nan,
         "radial_std_px": float(radial.std()) if len(hits) else nan,
         "dx_mean_px": float(hits["dx"].mean()) if len(hits) else nan,
