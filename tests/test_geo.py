@@ -115,3 +115,31 @@ def test_footprint_cone_holds_the_whole_frame(camera):
         pts, _ = camera.surface_points(pose)
         d = angular_distance(pts / R_MOON, center)
         assert d.max() <= angle * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("camera", CAMERAS, ids=lambda c: type(c).__name__)
+def test_rim_centre_points_project_to_the_centre_of_the_rims_image(camera):
+    """A crater rim (a small circle on the sphere) seen off the nadir: the ellipse fitted to its projected
+    rim is centred where `rim_centre_points` projects -- under perspective not where the crater's centre
+    projects (the Moon's curvature tilts the rim's plane), orthographically at the centre itself."""
+    import cv2
+
+    pose = pose_at(10.0, 20.0, 97.0)
+    up = pose.r / np.linalg.norm(pose.r)
+    east = np.cross([0.0, 0.0, 1.0], up)
+    east /= np.linalg.norm(east)
+    shifts = []
+    for ground_km, radius_km in [(40.0, 7.6), (25.0, 3.8), (-30.0, 5.0)]:
+        centre = np.cos(ground_km * 1e3 / R_MOON) * up + np.sin(ground_km * 1e3 / R_MOON) * east
+        rim = small_circle(centre, radius_km * 1e3 / R_MOON, 720) * R_MOON
+        uv, seen = camera.project(pose, rim)
+        assert seen.all()
+        (ex, ey), _, _ = cv2.fitEllipse(uv.astype(np.float32))
+        point = camera.rim_centre_points(pose, (centre * R_MOON)[None], np.array([radius_km * 1e3]))
+        predicted = camera.project(pose, point)[0][0]
+        np.testing.assert_allclose([ex, ey], predicted, atol=2e-3)  # cv2's float32 fit
+        shifts.append(np.hypot(*(camera.project(pose, (centre * R_MOON)[None])[0][0] - predicted)))
+    if camera.perspective:  # the 20 px rim 105 px off the centre: ~0.05 px, inward
+        assert shifts[0] > 0.03
+    else:
+        assert max(shifts) < 1e-9

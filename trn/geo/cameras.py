@@ -68,6 +68,17 @@ class Camera(ABC):
     def pixels_per_metre(self, pose: Pose, points: np.ndarray) -> np.ndarray:
         """Image scale (px/m) at each point (N,): a crater of diameter D there looks D * scale px wide."""
 
+    #: Whether a crater rim's image is centred off its centre's projection (`rim_centre_points`).
+    perspective: bool = False
+
+    def rim_centre_points(self, pose: Pose, centres: np.ndarray, radii_m: np.ndarray) -> np.ndarray:
+        """Moon-fixed points (N, 3) whose projections are the centres of the images of the crater rims --
+        circles of radius radii_m (N,) on the sphere around `centres` (N, 3) -- which is what a detector
+        fitting an ellipse to a rim reports. A parallel projection maps a circle's centre to its ellipse's
+        centre, and the rim's plane lies only its sagitta (r^2 / 2R, metres) below the centre: the centres
+        themselves."""
+        return np.asarray(centres, dtype=float)
+
     def pixel_grid(self) -> np.ndarray:
         v, u = np.mgrid[0 : self.height, 0 : self.width].astype(float)
         return np.stack([u, v], axis=-1)
@@ -173,6 +184,33 @@ class PinholeCamera(Camera):
     def pixels_per_metre(self, pose: Pose, points: np.ndarray) -> np.ndarray:
         depth = (np.asarray(points, dtype=float) - pose.r) @ pose.C[2]
         return self.f / np.maximum(depth, 1e-9)
+
+    perspective = True
+
+    def rim_centre_points(self, pose: Pose, centres: np.ndarray, radii_m: np.ndarray) -> np.ndarray:
+        """Under perspective the image of a circle is an ellipse whose centre is not the projection of the
+        circle's centre unless the circle faces the camera. A rim off the nadir lies on a plane tilted by its
+        angle from the nadir (the Moon curves away) and its sagitta below its centre: the projected centre is
+        then off the ellipse's by -1.3e-4 x (a / 10 px)^2 of its distance from the image centre (an inward
+        scale: 100 km up, a 20 px crater 105 px from the centre, 0.054 px) -- a bias every crater shares in
+        direction, which the filter would read as altitude.
+
+        The ellipse's centre is the pole of the line at infinity: with the rim's plane spanned by e1, e2 at
+        centre c (camera frame, z the boresight) and radius rho, the dual conic is H diag(rho^2, rho^2, -1) H'
+        (H = K [e1 e2 c]), whose product with (0, 0, 1) is K (c_z c - rho^2 (z - n_z n)): the projection of
+        the point c - rho^2 / c_z (z - n_z n), n the rim's normal (Hartley & Zisserman 2004, Sec. 8.3 and
+        result 2.16)."""
+        c = np.asarray(centres, dtype=float)
+        rad = np.linalg.norm(c, axis=-1)
+        n = c / rad[..., None]
+        angle = np.asarray(radii_m, dtype=float) / rad  # the rim: a small circle of that geodesic radius
+        rim = n * (rad * np.cos(angle))[..., None]
+        rho = rad * np.sin(angle)
+        cc = (rim - pose.r) @ pose.C.T  # camera frame
+        nc = n @ pose.C.T
+        toward = np.array([0.0, 0.0, 1.0]) - nc[..., 2:3] * nc  # the boresight's part in the rim's plane
+        w = cc - (rho**2 / np.where(cc[..., 2] > 0, cc[..., 2], np.inf))[..., None] * toward
+        return pose.r + w @ pose.C
 
     def rays_to_surface(self, pose: Pose, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         uv = np.asarray(uv, dtype=float)

@@ -339,6 +339,15 @@ class CraterNavigator:
         keep = 2 * seen["a"] >= self.min_diameter_px
         return {k: v[keep] for k, v in seen.items()}
 
+    def landmark_points(self, x: np.ndarray, C: np.ndarray | None, rows: np.ndarray) -> np.ndarray:
+        """The points h(x) projects for catalog rows: each crater's centre or, under perspective, the point
+        whose projection is its rim's image centre seen from x (`Camera.rim_centre_points`; a shift of
+        hundredths of a pixel, held fixed in the Jacobian, that moves every crater the same way)."""
+        centres = self.index.unit[rows] * self.index.radius
+        if not self.camera.perspective:
+            return centres
+        return self.camera.rim_centre_points(self.model.pose(x[3:6], C), centres, self.index.diameter_m[rows] / 2)
+
     # -- one frame -----------------------------------------------------------------------------------
     def update(self, x: np.ndarray, P: np.ndarray, frame: Frame, k: int) -> tuple[np.ndarray, np.ndarray, StepInfo]:
         info = StepInfo()
@@ -347,7 +356,7 @@ class CraterNavigator:
         pairs = self.matcher.match(det, pred, k)
         info.matched = len(pairs)
         if len(pairs):
-            landmarks = self.index.unit[pred["catalog_row"][pairs.cat]] * self.index.radius
+            landmarks = self.landmark_points(x, frame.C, pred["catalog_row"][pairs.cat])
             z = xy(det)[pairs.det].reshape(-1)
             if self.crater_biases:
                 rows = pred["catalog_row"][pairs.cat]

@@ -46,8 +46,12 @@ class CraterIndex:
         return idx[seen], uv[seen]
 
     def seen_craters(self, camera: Camera, pose: Pose) -> dict[str, np.ndarray]:
-        """The craters in view as a detection-like table (dict of arrays): catalog_row, pixel center x, y and
-        apparent semi-axis a (px) -- what a perfect detector would report, and what a matcher compares to."""
+        """The craters in view as a detection-like table (dict of arrays): catalog_row, pixel center x, y (of
+        the rim's image: `Camera.rim_centre_points`) and apparent semi-axis a (px) -- what a perfect detector
+        would report, and what a matcher compares to."""
         rows, uv = self.in_view(camera, pose)
-        a = self.diameter_m[rows] / 2 * camera.pixels_per_metre(pose, self.unit[rows] * self.radius)
+        centres, radii = self.unit[rows] * self.radius, self.diameter_m[rows] / 2
+        a = radii * camera.pixels_per_metre(pose, centres)
+        if camera.perspective and len(rows):  # the centre of the rim's image, as a detector sees it
+            uv = camera.project(pose, camera.rim_centre_points(pose, centres, radii))[0]
         return {"catalog_row": rows, "x": uv[:, 0], "y": uv[:, 1], "a": a}
