@@ -6,10 +6,11 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
 import pytest
 
 from tests.test_nav import _trial_table
-from trn.sim.summary import consistency_figure, nees_band, per_frame, summarize
+from trn.sim.summary import consistency_figure, nees_after_clean_matches, nees_band, per_frame, summarize
 
 N = 10
 
@@ -104,3 +105,19 @@ def test_nees_band_of_one_trial_per_truth_counts_only_independent_trials():
     assert np.isnan(
         summarize(table.drop(columns="realization"), per_frame(table))["nees_in_band_fraction_one_per_truth"]
     )
+
+
+def test_nees_after_a_wrong_match_is_told_apart_from_the_clean_frames():
+    n = 200
+    frames = np.tile(np.arange(n), 2)
+    table = {"trial": np.repeat([0, 1], n), "frame": frames, "used": np.full(2 * n, 4), "correct": np.full(2 * n, 4),
+             "nees": np.full(2 * n, 6.0)}  # fmt: skip
+    table = pd.DataFrame(table)
+    wrong = (table["trial"] == 1) & (table["frame"] == 120)
+    table.loc[wrong, "correct"] = 3  # one wrong match in trial 1 at frame 120 ...
+    after = (table["trial"] == 1) & (table["frame"] >= 120) & (table["frame"] < 180)
+    table.loc[after, "nees"] = 20.0  # ... and the 60 frames from it overconfident
+    m = nees_after_clean_matches(table, first_frame=100, window=60)
+    assert m["steady_nees_clean_mean"] == pytest.approx(6.0)
+    assert m["steady_nees_after_wrong_mean"] == pytest.approx(20.0)
+    assert m["steady_clean_fraction"] == pytest.approx((200 - 60) / 200)

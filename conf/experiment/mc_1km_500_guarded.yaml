@@ -16,7 +16,11 @@ task:
 matcher:
   relaxed_px: 15.0
   relaxed_frames: 10
-  consensus_px: 2.5
+  # A fix is kept when its offset is within this of the frame's median offset: 1.5 px is ~3 sigma of a right
+  # pair's deviation (the detector's per-crater error along these frames, bias + white, 0.43 px per axis: about
+  # 0.5 px per axis from a median of four). 2.5 px (until 2026-12-17) let 1.8 % of the fixes be wrong matches,
+  # and the trial-frames after one held the filter's NEES excess (experiments/mc_1km_500_guarded/README.md).
+  consensus_px: 1.5
   walk: true
 
 filter:

@@ -137,6 +137,7 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         "regated_fraction": regated_fraction(table),
         **realization_spread(table, first_steady),
         "nees_in_band_fraction_one_per_truth": nees_in_band_one_per_truth(table),
+        **nees_after_clean_matches(table, first_steady),
     }
     if "pcrb_pos" in stats:
         m["pcrb_final_pos_m"] = float(stats["pcrb_pos"].iloc[-1])
@@ -162,6 +163,26 @@ def nees_in_band_one_per_truth(table: pd.DataFrame) -> float:
     stats = per_frame(sub)
     valid = stats["nees"].notna()
     return float(((stats["nees"] >= stats["nees_lo"]) & (stats["nees"] <= stats["nees_hi"]))[valid].mean())
+
+
+def nees_after_clean_matches(table: pd.DataFrame, first_frame: int, window: int = 60) -> dict[str, float]:
+    """Where the NEES excess comes from, when the simulation knows each match's true crater: the steady-state
+    NEES over the trial-frames with no wrong association in their last `window` frames
+    (`steady_nees_clean_mean`), over the rest (`steady_nees_after_wrong_mean`), and the share of trial-frames
+    that are clean. A filter consistent but for its wrong matches has ~6 in the first."""
+    if not {"used", "correct", "nees"} <= set(table.columns):
+        return {}
+    t = table.sort_values(["trial", "frame"])
+    wrong = (t["used"] - t["correct"].clip(lower=0)).clip(lower=0)
+    recent = wrong.groupby(t["trial"]).transform(lambda s: s.rolling(window, min_periods=1).sum())
+    steady = (t["frame"] >= first_frame) & t["nees"].notna()
+    clean = steady & (recent == 0)
+    nan = float("nan")
+    return {
+        "steady_nees_clean_mean": float(t.loc[clean, "nees"].mean()) if clean.any() else nan,
+        "steady_nees_after_wrong_mean": float(t.loc[steady & ~clean, "nees"].mean()) if (steady & ~clean).any() else nan,
+        "steady_clean_fraction": float(clean.sum() / steady.sum()) if steady.any() else nan,
+    }
 
 
 def regated_fraction(table: pd.DataFrame) -> float:

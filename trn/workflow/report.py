@@ -32,6 +32,11 @@ NEES_PART_ROWS = [
     Row("steady-state NEES of the position alone (mean; 3 expected)", "steady_nees_pos_mean", fmt="{:.2f}"),
     Row("steady-state NEES of the velocity alone (mean; 3 expected)", "steady_nees_vel_mean", fmt="{:.2f}"),
     Row("steady-state NEES of the radial position alone (mean; 1 expected)", "steady_nees_alt_mean", fmt="{:.2f}"),
+    Row("steady-state NEES, trial-frames with no wrong match in the last 60 frames (mean; 6 expected)",
+        "steady_nees_clean_mean", fmt="{:.2f}"),
+    Row("steady-state NEES, the other trial-frames (mean)", "steady_nees_after_wrong_mean", fmt="{:.2f}"),
+    Row("trial-frames with no wrong match in the last 60 frames (fraction of the steady state)",
+        "steady_clean_fraction", fmt="{:.3f}"),
 ]
 
 #: Beside each Monte Carlo's headline: lock loss, the converged trials alone, the truths flown, the gate bypass.
@@ -153,7 +158,8 @@ ERROR_MODEL_NOTES = (
     "overconfidence was all in the velocity, and a drift every crater shares is, to crater fixes, a velocity "
     "(0.0006 px/s is 0.23 m/s at 390 m/px). The NIS below 1 is the white rest's inflation for its few frames of "
     "memory (R is the variance a short-memory error carries into a fix, more than one frame's). Measured but "
-    "not modelled: the camera model's scale error (task.intrinsics_error, 1e-4)."
+    "not modelled: the camera model's scale error (task.intrinsics_error, 1e-4; with the pinhole camera about "
+    "10 m of altitude at 100 km)."
 )
 
 #: mc_5km's previous filter, beside the one it has now (numbers published at git 2f735a9).
@@ -178,8 +184,25 @@ MC_1KM_GUARDED_PREDECESSOR = (
     "brings the NEES down but not into its band here: the position, the velocity and the radial position "
     "(no altimeter on this descent) are each above their expected value in the rows above, and the band of a "
     "mean over trials 10 of which share each truth is narrower than their independence warrants -- but one "
-    "trial per truth (50, the row above) is not in band either. The descent's pinhole camera and its "
-    "attitude errors hold an error the model does not; not yet found."
+    "trial per truth (50, the row above) is not in band either."
+    " **The rim's image centre** (found 2026-12-17): under the pinhole camera the centre of a crater rim's image "
+    "is not the projection of the crater's centre -- the Moon curves away, tilting each rim's plane, and the rim "
+    "lies its sagitta below the centre -- an inward shift of about -1.3e-4 x (a / 10 px)^2 of its distance from "
+    "the image centre, the same way for every crater (measured along these truths' frames against the centres' "
+    "projections: -1.6e-4 for craters of 6-10 px radius, -2.4e-4 for 10-20 px, -5.5e-4 above: the detector "
+    "reports the rim's centre, as it should). The filter read that scale as altitude: with the int8 detector "
+    "at git d092b0e the steady-state altitude error averaged +17.9 m over the truths (+29.3 m with the float one), "
+    "radial NEES 1.25, NEES 7.58, in band on 0.036 of frames. The camera model now predicts the centre of the "
+    "rim's image (`trn.geo.cameras.PinholeCamera.rim_centre_points`: the pole of the line at infinity of the "
+    "rim's image conic), for the filter's h(x) and for the truth its error model is fitted against: +1.3 m, "
+    "radial NEES 1.04 and the position's 3.12 (3 expected). **Then the wrong matches**: with the consensus "
+    "check at 2.5 px (`matcher.consensus_px=2.5`), 1.8 % of the fixes used were wrong, and the trial-frames "
+    "with no wrong match in their last 60 frames (0.47 of the steady state) had a NEES of 6.31 where the others "
+    "had 7.80 (the velocity's excess was theirs); NEES 7.10, in band on 0.172 of frames, 0.586 with one trial "
+    "per truth. At "
+    "1.5 px (3 sigma of a right pair's deviation from the median; conf/experiment/mc_1km_500_guarded.yaml) "
+    "0.5 % are wrong: the rows above. A tighter filter gate instead (`filter.gate_probability=0.999`, consensus "
+    "2.5 px) left 1.4 % wrong, NEES 6.97, 0.656 in band with one trial per truth."
 )
 
 REPORTS = [
@@ -255,8 +278,8 @@ REPORTS = [
     Report("mc_1km_500_guarded", "The 1 km descent Monte Carlo with trn's guards on the quadrant spread",
            "As mc_1km_500 (the paper's Sec. IV-D set-up) with the quadrant spread's guards: a pre-shift by the "
            "dominant offset for the first 10 frames, anchors walking to the nearest detection with a catalog crater "
-           "in reach, a consensus check on the fixes; and trn's error model in the filter (r_scale 1, crater and "
-           "common-offset states) where the paper's form inflates a white R by 2.",
+           "in reach, a consensus check on the fixes (1.5 px from their median); and trn's error model in the filter "
+           "(r_scale 1, crater and common-offset states) where the paper's form inflates a white R by 2.",
            "make mc-1km-guarded    # = python -m trn.run +experiment=mc_1km_500_guarded",
            MC_1KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
@@ -289,6 +312,9 @@ REPORTS = [
             Row("precision, the same", "cnn_catalog_in_frame_precision", "", "{:.3f}"),
             Row("recall, every catalog crater >= 10 px, in the frame or not", "cnn_catalog_recall", "", "{:.3f}"),
             Row("precision, every catalog crater >= 10 px", "cnn_catalog_precision", "", "{:.3f}"),
+            Row("false alarms", "cnn_false_alarms", "", "{:,.0f}"),
+            Row("of them off-centre: on a catalog crater, centre off by > 2 px (fraction)",
+                "cnn_off_centre_fraction", "", "{:.3f}"),
             Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
             Row("Hough baseline: precision", "hough_precision", "", "{:.3f}"),
             Row("images per second (this run)", "cnn_images_per_s", "", "{:.1f}")],
@@ -382,6 +408,9 @@ REPORTS = [
             Row("recall, every catalog crater >= 10 px, in the frame or not", "cnn_real_pyramid_catalog_recall", "",
                 "{:.3f}"),
             Row("precision, every catalog crater >= 10 px", "cnn_real_pyramid_catalog_precision", "", "{:.3f}"),
+            Row("false alarms", "cnn_real_pyramid_false_alarms", "", "{:,.0f}"),
+            Row("of them off-centre: on a catalog crater, centre off by > 2 px (fraction)",
+                "cnn_real_pyramid_off_centre_fraction", "", "{:.3f}"),
             Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
             Row("Hough baseline: precision", "hough_precision", "", "{:.3f}")],
            ["recall.png", "overlay.png"]),
