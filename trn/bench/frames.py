@@ -19,7 +19,7 @@ from trn.bench.navigation import _compose
 TARGET_FRAMES_S = 30.0
 
 
-def run(n_frames: int = 64, path_frames: int = 500, short_frames: int = 200) -> dict[str, float]:
+def run(n_frames: int = 64, path_frames: int = 1500, short_frames: int = 300) -> dict[str, float]:
     from hydra.utils import instantiate
 
     from trn.data.maps import normalize_percentile
@@ -74,7 +74,9 @@ def run(n_frames: int = 64, path_frames: int = 500, short_frames: int = 200) -> 
     # The whole path: two truths of `path_frames` frames rendered and detected by render_and_detect into a
     # scratch cache (worker start-up and tracing included, as in a Monte Carlo), and again with `short_frames`
     # each -- both at least MANY_FRAMES in all, so both start the same workers and trace the same network: the
-    # difference is the steady rate of a long run, start-up excluded.
+    # difference is the steady rate of a long run, start-up excluded. The start-up (~30 s, and its jitter of
+    # several seconds) is as long as 2 x 500 frames: long runs (the orbit's frames over again) keep that
+    # jitter to a few per cent of the difference.
     from trn.sim.setup import MANY_FRAMES
 
     short_frames = max(int(short_frames), -(-MANY_FRAMES // 2))
@@ -82,7 +84,8 @@ def run(n_frames: int = 64, path_frames: int = 500, short_frames: int = 200) -> 
     for n in (short_frames, path_frames):
         # truths of their own (a fresh token: never found cached), in the world's own cache (its tiles built)
         token = uuid.uuid4().hex
-        jobs = [({"bench": j, "token": token}, poses[:n], np.zeros((n, 3))) for j in range(2)]
+        orbit = (poses * (-(-n // len(poses))))[:n]
+        jobs = [({"bench": j, "token": token}, orbit, np.zeros((n, 3))) for j in range(2)]
         start = time.perf_counter()
         render_and_detect(cfg, camera, jobs, progress=False)
         seconds[n] = time.perf_counter() - start
