@@ -177,10 +177,11 @@ def nees_after_clean_matches(table: pd.DataFrame, first_frame: int, window: int 
     recent = wrong.groupby(t["trial"]).transform(lambda s: s.rolling(window, min_periods=1).sum())
     steady = (t["frame"] >= first_frame) & t["nees"].notna()
     clean = steady & (recent == 0)
+    rest = steady & ~clean
     nan = float("nan")
     return {
         "steady_nees_clean_mean": float(t.loc[clean, "nees"].mean()) if clean.any() else nan,
-        "steady_nees_after_wrong_mean": float(t.loc[steady & ~clean, "nees"].mean()) if (steady & ~clean).any() else nan,
+        "steady_nees_after_wrong_mean": float(t.loc[rest, "nees"].mean()) if rest.any() else nan,
         "steady_clean_fraction": float(clean.sum() / steady.sum()) if steady.any() else nan,
     }
 

@@ -32,11 +32,17 @@ NEES_PART_ROWS = [
     Row("steady-state NEES of the position alone (mean; 3 expected)", "steady_nees_pos_mean", fmt="{:.2f}"),
     Row("steady-state NEES of the velocity alone (mean; 3 expected)", "steady_nees_vel_mean", fmt="{:.2f}"),
     Row("steady-state NEES of the radial position alone (mean; 1 expected)", "steady_nees_alt_mean", fmt="{:.2f}"),
-    Row("steady-state NEES, trial-frames with no wrong match in the last 60 frames (mean; 6 expected)",
-        "steady_nees_clean_mean", fmt="{:.2f}"),
+    Row(
+        "steady-state NEES, trial-frames with no wrong match in the last 60 frames (mean; 6 expected)",
+        "steady_nees_clean_mean",
+        fmt="{:.2f}",
+    ),
     Row("steady-state NEES, the other trial-frames (mean)", "steady_nees_after_wrong_mean", fmt="{:.2f}"),
-    Row("trial-frames with no wrong match in the last 60 frames (fraction of the steady state)",
-        "steady_clean_fraction", fmt="{:.3f}"),
+    Row(
+        "trial-frames with no wrong match in the last 60 frames (fraction of the steady state)",
+        "steady_clean_fraction",
+        fmt="{:.3f}",
+    ),
 ]
 
 #: Beside each Monte Carlo's headline: lock loss, the converged trials alone, the truths flown, the gate bypass.
