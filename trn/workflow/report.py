@@ -292,8 +292,11 @@ REPORTS = [
            TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
-           "of r, so the altitude error is never corrected -- the horizontal error converges, the altitude error "
-           "stays where it started.",
+           "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
+           "of issue 16 (dispersed starts, GRGM900C, attitude and catalog errors) and mc_1km_500's int8 detector, "
+           "the bare quadrant spread gets few fixes a frame here and most trials lose lock (rows below, and "
+           "errors.png); before them (one truth, no attitude or catalog errors, published until 2026-12-17): final "
+           "horizontal error 6.3 m, altitude 731 m, 0.17 converged.",
            "python -m trn.run +experiment=mc_ortho_no_altimeter",
            [Row("initial 3D position error (m, mean)", "initial_pos_mean_m"),
             Row("final horizontal error (m, mean)", "final_horiz_mean_m"),
