@@ -66,8 +66,9 @@ def run(n_frames: int = 64, path_frames: int = 1500, short_frames: int = 300) ->
     list(model.probabilities(images[: detector.batch_size], detector.batch_size))  # trace + warm-up
     probs = timed("network", lambda: list(model.probabilities(images, detector.batch_size)), n_frames)
     timed("extract", lambda: [extract_craters(p[0], p[1], **detector.thresholds) for p in probs], n_frames)
-    # beside it, the extraction with the rim-only circle search that mc_5km's detector leaves out (detector=cnn's)
-    with_rim = {**detector.thresholds, "rim_only_min_px": 8.0, "rim_only_max_px": None}
+    # beside it, the extraction with the rim-only circle search that mc_5km's detector leaves out: detector=cnn's
+    full = _compose(["+experiment=mc_5km", "detector=cnn", "logger=none"]).detector.extraction
+    with_rim = {**detector.thresholds, "rim_only_min_px": full.rim_only_min_px, "rim_only_max_px": full.rim_only_max_px}
     timed("extract_rim_only", lambda: [extract_craters(p[0], p[1], **with_rim) for p in probs], n_frames)
     torch.set_num_threads(threads)
 
