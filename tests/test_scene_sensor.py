@@ -2,6 +2,7 @@
 sensor model's noise and blur measured on a rendered flat field and an edge."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from trn.world.scene import EQUILIBRIUM_K, equilibrium_cumulative, make_scene, shade_scene
@@ -130,3 +131,25 @@ def test_scene_render_options_set_the_sun_and_are_checked(tmp_path):
     dm = SceneDataModule(tmp_path, val_fraction=0.5, render={"elevation_deg": [3, 4], "elevation_power": 2.0})
     dm.setup()
     assert dm.train_set.elevation_deg == (3.0, 4.0) and dm.val_set.elevation_power == 2.0
+
+
+def test_heatmap_width_is_capped_for_large_craters(tmp_path):
+    from trn.detect.scenes import SceneDataset, _make_one, scene_targets
+
+    craters = pd.DataFrame({"x": [60.3, 180.0], "y": [64.0, 150.6], "r": [30.0, 4.0], "relief": [1.0, 1.0]})
+
+    def width(heat, x, y):  # the second moment of the Gaussian along a row through the centre
+        row = heat[int(round(y)), :].astype(float)
+        xs = np.arange(row.size)
+        win = np.abs(xs - x) < 25
+        w = row[win]
+        return float(np.sqrt((w * (xs[win] - x) ** 2).sum() / w.sum()))
+
+    broad = scene_targets(craters, (256, 256))["heat"]
+    capped = scene_targets(craters, (256, 256), max_sigma=2.0)["heat"]
+    assert width(broad, 60.3, 64.0) == pytest.approx(6.0, rel=0.1)  # r / 5
+    assert width(capped, 60.3, 64.0) == pytest.approx(2.0, rel=0.1)
+    assert width(broad, 180.0, 150.6) == pytest.approx(width(capped, 180.0, 150.6))  # small craters as they were
+    _make_one((tmp_path, 0, 128))
+    with pytest.raises(ValueError, match=r"task.scene_targets: unknown key\(s\) \['sigma'\]"):
+        SceneDataset(tmp_path, targets={"sigma": 2.0})

@@ -7,8 +7,9 @@ read noise, offset, gamma, 8 bits), the pipeline's percentile stretch, random fl
 sees the same image twice and cannot learn one illumination or one camera.
 
 Targets (the `centernet` head of `trn.detect.model`): a rim mask, a centre heatmap (a Gaussian of
-sigma = max(min_sigma, r / 5) per crater, peak 1 at the sub-pixel centre), the log-radius at each crater's
-heatmap support, and a loss weight that is 0 around ambiguous craters (relief between `ignore_relief` and
+sigma = clip(sigma_frac x r, min_sigma, max_sigma) per crater, peak 1 at the sub-pixel centre; max_sigma caps
+the width of a large crater's peak, whose broad default r / 5 leaves its centre loosely placed), the log-radius
+at each crater's heatmap support, and a loss weight that is 0 around ambiguous craters (relief between `ignore_relief` and
 `min_relief`), which are neither craters to find nor background to suppress.
 """
 
@@ -91,10 +92,10 @@ def scene_bank_folder(cfg, bank: dict) -> Path:
 
 def scene_targets(craters: pd.DataFrame, shape: tuple[int, int], min_relief: float = 0.35,
                   ignore_relief: float = 0.15, max_shadowed: float = 0.6, min_radius: float = 2.5,
-                  min_sigma: float = 1.0,
+                  min_sigma: float = 1.0, sigma_frac: float = 0.2, max_sigma: float | None = None,
                   ) -> dict[str, np.ndarray]:  # fmt: skip
     """Rim mask, centre heatmap, log-radius and loss weight (float32 (H, W) each) for a crater table
-    (x, y, r, relief) in pixels."""
+    (x, y, r, relief) in pixels. The heatmap's Gaussians have sigma = clip(sigma_frac x r, min_sigma, max_sigma)."""
     H, W = shape
     heat = np.zeros(shape, np.float32)
     logr = np.zeros(shape, np.float32)
@@ -107,7 +108,7 @@ def scene_targets(craters: pd.DataFrame, shape: tuple[int, int], min_relief: flo
         cv2.circle(weight, (int(round(row.x)), int(round(row.y))), int(max(2, row.r / 2)), 0.0, -1)
     if len(labelled):  # all Gaussians at once: (pixel, value, log r) triples, assigned in increasing value
         x, y, r = (labelled[k].to_numpy(float) for k in ("x", "y", "r"))
-        sigma = np.maximum(min_sigma, r / 5.0)
+        sigma = np.clip(sigma_frac * r, min_sigma, np.inf if max_sigma is None else max_sigma)
         half = np.ceil(3 * sigma).astype(int)
         idx, val, lr = [], [], []
         for w in np.unique(half):
@@ -138,8 +139,12 @@ class SceneDataset(Dataset):
     def __init__(self, folder: str | Path, files: list[str] | None = None, elevation_deg: tuple = (5.0, 55.0),
                  min_relief: float = 0.35, ignore_relief: float = 0.15, seed: int = 0,
                  fixed: bool = False, fresh_probability: float = 0.8, elevation_power: float = 1.3,
-                 fill: tuple = (0.01, 0.12)):  # fmt: skip
+                 fill: tuple = (0.01, 0.12), targets: dict | None = None):  # fmt: skip
         self.folder = Path(folder)
+        unknown = sorted(set(targets or {}) - TARGET_KEYS)
+        if unknown:
+            raise ValueError(f"task.scene_targets: unknown key(s) {unknown}; expected some of {sorted(TARGET_KEYS)}")
+        self.targets = dict(targets or {})  # scene_targets' heatmap widths: sigma_frac, min_sigma, max_sigma
         self.files = sorted(p.stem for p in self.folder.glob("*.parquet")) if files is None else list(files)
         if not self.files:
             raise FileNotFoundError(f"{self.folder}: no scenes (build the bank with build_scene_bank)")
@@ -178,7 +183,7 @@ class SceneDataset(Dataset):
         else:
             rng = np.random.default_rng([self.seed, i, torch.randint(0, 2**31 - 1, ()).item()])
         image, craters = self.render(i, rng)
-        t = scene_targets(craters, image.shape, self.min_relief, self.ignore_relief)
+        t = scene_targets(craters, image.shape, self.min_relief, self.ignore_relief, **self.targets)
         target = np.stack([t["rim"], t["heat"], t["logr"], t["weight"]])
         if not self.fixed:
             if rng.uniform() < 0.5:
@@ -191,6 +196,7 @@ class SceneDataset(Dataset):
 
 
 RENDER_KEYS = {"elevation_deg", "elevation_power", "fill", "fresh_probability"}
+TARGET_KEYS = {"sigma_frac", "min_sigma", "max_sigma"}
 
 
 class SceneDataModule(pl.LightningDataModule):
@@ -199,7 +205,7 @@ class SceneDataModule(pl.LightningDataModule):
 
     def __init__(self, folder: str | Path, val_fraction: float = 0.05, batch_size: int = 8, num_workers: int = 0,
                  seed: int = 0, min_relief: float = 0.35, ignore_relief: float = 0.15,
-                 render: dict | None = None):  # fmt: skip
+                 render: dict | None = None, targets: dict | None = None):  # fmt: skip
         super().__init__()
         self.folder, self.val_fraction, self.batch_size = Path(folder), val_fraction, batch_size
         self.num_workers, self.seed = num_workers, seed
@@ -208,6 +214,8 @@ class SceneDataModule(pl.LightningDataModule):
             raise ValueError(f"task.scene_render: unknown key(s) {unknown}; expected some of {sorted(RENDER_KEYS)}")
         # render: the sun and shadow draws (SceneDataset's elevation_deg, elevation_power, fill, fresh_probability)
         self.relief = {"min_relief": min_relief, "ignore_relief": ignore_relief, **dict(render or {})}
+        if targets:  # the heatmap's widths (scene_targets: sigma_frac, min_sigma, max_sigma)
+            self.relief["targets"] = dict(targets)
 
     def setup(self, stage: str | None = None) -> None:
         files = sorted(p.stem for p in self.folder.glob("*.parquet"))

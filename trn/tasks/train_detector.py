@@ -36,7 +36,8 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         num_workers: int = 0, threads: int | None = None, init_from: str | None = None,
         early_stopping_patience: int | None = None, resume_from: str | None = None, data_source: str = "dataset",
         scene_bank: dict | None = None, select_on_images: str | None = None, select_every_n_epochs: int = 1,
-        select_extraction: dict | None = None, scene_render: dict | None = None) -> dict[str, float]:  # fmt: skip
+        select_extraction: dict | None = None, scene_render: dict | None = None, scene_targets: dict | None = None,
+        keep_epochs: bool = False) -> dict[str, float]:  # fmt: skip
     if threads:
         torch.set_num_threads(int(threads))
     model = instantiate(cfg.model)
@@ -44,9 +45,9 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         if model.head != "centernet":
             raise ValueError(f"task.data_source=scenes trains the centernet head; model.head={model.head!r}")
         bank = scene_bank_folder(cfg, scene_bank or {})
-        render = OmegaConf.to_container(scene_render, resolve=True) if isinstance(scene_render, DictConfig) \
-            else dict(scene_render or {})  # fmt: skip
-        data = SceneDataModule(bank, val_fraction, batch_size, num_workers, render=render)
+        render, targets = (OmegaConf.to_container(d, resolve=True) if isinstance(d, DictConfig) else dict(d or {})
+                           for d in (scene_render, scene_targets))  # fmt: skip
+        data = SceneDataModule(bank, val_fraction, batch_size, num_workers, render=render, targets=targets)
     elif data_source == "dataset":
         folder, _ = dataset_folder(cfg, "train")
         data = CraterDataModule(folder, val_fraction, batch_size, crop, num_workers, seed=0,
@@ -77,6 +78,9 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
             raise FileNotFoundError(f"task.resume_from={resume_from}: no checkpoint at {ckpt_path}")
         log.info("resuming training from %s", ckpt_path)
     callbacks.append(best)
+    if keep_epochs:  # every epoch's weights, to score each on other data than the one selection uses
+        callbacks.append(ModelCheckpoint(dirpath=out / "checkpoints", filename="epoch{epoch:03d}", save_top_k=-1,
+                                         save_weights_only=True, auto_insert_metric_name=False))  # fmt: skip
     if early_stopping_patience:
         from pytorch_lightning.callbacks import EarlyStopping
 
