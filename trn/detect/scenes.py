@@ -9,8 +9,8 @@ sees the same image twice and cannot learn one illumination or one camera.
 Targets (the `centernet` head of `trn.detect.model`): a rim mask, a centre heatmap (a Gaussian of
 sigma = clip(sigma_frac x r, min_sigma, max_sigma) per crater, peak 1 at the sub-pixel centre; max_sigma caps
 the width of a large crater's peak, whose broad default r / 5 leaves its centre loosely placed), the log-radius
-at each crater's heatmap support, and a loss weight that is 0 around ambiguous craters (relief between `ignore_relief` and
-`min_relief`), which are neither craters to find nor background to suppress.
+at each crater's heatmap support, and a loss weight that is 0 around ambiguous craters (relief between
+`ignore_relief` and `min_relief`), which are neither craters to find nor background to suppress.
 """
 
 from __future__ import annotations
