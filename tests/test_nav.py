@@ -159,6 +159,11 @@ def test_nees_stays_inside_its_95_percent_band(tmp_path):
     # ... and so are its parts: position and velocity 3 dof each, the radial position 1
     assert 2.2 < stats["nees_pos"].iloc[20:].mean() < 3.8 and 2.2 < stats["nees_vel"].iloc[20:].mean() < 3.8
     assert 0.6 < stats["nees_alt"].iloc[20:].mean() < 1.4
+    # ... and along the local axes, 1 dof each, with no bias the trials share
+    for part in ("pos", "vel"):
+        for axis in ("up", "along", "cross"):
+            assert 0.5 < stats[f"nees_{part}_{axis}"].iloc[20:].mean() < 1.6, (part, axis)
+    assert np.allclose(table["nees_pos_up"], table["nees_alt"], equal_nan=True)  # the radial NEES, twice
 
 
 def test_nees_in_band_and_error_at_the_bound_on_the_true_orbit(tmp_path):

@@ -121,3 +121,27 @@ def test_nees_after_a_wrong_match_is_told_apart_from_the_clean_frames():
     assert m["steady_nees_clean_mean"] == pytest.approx(6.0)
     assert m["steady_nees_after_wrong_mean"] == pytest.approx(20.0)
     assert m["steady_clean_fraction"] == pytest.approx((200 - 60) / 200)
+
+
+def test_local_axes_split_a_known_error_and_find_a_shared_bias():
+    from trn.sim.montecarlo import LOCAL_COLUMNS, _local_parts, local_axes
+    from trn.sim.summary import shared_error_sem
+
+    xt = np.array([10.0, 1600.0, 0.0, 1.8e6, 0.0, 0.0])  # over the x axis, flying +y (and climbing)
+    T = local_axes(xt)
+    assert np.allclose(T @ T.T, np.eye(3)) and np.allclose(T[0], [1, 0, 0]) and np.allclose(T[1], [0, 1, 0])
+    x = xt + np.array([0.0, 0.2, 0.0, 30.0, 0.0, -40.0])  # velocity 0.2 m/s along track; 30 m up, 40 m cross
+    P = np.diag([0.1**2] * 3 + [20.0**2] * 3)
+    parts = dict(zip(LOCAL_COLUMNS, _local_parts(x, P, xt, True), strict=True))
+    assert parts["err_vel_along"] == pytest.approx(0.2) and parts["nees_vel_along"] == pytest.approx(4.0)
+    assert parts["err_pos_up"] == pytest.approx(30.0) and parts["err_pos_cross"] == pytest.approx(-40.0)
+    assert parts["nees_pos_cross"] == pytest.approx(4.0) and parts["nees_vel_up"] == pytest.approx(0.0)
+    # 40 truths x 2 trials: a bias of 0.05 m/s every truth shares, spread 0.1 between truths
+    rng = np.random.default_rng(0)
+    rows = []
+    for trial in range(80):
+        b = 0.05 + 0.1 * np.random.default_rng(trial % 40).normal()
+        rows += [{"trial": trial, "realization": trial % 40, "frame": k, "err_vel_along": b + 0.01 * rng.normal()}
+                 for k in range(10)]  # fmt: skip
+    sem = shared_error_sem(pd.DataFrame(rows), first_frame=5)["steady_err_vel_along_sem"]
+    assert sem == pytest.approx(0.1 / np.sqrt(40), rel=0.3)

@@ -28,9 +28,15 @@ from trn.sim.sources import frame_at
 
 log = logging.getLogger(__name__)
 
+#: The errors along the truth's local axes -- up (radial), along track (the horizontal velocity's direction),
+#: cross track -- signed, and each axis's NEES (1 dof): which direction the filter is overconfident in, and
+#: whether an error is a bias every trial shares (a mean far from zero) or spread.
+LOCAL_AXES = ("up", "along", "cross")
+LOCAL_COLUMNS = [f"{q}_{part}_{a}" for part in ("pos", "vel") for q in ("err", "nees") for a in LOCAL_AXES]
+
 COLUMNS = ["trial", "frame", "t", "err_pos_prior", "err_pos", "err_horiz", "err_alt", "err_vel", "sig3_pos",
            "sig3_horiz", "sig3_alt", "sig3_vel", "nees", "matched", "used", "correct", "nis", "r_scale",
-           "healthy", "regated", "nees_pos", "nees_vel", "nees_alt"]  # fmt: skip
+           "healthy", "regated", "nees_pos", "nees_vel", "nees_alt", *LOCAL_COLUMNS]  # fmt: skip
 
 
 @dataclass
@@ -131,7 +137,8 @@ class MonteCarlo:
                       3 * np.sqrt(max(np.trace(Prr) - var_up, 0.0)), 3 * np.sqrt(var_up),
                       3 * np.sqrt(np.trace(P[:3, :3])), nees(x[:6], P_rep[:6, :6], xt) if info.healthy else np.nan,
                       info.matched, info.used, info.correct, info.nis, info.r_scale, info.healthy,
-                      info.regated, *_nees_parts(x, P_rep, xt, up, info.healthy)]  # fmt: skip
+                      info.regated, *_nees_parts(x, P_rep, xt, up, info.healthy),
+                      *_local_parts(x, P_rep, xt, info.healthy)]  # fmt: skip
             if not info.healthy or out[k, 4] > self.diverged_m:
                 break
             if k + 1 < N:
@@ -149,6 +156,28 @@ def _nees_parts(x: np.ndarray, P: np.ndarray, xt: np.ndarray, up: np.ndarray, he
     e_r = x[3:6] - xt[3:]
     return [nees(x[3:6], P[3:6, 3:6], xt[3:]), nees(x[:3], P[:3, :3], xt[:3]),
             float((e_r @ up) ** 2 / (up @ P[3:6, 3:6] @ up))]  # fmt: skip
+
+
+def local_axes(xt: np.ndarray) -> np.ndarray:
+    """Rows up (radial), along track (the truth's horizontal velocity), cross track (up x along) at a truth
+    state [v, r]."""
+    up = xt[3:6] / np.linalg.norm(xt[3:6])
+    along = xt[:3] - (xt[:3] @ up) * up
+    along = along / np.linalg.norm(along)
+    return np.stack([up, along, np.cross(up, along)])
+
+
+def _local_parts(x: np.ndarray, P: np.ndarray, xt: np.ndarray, healthy: bool) -> list[float]:
+    """LOCAL_COLUMNS: per part (position, velocity) the signed errors along `local_axes`, then their NEES."""
+    if not healthy:
+        return [np.nan] * len(LOCAL_COLUMNS)
+    T = local_axes(xt)
+    out = []
+    for s in (slice(3, 6), slice(0, 3)):
+        e = T @ (x[s] - xt[s])
+        var = np.einsum("ij,jk,ik->i", T, P[s, s], T)
+        out += [*e, *(e * e / var)]
+    return out
 
 
 # -- running many trials ------------------------------------------------------------------------------

@@ -8,6 +8,8 @@ import numpy as np
 import pandas as pd
 from scipy.stats import chi2
 
+from trn.sim.montecarlo import LOCAL_COLUMNS
+
 BOUND_LABELS = {
     "pcrb": "PCRB: truth dynamics, no process noise, white pixel errors",
     "pcrb_ar1": "PCRB: as above, AR(1) pixel errors (R inflated over a crater's track)",
@@ -51,6 +53,9 @@ def per_frame(table: pd.DataFrame) -> pd.DataFrame:
     for part in ("pos", "vel", "alt"):  # the position's, velocity's and radial NEES (3, 3 and 1 dof)
         if f"nees_{part}" in t:
             out[f"nees_{part}"] = g[f"nees_{part}"].mean()
+    for c in LOCAL_COLUMNS:  # along the local axes (up, along track, cross track): signed errors and NEES
+        if c in t:
+            out[c] = g[c].mean()
     # The band of a mean over the trials whose NEES is defined at this frame (the alive ones, less a trial's
     # unhealthy last frame), not over every trial started.
     out["nees_lo"], out["nees_hi"] = nees_band(g["nees"].count().to_numpy())
@@ -130,6 +135,7 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
             for part in ("pos", "vel", "alt")
             if f"nees_{part}" in steady
         },  # fmt: skip
+        **{f"steady_{c}_mean": float(steady[c].mean()) for c in LOCAL_COLUMNS if c in steady},
         "inside_3sigma_fraction": inside_3sigma_fraction(table),
         "steady_nis_per_dof": steady_nis_per_dof(table, first_steady),
         "matches_per_frame": float(table["used"].mean()),
@@ -137,6 +143,7 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         "regated_fraction": regated_fraction(table),
         **realization_spread(table, first_steady),
         "nees_in_band_fraction_one_per_truth": nees_in_band_one_per_truth(table),
+        **shared_error_sem(table, first_steady),
         **nees_after_clean_matches(table, first_steady),
     }
     if "pcrb_pos" in stats:
@@ -151,6 +158,21 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
             if "steady_rms_pos_m" in m:
                 m[f"steady_rms_over_pcrb_{name}"] = m["steady_rms_pos_m"] / m[f"pcrb_{name}_steady_pos_m"]
     return m
+
+
+def shared_error_sem(table: pd.DataFrame, first_frame: int) -> dict[str, float]:
+    """`steady_err_<part>_<axis>_sem`: the standard error, over truths, of each truth's steady-state mean signed
+    error along a local axis (trials of one truth share its detections, so the truths are the independent
+    samples). A `steady_err_..._mean` several of these from zero is a bias the trials share, which no filter
+    covariance of a zero-mean error describes. NaN with fewer than two truths."""
+    cols = [c for c in LOCAL_COLUMNS if c.startswith("err_") and c in table]
+    if not cols:
+        return {}
+    steady = table[table["frame"] >= first_frame]
+    key = steady["realization"] if "realization" in steady else steady["trial"]
+    per_truth = steady.groupby(key)[cols].mean()
+    k = len(per_truth)
+    return {f"steady_{c}_sem": float(per_truth[c].std(ddof=1) / np.sqrt(k)) if k > 1 else np.nan for c in cols}
 
 
 def nees_in_band_one_per_truth(table: pd.DataFrame) -> float:

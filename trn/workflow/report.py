@@ -32,6 +32,28 @@ NEES_PART_ROWS = [
     Row("steady-state NEES of the position alone (mean; 3 expected)", "steady_nees_pos_mean", fmt="{:.2f}"),
     Row("steady-state NEES of the velocity alone (mean; 3 expected)", "steady_nees_vel_mean", fmt="{:.2f}"),
     Row("steady-state NEES of the radial position alone (mean; 1 expected)", "steady_nees_alt_mean", fmt="{:.2f}"),
+    *[
+        Row(
+            f"steady-state NEES of the {what}, {label} alone (mean; 1 expected)",
+            f"steady_nees_{part}_{axis}_mean",
+            fmt="{:.2f}",
+        )
+        for part, what in (("pos", "position"), ("vel", "velocity"))
+        for axis, label in (("along", "along track"), ("cross", "cross track"))
+    ],
+    Row("steady-state NEES of the radial velocity alone (mean; 1 expected)", "steady_nees_vel_up_mean", fmt="{:.2f}"),
+    *[
+        row
+        for axis, label in (("up", "radial"), ("along", "along track"), ("cross", "cross track"))
+        for row in (
+            Row(
+                f"steady-state velocity error {label}, mean over trials (m/s; a bias the trials share)",
+                f"steady_err_vel_{axis}_mean",
+                fmt="{:+.3f}",
+            ),
+            Row(f"  {label}: its standard error over truths (m/s)", f"steady_err_vel_{axis}_sem", fmt="{:.3f}"),
+        )
+    ],
     Row(
         "steady-state NEES, trial-frames with no wrong match in the last 60 frames (mean; 6 expected)",
         "steady_nees_clean_mean",
