@@ -98,12 +98,12 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
             "train_images_per_s": trainer.global_step * batch_size / seconds,
             "epochs": float(trainer.current_epoch),
             "train_images": float(n_train),
-            "best_val_loss": best_score,
+            f"best_{monitor}": best_score,  # the score the best checkpoint was chosen on (val_loss or real_f1)
         }
     )
     if best.best_model_path:
         exported = export_detector(load_detector(best.best_model_path), out / "detector.ckpt")
         tracker.set_tags({"detector.checkpoint": str(exported)})
         tracker.log_artifact(exported)
-        print(f"best checkpoint: {best.best_model_path} (val_loss {metrics['best_val_loss']:.4f}) -> {exported}")
+        print(f"best checkpoint: {best.best_model_path} ({monitor} {best_score:.4f}) -> {exported}")
     return metrics
