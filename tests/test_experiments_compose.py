@@ -77,3 +77,21 @@ def test_experiment_composes_and_instantiates(name: str, tmp_path: Path):
                 assert isinstance(obj, returns), f"{name}: {path} built a {type(obj).__name__}, not a {returns}"
         if path == "task":
             assert callable(obj)
+
+
+def test_the_catalog_listing_changes_the_trials_key_not_the_detections(tmp_path: Path):
+    """A world's listing rule decides its catalog, not its pixels: the detections cached for one listing serve
+    another (no 25,000-frame re-render), while the trials (which match against the catalog) are run anew."""
+    import numpy as np
+
+    from trn.sim.setup import _detections_key, render_key, setup_of, trial_folder
+
+    cfg = compose_experiment("mc_5km", tmp_path)
+    other = cfg.copy()
+    other.world.listing.max_rim_erased = None
+    assert cfg.map.world.listing.max_rim_erased == 0.5  # the default world's rule
+    assert "listing" not in render_key(cfg.map)["world"] and render_key(cfg.map) == render_key(other.map)
+    job = ({"n": 2}, np.zeros(3))
+    assert _detections_key(cfg, *job) == _detections_key(other, *job)
+    setup = setup_of(cfg.task)
+    assert trial_folder(cfg, setup, "mc_5km") != trial_folder(other, setup, "mc_5km")

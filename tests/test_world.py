@@ -262,14 +262,16 @@ def test_a_listing_rule_drops_erased_craters_from_the_catalog_and_nothing_else(w
 
     from trn.world.catalog import rim_erased_fraction
 
-    # null (the default) keeps the world's key, so every cache of the default world stays valid
-    assert World(cache_dir=world.folder.parent, listing={"max_rim_erased": None}).folder == world.folder
+    # a listing rule keeps the world's folder (its tiles, drawn craters and the detections on them): only the
+    # catalog file is derived anew
+    every_world = World(cache_dir=tmp_path, n_jobs=1, listing={"max_rim_erased": None})
     listed = World(cache_dir=tmp_path, n_jobs=1, listing={"max_rim_erased": 0.5})
-    assert listed.folder.name != world.folder.name
-    listed.folder.mkdir(parents=True)  # the same drawn craters and inputs: only the catalog is derived anew
+    assert listed.folder == every_world.folder and listed.folder.name == world.folder.name
+    listed.folder.mkdir(parents=True)
     shutil.copytree(world.folder / "inputs", listed.folder / "inputs")
     shutil.copy(world.folder / "craters.parquet", listed.folder / "craters.parquet")
     listed.prepare()
+    assert listed.catalog_csv != world.catalog_csv and listed.catalog_csv.parent == listed.folder
     drawn = pd.read_parquet(world.folder / "craters.parquet")
     erased = rim_erased_fraction(drawn)
     every = pd.read_csv(world.catalog_csv, usecols=["CRATER_ID"])["CRATER_ID"]

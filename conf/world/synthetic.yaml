@@ -35,10 +35,12 @@ world:
   photometry:
     lunar_lambert_L: 0.7
     fresh_ejecta_brightening: 0.35
-  # listing: which drawn craters the catalog lists (the filter's and the scores' catalog; the tiles are the
-  # same): +world.listing.max_rim_erased=0.5 lists only craters with at most that share of their rim inside
-  # younger drawn craters (trn.world.catalog.rim_erased_fraction; experiments/world/README.md) -- a catalog
-  # lists what a mapper can trace today. Unset (every drawn crater) so far; not a key here, so the caches of
-  # the default world (keyed by this config) stay valid.
+  # Which drawn craters the catalog lists (the filter's catalog and the scores' truth; the tiles, and so the
+  # detections, are the same for any listing): those with at most this share of their rim inside younger drawn
+  # craters (trn.world.catalog.rim_erased_fraction; experiments/world/README.md) -- a catalog lists what a mapper
+  # can trace today, and the world's younger craters erase the older terrain inside their rims. null: every
+  # drawn crater (the default until 2026-12-18).
+  listing:
+    max_rim_erased: 0.5
   cache_dir: ${paths.cache_dir}/worlds
   n_jobs: -1

@@ -89,9 +89,18 @@ def restrict_catalog(index: CraterIndex, camera, r: np.ndarray, min_diameter_px:
     return CraterIndex(index.catalog[keep].reset_index(drop=True), index.radius)
 
 
+def render_key(map_cfg) -> object:
+    """A map config as what its images depend on: a world's catalog listing (`world.listing`) decides which
+    drawn craters the catalog lists, not one pixel of a tile, so it is left out."""
+    m = _pick(map_cfg)
+    if isinstance(m, dict) and isinstance(m.get("world"), dict):
+        m = {**m, "world": {k: v for k, v in m["world"].items() if k != "listing"}}
+    return m
+
+
 def _detections_key(cfg: DictConfig, truth: dict, phi: np.ndarray) -> dict:
     det_cfg = _pick(cfg.detector)
-    key = {"detector": det_cfg, "truth": truth, "camera": _pick(cfg.camera), "map": _pick(cfg.map),
+    key = {"detector": det_cfg, "truth": truth, "camera": _pick(cfg.camera), "map": render_key(cfg.map),
            "normalize": _pick(cfg.data.normalize), "pointing": hashlib.sha256(phi.tobytes()).hexdigest()[:16],
            "render": RENDER_VERSION}  # fmt: skip
     if "checkpoint" in det_cfg:

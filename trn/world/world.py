@@ -102,8 +102,8 @@ class World:
             "photometry": self.photometry,
             "v": 2,
         }
-        if cut is not None:  # a listing rule makes another catalog (the drawn craters, so the tiles, are the same)
-            key["listing"] = {"max_rim_erased": float(cut)}
+        # The listing is not in the key: it decides the catalog file alone (`catalog_csv`), so every listing of
+        # one world shares its tiles, drawn craters and the detections made on them.
         root = Path(cache_dir) if cache_dir else REPO_ROOT / "outputs" / "cache" / "worlds"
         self.folder = root / f"{name}-{config_hash(key)}"
         self.spec: TileSpec | None = None
@@ -151,7 +151,7 @@ class World:
             )
             with atomic_write(craters) as tmp:
                 table.to_parquet(tmp, index=False)
-        catalog = self.folder / "catalog_robbins2018.csv"
+        catalog = self._catalog_path()
         if not catalog.is_file():  # the listed craters among the drawn ones
             table = pd.read_parquet(craters)
             write_robbins_csv(table[self.listed(table)], catalog)
@@ -188,10 +188,16 @@ class World:
                  cut)  # fmt: skip
         return listed
 
+    def _catalog_path(self) -> Path:
+        cut = self.listing["max_rim_erased"]
+        suffix = "" if cut is None else f"-rim_erased_le_{float(cut):g}"
+        return self.folder / f"catalog_robbins2018{suffix}.csv"
+
     @property
     def catalog_csv(self) -> Path:
+        """The catalog of the listed craters (Robbins 2018 columns): one file per listing rule."""
         self.prepare()
-        return self.folder / "catalog_robbins2018.csv"
+        return self._catalog_path()
 
     def craters(self) -> pd.DataFrame:
         return pd.read_parquet(self.prepare().craters)
