@@ -176,3 +176,24 @@ def test_the_mlflow_ui_shows_the_sweep_in_headless_chromium(sweep, tmp_path):
     text = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", re.sub(r"<style.*?</style>", " ", dom, flags=re.S)))
     assert parent.info.run_name in text, text[-2000:]
     assert f"{len(runs)} matching runs" in text  # the parent and its 4 children
+
+
+def test_eval_detector_scores_the_listed_catalog_and_every_drawn_crater(tmp_path):
+    """With the world's listing rule the band is scored on the listed catalog and, beside it, on every crater
+    the world drew (the same images); with no rule the second score is absent."""
+    import json
+
+    out = tmp_path / "outputs"
+    args = ["+experiment=eval_detector", "world=synthetic_tiny", "detector=simulated", "task.baseline=null",
+            "data.datasets.test.n=12", "task.min_diameter_px=2", "task.publish=false"]  # fmt: skip
+    p = run_trn(*args, output_dir=out, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert "every drawn crater" in p.stdout
+    (metrics,) = [json.loads(f.read_text()) for f in out.glob("runs/*/*/metrics.json")]
+    listed, drawn = metrics["simulated_catalog_in_frame_truth"], metrics["simulated_drawn_in_frame_truth"]
+    assert 0 < listed <= drawn  # the listed craters are some of the drawn ones
+    assert metrics["simulated_drawn_in_frame_recall"] <= metrics["simulated_catalog_in_frame_recall"] + 1e-9
+    p = run_trn(*args, "world.listing.max_rim_erased=null", output_dir=tmp_path / "every", timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    (metrics,) = [json.loads(f.read_text()) for f in (tmp_path / "every").glob("runs/*/*/metrics.json")]
+    assert "simulated_drawn_in_frame_recall" not in metrics and metrics["simulated_catalog_in_frame_truth"] >= listed

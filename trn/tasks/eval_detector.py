@@ -3,7 +3,8 @@ terrain never seen in training -- beside the paper's numbers. Two scores: the he
 an image can show -- >= 10 px, whole rim in the frame (the challenge's "fully observable" rule, which the
 paper supervises with) and keeping >= 20 % of a fresh crater's relief (the labels' `min_relief`) -- and,
 as `catalog_*`, the same for every catalog crater >= 10 px, seen or not, and as `catalog_in_frame_*` for every
-one whose whole rim is in the frame (any relief)."""
+one whose whole rim is in the frame (any relief); with a catalog listing rule (`world.listing`), as
+`drawn_in_frame_*` against every crater the world drew, listed or not."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from hydra.utils import instantiate
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from trn.config import group_choice
 from trn.data.catalog import write_nasa_csv
@@ -84,6 +85,26 @@ def recall_figure(tables: dict[str, pd.DataFrame], min_diameter_px: float, min_r
     return fig
 
 
+def every_drawn_scores(cfg: DictConfig, split: str, frames: pd.DataFrame, by_frame: dict, tau_px: float,
+                       min_diameter_px: float, size: tuple[int, int]) -> dict[str, float]:  # fmt: skip
+    """`drawn_in_frame_*`: the detections scored against every crater the world drew, listed in its catalog or
+    not (`world.listing`: the catalog leaves out craters whose rim younger ones erased) -- the same images, the
+    labels of the dataset built with no listing rule. Empty when the map is no synthetic world or it lists
+    every drawn crater."""
+    world = cfg.get("world")
+    if world is None or not world.get("listing") or world.listing.get("max_rim_erased") is None:
+        return {}
+    every = cfg.copy()
+    OmegaConf.update(every, "world.listing.max_rim_erased", None)
+    folder, _ = dataset_folder(every, split)
+    frames_all, truth_all = read_dataset(folder)
+    if not frames_all["image"].equals(frames["image"]) or len(frames_all) != len(frames):
+        raise RuntimeError(f"{folder}: its frames are not those of the listed catalog's {split} set")
+    table, counts = crater_table(by_frame, truth_all, tau_px, size)
+    framed, _ = metrics_from_table(table, counts, min_diameter_px, in_frame=True)
+    return {f"drawn_in_frame_{k}": v for k, v in framed.items()}
+
+
 def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: float, baseline: HoughDetector | None,
         min_relief: float | None, in_frame: bool, publish_dir: str | None,
         publish: bool | None = None) -> dict[str, float]:  # fmt: skip
@@ -111,6 +132,8 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
     for who, (by_frame, secs) in runs.items():
         results[who], by_size[who], tables[who] = scores(by_frame, truth, tau_px, min_diameter_px, rules, size)
         results[who]["images_per_s"] = len(images) / secs
+    drawn = every_drawn_scores(cfg, split, frames, runs[name][0], tau_px, min_diameter_px, size)
+    results[name].update(drawn)
     ours = results[name]
     table = pd.DataFrame(results).T
     cols = ["recall", "precision", "f1", "radial_mean_px", "radial_std_px", "dx_mean_px", "dy_mean_px", "images_per_s"]
@@ -129,6 +152,10 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
     )
     print(table[[f"catalog_in_frame_{c}" for c in cols[:5]]].rename(columns=lambda c: c[17:])
           .to_string(float_format=fmt))  # fmt: skip
+    if drawn:
+        print(f"\nevery drawn crater >= {min_diameter_px:g} px with its whole rim in the frame, listed in the catalog "
+              f"or not ({int(drawn['drawn_in_frame_truth'])}): recall {drawn['drawn_in_frame_recall']:.4f}, "
+              f"precision {drawn['drawn_in_frame_precision']:.4f}")  # fmt: skip
     print(f"paper: radial mean {PAPER['radial_mean_px']} px, std {PAPER['radial_std_px']} px; "
           "targets: recall >= 0.90, precision >= 0.90, std <= 0.43 px")  # fmt: skip
     print(f"\n{name} recall by diameter (px):\n" + by_size[name].to_string(float_format=lambda v: f"{v:.3f}"))

@@ -331,7 +331,9 @@ REPORTS = [
            "wholly in the frame (the challenge's 'fully observable' rule, which the paper supervises with) and that "
            "keep >= 20 % of a fresh crater's rim-to-floor relief in the DEM (the labels' rule); the 'every catalog "
            "crater' rows count them whatever their relief (issue 15's target: those whose whole rim is in the "
-           "frame). A detection of any catalog crater is a match.",
+           "frame). The catalog lists the craters that keep at least half their rim (world.listing, "
+           "experiments/world/README.md); the 'every drawn crater' rows score against all the world drew. A "
+           "detection of any catalog crater is a match.",
            "python -m trn.run +experiment=eval_detector",
            [Row("recall (scored craters)", "cnn_recall", ">= 0.90 (target)", "{:.3f}"),
             Row("precision", "cnn_precision", ">= 0.90 (target)", "{:.3f}"),
@@ -341,6 +343,9 @@ REPORTS = [
             Row("recall, every catalog crater >= 10 px, whole rim in the frame", "cnn_catalog_in_frame_recall",
                 ">= 0.80 (issue 15)", "{:.3f}"),
             Row("precision, the same", "cnn_catalog_in_frame_precision", "", "{:.3f}"),
+            Row("recall, every drawn crater >= 10 px, whole rim in the frame (listed in the catalog or not)",
+                "cnn_drawn_in_frame_recall", "", "{:.3f}"),
+            Row("precision, the same", "cnn_drawn_in_frame_precision", "", "{:.3f}"),
             Row("recall, every catalog crater >= 10 px, in the frame or not", "cnn_catalog_recall", "", "{:.3f}"),
             Row("precision, every catalog crater >= 10 px", "cnn_catalog_precision", "", "{:.3f}"),
             Row("false alarms", "cnn_false_alarms", "", "{:,.0f}"),
@@ -436,6 +441,9 @@ REPORTS = [
             Row("recall, every catalog crater >= 10 px, whole rim in the frame",
                 "cnn_real_pyramid_catalog_in_frame_recall", ">= 0.80 (issue 15)", "{:.3f}"),
             Row("precision, the same", "cnn_real_pyramid_catalog_in_frame_precision", "", "{:.3f}"),
+            Row("recall, every drawn crater >= 10 px, whole rim in the frame (listed in the catalog or not)",
+                "cnn_real_pyramid_drawn_in_frame_recall", "", "{:.3f}"),
+            Row("precision, the same", "cnn_real_pyramid_drawn_in_frame_precision", "", "{:.3f}"),
             Row("recall, every catalog crater >= 10 px, in the frame or not", "cnn_real_pyramid_catalog_recall", "",
                 "{:.3f}"),
             Row("precision, every catalog crater >= 10 px", "cnn_real_pyramid_catalog_precision", "", "{:.3f}"),
