@@ -103,3 +103,17 @@ def test_gauss_markov_states_make_the_filter_consistent_on_a_harmonic_truth(tmp_
         inside[name] = float(((stats["nees"] >= lo_hi[0]) & (stats["nees"] <= lo_hi[1])).mean())
     assert inside["gauss-markov"] >= 0.85, inside
     assert inside["white"] < inside["gauss-markov"] - 0.2, inside
+
+
+def test_the_unmodelled_gravity_of_the_default_orbit_is_mostly_a_pull_along_track():
+    """What `python -m trn.nav.gravity +experiment=mc_5km` prints: GRGM900C to degree 20 less the point mass
+    along the default 100 km, 85 deg orbit over the held-out band is mostly a near-constant along-track pull
+    (mean ~ rms), above the per-axis sigma of the filter's isotropic Gauss-Markov fit."""
+    truth = dynamics.truth_orbit(n=300, inclination_deg=85.0, raan_deg=165.0, gravity_degree=20)
+    field = sh.truth_gravity(20)
+    local = sh.local_components(truth, field, GM_MOON)
+    (up, along, cross), mean = local["rms_mps2"], local["mean_mps2"]
+    r = truth[["x", "y", "z"]].to_numpy()
+    sigma = sh.gauss_markov_fit([sh.unmodelled_acceleration(r, field, GM_MOON)], 1.0)["sigma_per_axis_mps2"]
+    assert np.sqrt((up**2 + along**2 + cross**2) / 3) == pytest.approx(sigma, rel=1e-9)
+    assert along > 1.3 * sigma and along > 2 * max(up, cross) and abs(mean[1]) > 0.9 * along

@@ -236,6 +236,19 @@ def unmodelled_summary(frames: pd.DataFrame, field: GravityField, mu: float) -> 
             "varying_rms_mps2": float(np.sqrt((varying**2).mean()))}  # fmt: skip
 
 
+def local_components(frames: pd.DataFrame, field: GravityField, mu: float) -> dict[str, np.ndarray]:
+    """The unmodelled acceleration along the truth's local axes -- up, along track (the horizontal velocity),
+    cross track -- over a trajectory: per-axis mean and rms (3,), m/s^2. A near-constant pull along one axis
+    (mean ~ rms) is a bias every trial near this trajectory shares."""
+    r, v = frames[["x", "y", "z"]].to_numpy(), frames[["vx", "vy", "vz"]].to_numpy()
+    a = unmodelled_acceleration(r, field, mu)
+    up = r / np.linalg.norm(r, axis=1, keepdims=True)
+    along = v - np.sum(v * up, axis=1, keepdims=True) * up
+    along /= np.linalg.norm(along, axis=1, keepdims=True)
+    comp = np.stack([np.sum(a * e, axis=1) for e in (up, along, np.cross(up, along))], axis=1)
+    return {"mean_mps2": comp.mean(axis=0), "rms_mps2": np.sqrt(np.mean(comp**2, axis=0))}
+
+
 def gauss_markov_fit(series: list[np.ndarray], dt: float) -> dict[str, float]:
     """The first-order Gauss-Markov model of an unmodelled acceleration sampled every dt s along arcs
     (a list of (N, 3) arrays, m/s^2): sigma per axis, the rms of the components (mean included: the model
@@ -304,6 +317,10 @@ def main(argv: list[str] | None = None) -> None:
         print(f"  Gauss-Markov fit, degree {degree}: along this trajectory sigma {here['sigma_per_axis_mps2']:.2e} "
               f"m/s^2 per axis, tau {here['tau_s']:.0f} s; over {world['arcs']} random {world['altitude_km']:g} km "
               f"orbits sigma {world['sigma_per_axis_mps2']:.2e}, tau {world['tau_s']:.0f} s")  # fmt: skip
+        local = local_components(frames, field, GM_MOON)
+        print("  along the local axes (up, along track, cross track): mean "
+              + ", ".join(f"{v:+.2e}" for v in local["mean_mps2"]) + "; rms "
+              + ", ".join(f"{v:.2e}" for v in local["rms_mps2"]) + " m/s^2 (the fit's one sigma is their rms)")
     if degree >= 2:  # what a filter modelling J2 (the field's own C20) would still leave out
         field = truth_gravity(degree, traj.get("gravity_file"))
         r = frames[["x", "y", "z"]].to_numpy()
