@@ -318,9 +318,13 @@ def main(argv: list[str] | None = None) -> None:
               f"m/s^2 per axis, tau {here['tau_s']:.0f} s; over {world['arcs']} random {world['altitude_km']:g} km "
               f"orbits sigma {world['sigma_per_axis_mps2']:.2e}, tau {world['tau_s']:.0f} s")  # fmt: skip
         local = local_components(frames, field, GM_MOON)
-        print("  along the local axes (up, along track, cross track): mean "
-              + ", ".join(f"{v:+.2e}" for v in local["mean_mps2"]) + "; rms "
-              + ", ".join(f"{v:.2e}" for v in local["rms_mps2"]) + " m/s^2 (the fit's one sigma is their rms)")
+        print(
+            "  along the local axes (up, along track, cross track): mean "
+            + ", ".join(f"{v:+.2e}" for v in local["mean_mps2"])
+            + "; rms "
+            + ", ".join(f"{v:.2e}" for v in local["rms_mps2"])
+            + " m/s^2 (the fit's one sigma is their rms)"
+        )
     if degree >= 2:  # what a filter modelling J2 (the field's own C20) would still leave out
         field = truth_gravity(degree, traj.get("gravity_file"))
         r = frames[["x", "y", "z"]].to_numpy()
