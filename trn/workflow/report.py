@@ -233,6 +233,29 @@ MC_1KM_GUARDED_PREDECESSOR = (
     "2.5 px) left 1.4 % wrong, NEES 6.97, 0.656 in band with one trial per truth."
 )
 
+#: Issue 17's along-track finding (2026-12-18), under mc_5km_white and mc_1km_500_guarded.
+GRAVITY_PULL_NOTES = (
+    " **Along track the filter is overconfident, and the cause is the one gravity field every trial flies.** The "
+    "rows of the state's NEES along the local axes (up, along track, cross track; 1 expected each) and the mean "
+    "velocity error along track, with its standard error over truths beside it, show it: the velocity along "
+    "track is the part in excess, and its error is a bias every truth shares (a mean many standard errors from "
+    "zero). `python -m trn.nav.gravity +experiment=mc_5km` prints why: what the point mass leaves out of the "
+    "degree-20 field along this orbit is a near-constant pull along track (mean -2.05e-4 m/s^2, rms 2.18e-4) "
+    "where the Gauss-Markov states' one sigma, the rms over the three axes, is 1.41e-4 (cross track: rms "
+    "6.9e-5). The dispersed starts (2 deg, ~60 km) all see that same pull; a Gauss-Markov state starting at "
+    "zero has not learnt it within the 500 s, and the 50 (or 500) trials average over one realization of the "
+    "field, never over the field the filter's prior describes. On mc_5km_white with every drawn crater in the "
+    "catalog (`python -m trn.run +experiment=mc_5km_white world.listing.max_rim_erased=null task.publish=false`, "
+    "2026-12-18) the same excess was there -- velocity NEES along track 1.46 -- hidden by cross-track "
+    "underconfidence (0.30: the isotropic sigma is twice the cross-track pull), so the 6-state NEES (5.80) sat "
+    "in its band on 0.952 of frames; with the listed catalog (the world's default since 2026-12-18: about 5 % "
+    "fewer fixes a frame) the balance tips (the rows above) and issue 17's 0.85 fails. Sigmas per local axis "
+    "from the same fit (tried 2026-12-18, not kept) fix the cross track and leave the along-track bias, and "
+    "the radial velocity then runs above 1. What would fix it: a field of some degree in the filter's dynamics "
+    "(what flight filters do), or truths spread over the field's realizations (starts over the whole band), so "
+    "that the Monte Carlo samples what the prior describes."
+)
+
 REPORTS = [
     Report("mc_5km", "Monte Carlo from a 5 km initial error (50 trials)",
            "Sec. IV-A/B of the paper: orthographic 100 km patches along a 100 km orbit, the CNN detector, linear "
@@ -292,7 +315,7 @@ REPORTS = [
            "experiment config's header (white Q alone, sigma_acc 1e-5, 1e-3, 1e-2; compare with `make compare`) "
            "leaves NEES outside its band on most frames, too high for small Q and too low for large. The states' "
            "sigma and correlation time are fitted to the field along the nominal trajectory (known before flight; "
-           "the trials' dispersed truths are not looked at), not tuned on the result."),
+           "the trials' dispersed truths are not looked at), not tuned on the result." + GRAVITY_PULL_NOTES),
     Report("mc_1km_500", "Bearing-only descent Monte Carlo from 1 km per axis (500 trials), as the paper wrote it",
            "Sec. IV-D: a 500 s descent (trn: from the apolune of a 100 x 15 km descent orbit; the paper does not state "
            "the profile), R from the characterised sigma (2-sigma bound) with adaptive scaling, the bare quadrant-"
@@ -311,7 +334,7 @@ REPORTS = [
            "make mc-1km-guarded    # = python -m trn.run +experiment=mc_1km_500_guarded",
            MC_1KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
-           TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR),
+           TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + GRAVITY_PULL_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
