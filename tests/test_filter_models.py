@@ -117,3 +117,32 @@ def test_the_unmodelled_gravity_of_the_default_orbit_is_mostly_a_pull_along_trac
     sigma = sh.gauss_markov_fit([sh.unmodelled_acceleration(r, field, GM_MOON)], 1.0)["sigma_per_axis_mps2"]
     assert np.sqrt((up**2 + along**2 + cross**2) / 3) == pytest.approx(sigma, rel=1e-9)
     assert along > 1.3 * sigma and along > 2 * max(up, cross) and abs(mean[1]) > 0.9 * along
+
+
+def test_a_filter_with_the_truths_field_propagates_the_truth():
+    """filter.gravity_degree: the filter's RK4 step with the field's non-central terms follows the accurately
+    integrated degree-20 truth; the point mass drifts from it (the unmodelled pull)."""
+    truth = dynamics.truth_orbit(n=61, inclination_deg=85.0, raan_deg=165.0, gravity_degree=20)
+    x0 = truth[["vx", "vy", "vz", "x", "y", "z"]].to_numpy()
+    field = sh.truth_gravity(20)
+    x_field, x_point = x0[0].copy(), x0[0].copy()
+    for _ in range(60):
+        x_field = dynamics.propagate(x_field, 1.0, field=field, mu=field.gm)
+        x_point = dynamics.propagate(x_point, 1.0, mu=field.gm)
+    assert np.linalg.norm(x_field[3:] - x0[-1][3:]) < 0.01  # m, after 60 s
+    assert np.linalg.norm(x_point[3:] - x0[-1][3:]) > 0.1
+
+
+def test_the_gauss_markov_fit_carries_only_what_the_filters_field_leaves_out():
+    from trn.sim.setup import acceleration_model
+
+    traj = {"_target_": "trn.nav.dynamics.truth_orbit", "n": 200, "dt_s": 1.0, "altitude_km": 100.0,
+            "inclination_deg": 85.0, "raan_deg": 165.0, "arg_lat0_deg": 0.0, "gravity_degree": 20}  # fmt: skip
+    from omegaconf import OmegaConf
+
+    cfg = OmegaConf.create(traj)
+    auto = {"acceleration_sigma": "auto", "acceleration_time_s": "auto"}
+    point = acceleration_model(cfg, None, auto)["acceleration_sigma"]
+    ten = acceleration_model(cfg, None, {**auto, "gravity_degree": 10})["acceleration_sigma"]
+    same = acceleration_model(cfg, None, {**auto, "gravity_degree": 20})["acceleration_sigma"]
+    assert 0 < ten < point and same < 1e-3 * ten  # what is left: the two GM constants differ (~1e-8 m/s^2)

@@ -11,6 +11,8 @@ sigma_acc: 1.0e-5                  # white acceleration noise in Q, m/s^2/sqrt(H
 # difference along the nominal trajectory (trn.sim.setup.acceleration_model; none when the truth is the point
 # mass). null: no states, the white sigma_acc alone (which cannot describe a slowly varying acceleration:
 # experiments/mc_5km/README.md has the measurements).
+gravity_degree: null               # the filter's gravity: null / 0 the point mass (the paper's); >= 2 GRGM900C to it
+gravity_file: ${data.datasets.trajectory.gravity_file}
 acceleration_sigma: auto
 acceleration_time_s: auto
 attitude: nadir                    # nadir (of the estimate; the orthographic patch) | known (star tracker)

@@ -45,7 +45,8 @@ INTEGRATORS = ("rk4", "kinematic")
 
 
 def propagate(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEGA_MOON,
-              integrator: str = "rk4", acceleration_time_s: float | None = None) -> np.ndarray:  # fmt: skip
+              integrator: str = "rk4", acceleration_time_s: float | None = None,
+              field: sh.GravityField | None = None) -> np.ndarray:  # fmt: skip
     """f(x) over one step dt.
 
     - `kinematic` (the paper's): v_k = v + a dt, r_k = r + v dt + a dt^2 / 2 with a at the previous state.
@@ -55,28 +56,38 @@ def propagate(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEG
       round-off at these step sizes.
 
     A 9-state x = [v, r, a_u] adds a_u to the acceleration over the step (held constant: |a_u| dt / tau
-    is small) and decays it by exp(-dt / tau), tau = `acceleration_time_s`.
+    is small) and decays it by exp(-dt / tau), tau = `acceleration_time_s`. With a `field` (the filter's own
+    spherical-harmonic model), its non-central terms are added to the point mass.
     """
     if len(x) == 9:
         a_u = x[6:]
         phi = float(np.exp(-dt / float(acceleration_time_s)))
-        return np.concatenate([_propagate(x[:6], dt, mu, omega, integrator, a_u), phi * a_u])
-    return _propagate(x, dt, mu, omega, integrator, None)
+        return np.concatenate([_propagate(x[:6], dt, mu, omega, integrator, a_u, field), phi * a_u])
+    return _propagate(x, dt, mu, omega, integrator, None, field)
 
 
-def _propagate(x, dt, mu, omega, integrator, a_u):
+def non_central(r: np.ndarray, field: sh.GravityField) -> np.ndarray:
+    """A field's gravity less its own central term at r: what it adds to a point mass."""
+    n = np.linalg.norm(r, axis=-1, keepdims=True)
+    return field.acceleration(r) + field.gm * r / n**3
+
+
+def _propagate(x, dt, mu, omega, integrator, a_u, field=None):
+    def total(r, v):
+        a = acceleration(r, v, mu, omega)
+        if field is not None:
+            a = a + non_central(r, field)
+        return a if a_u is None else a + a_u
+
     if integrator == "kinematic":
         v, r = x[:3], x[3:]
-        a = acceleration(r, v, mu, omega)
-        if a_u is not None:
-            a = a + a_u
+        a = total(r, v)
         return np.concatenate([v + a * dt, r + v * dt + 0.5 * a * dt * dt])
     if integrator != "rk4":
         raise ValueError(f"filter.integrator={integrator!r}: expected one of {INTEGRATORS}")
 
     def rate(s):  # d[v, r]/dt
-        a = acceleration(s[3:], s[:3], mu, omega)
-        return np.concatenate([a if a_u is None else a + a_u, s[:3]])
+        return np.concatenate([total(s[3:], s[:3]), s[:3]])
 
     k1 = rate(x)
     k2 = rate(x + 0.5 * dt * k1)

@@ -19,6 +19,7 @@ from trn.geo.cameras import Camera
 from trn.geo.constants import GM_MOON, OMEGA_MOON, R_MOON
 from trn.match.base import xy
 from trn.nav import dynamics
+from trn.nav import gravity as sh
 from trn.nav.ekf import is_spd, predict, update
 from trn.nav.measurements import CraterMeasurement, altitude_H, altitude_h, decorrelation_factor
 
@@ -73,6 +74,8 @@ class CraterNavigator:
         error_track_frames: float | None = None,
         consider_biases: bool = False,
         consider_pointing_sigma_m: float = 0.0,
+        gravity_degree: int | None = None,
+        gravity_file: str | None = None,
         acceleration_sigma: float | str | None = None,
         acceleration_time_s: float | str = 300.0,
         crater_bias_sigma_px: float | str | None = None,
@@ -108,6 +111,13 @@ class CraterNavigator:
         # degree n: wavelengths ~ 2 pi R / n, hundreds of seconds of flight): with `acceleration_sigma`, three
         # more states a_u estimate it as a first-order Gauss-Markov process (dynamic model compensation) of
         # that steady-state sigma (m/s^2) and correlation time; x = [v, r, a_u]. Off: a white Q alone.
+        # The filter's own gravity model: the point mass, or a spherical-harmonic field to `gravity_degree`
+        # (GRGM900C from `gravity_file`), as flight filters carry; the Gauss-Markov states then estimate what
+        # the truth has beyond it. F keeps the point mass's gradient (the field's terms are ~1e-3 of it).
+        self.gravity_degree = int(gravity_degree or 0)
+        self.field = sh.truth_gravity(self.gravity_degree, gravity_file) if self.gravity_degree >= 2 else None
+        if self.gravity_degree == 1 or self.gravity_degree < 0:
+            raise ValueError(f"filter.gravity_degree={gravity_degree}: expected null or 0 (point mass), or >= 2")
         _refuse_auto("trn.sim.setup.acceleration_model", acceleration_sigma=acceleration_sigma,
                      acceleration_time_s=acceleration_time_s)  # fmt: skip
         self.acceleration_sigma = None if not acceleration_sigma else float(acceleration_sigma)
@@ -266,7 +276,8 @@ class CraterNavigator:
 
     # -- models as callables -------------------------------------------------------------------------
     def f(self, x: np.ndarray) -> np.ndarray:
-        return dynamics.propagate(x, self.dt, self.mu, self.omega, self.integrator, self.acceleration_time_s)
+        return dynamics.propagate(x, self.dt, self.mu, self.omega, self.integrator, self.acceleration_time_s,
+                                  self.field)  # fmt: skip
 
     def F(self, x: np.ndarray) -> np.ndarray:
         return dynamics.transition_jacobian(x, self.dt, self.mu, self.omega, self.integrator,

@@ -454,15 +454,22 @@ def acceleration_model(trajectory_cfg, frames: pd.DataFrame | None, kw: dict) ->
     r = frames[["x", "y", "z"]].to_numpy()
     field = sh.truth_gravity(degree, trajectory_cfg.get("gravity_file"))
     mu = float(trajectory_cfg.get("mu", GM_MOON))
-    fit = sh.gauss_markov_fit([sh.unmodelled_acceleration(r, field, mu)], _time_step(frames))
+    unmodelled = sh.unmodelled_acceleration(r, field, mu)
+    filter_degree = int(kw.get("gravity_degree") or 0)
+    if filter_degree >= 2:  # the filter's own field: the states carry what the truth has beyond it
+        from trn.nav.dynamics import non_central
+
+        unmodelled = unmodelled - non_central(r, sh.truth_gravity(filter_degree, kw.get("gravity_file")))
+    fit = sh.gauss_markov_fit([unmodelled], _time_step(frames))
     out = {"acceleration_sigma": kw["acceleration_sigma"], "acceleration_time_s": kw["acceleration_time_s"]}
     if out["acceleration_sigma"] == "auto":
         out["acceleration_sigma"] = fit["sigma_per_axis_mps2"]
     if out["acceleration_time_s"] == "auto":
         out["acceleration_time_s"] = fit["tau_s"]
     log.info("filter: Gauss-Markov acceleration states, sigma %.2e m/s^2 per axis, tau %.0f s (the degree-%d "
-             "field minus the point mass along the nominal trajectory)", out["acceleration_sigma"],
-             out["acceleration_time_s"], degree)  # fmt: skip
+             "field minus the filter's %s along the nominal trajectory)", out["acceleration_sigma"],
+             out["acceleration_time_s"], degree,
+             f"degree-{filter_degree} field" if filter_degree >= 2 else "point mass")  # fmt: skip
     return out
 
 
