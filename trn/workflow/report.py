@@ -251,9 +251,13 @@ GRAVITY_PULL_NOTES = (
     "in its band on 0.952 of frames; with the listed catalog (the world's default since 2026-12-18: about 5 % "
     "fewer fixes a frame) the balance tips (the rows above) and issue 17's 0.85 fails. Sigmas per local axis "
     "from the same fit (tried 2026-12-18, not kept) fix the cross track and leave the along-track bias, and "
-    "the radial velocity then runs above 1. What would fix it: a field of some degree in the filter's dynamics "
-    "(what flight filters do), or truths spread over the field's realizations (starts over the whole band), so "
-    "that the Monte Carlo samples what the prior describes."
+    "the radial velocity then runs above 1. The filter's own field to degree 10, half the truth's "
+    "(`python -m trn.run +experiment=mc_5km_white filter.gravity_degree=10 task.publish=false`, 2026-12-18; the "
+    "Gauss-Markov fit then carries degrees 11-20, sigma 1.06e-4 m/s^2, tau 226 s): the along-track excess goes "
+    "(0.71, mean velocity error -0.011 m/s) and a cross-track one appears (1.89), NEES 6.75, in band on 0.846 of "
+    "frames, RMS 1.28x the bound -- the same near-constant residual, on another axis. So the trials need to "
+    "sample the field the prior describes (truths spread over the band, the fit over their arcs), or the "
+    "filter a field close enough to the truth's that what is left is small beside the fixes; not settled."
 )
 
 REPORTS = [
