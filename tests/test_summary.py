@@ -124,11 +124,12 @@ def test_nees_after_a_wrong_match_is_told_apart_from_the_clean_frames():
 
 
 def test_local_axes_split_a_known_error_and_find_a_shared_bias():
-    from trn.sim.montecarlo import LOCAL_COLUMNS, _local_parts, local_axes
+    from trn.geo.frames import local_axes
+    from trn.sim.montecarlo import LOCAL_COLUMNS, _local_parts
     from trn.sim.summary import shared_error_sem
 
     xt = np.array([10.0, 1600.0, 0.0, 1.8e6, 0.0, 0.0])  # over the x axis, flying +y (and climbing)
-    T = local_axes(xt)
+    T = local_axes(xt[:3], xt[3:6])
     assert np.allclose(T @ T.T, np.eye(3)) and np.allclose(T[0], [1, 0, 0]) and np.allclose(T[1], [0, 1, 0])
     x = xt + np.array([0.0, 0.2, 0.0, 30.0, 0.0, -40.0])  # velocity 0.2 m/s along track; 30 m up, 40 m cross
     P = np.diag([0.1**2] * 3 + [20.0**2] * 3)

@@ -53,6 +53,15 @@ def enu_basis(lat, lon) -> np.ndarray:
     return np.stack([east, north, up], axis=-2)
 
 
+def local_axes(v: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The local axes at states (v, r) (..., 3 each; m/s, m) as rows (..., 3, 3): up (radial), along track (the
+    horizontal part of v), cross track (up x along)."""
+    up = r / np.linalg.norm(r, axis=-1, keepdims=True)
+    along = v - np.sum(v * up, axis=-1, keepdims=True) * up
+    along = along / np.linalg.norm(along, axis=-1, keepdims=True)
+    return np.stack([up, along, np.cross(up, along)], axis=-2)
+
+
 def orbit_plane(inclination_deg: float, raan_deg: float) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors of an orbit's plane: the ascending node, and 90 degrees of argument of latitude past it
     (a position on the orbit is r (cos u node + sin u in_plane))."""

@@ -66,17 +66,11 @@ def propagate(x: np.ndarray, dt: float, mu: float = GM_MOON, omega: float = OMEG
     return _propagate(x, dt, mu, omega, integrator, None, field)
 
 
-def non_central(r: np.ndarray, field: sh.GravityField) -> np.ndarray:
-    """A field's gravity less its own central term at r: what it adds to a point mass."""
-    n = np.linalg.norm(r, axis=-1, keepdims=True)
-    return field.acceleration(r) + field.gm * r / n**3
-
-
 def _propagate(x, dt, mu, omega, integrator, a_u, field=None):
     def total(r, v):
         a = acceleration(r, v, mu, omega)
         if field is not None:
-            a = a + non_central(r, field)
+            a = a + sh.non_central(r, field)
         return a if a_u is None else a + a_u
 
     if integrator == "kinematic":

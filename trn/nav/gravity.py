@@ -226,6 +226,11 @@ def unmodelled_acceleration(r: np.ndarray, field: GravityField, mu: float) -> np
     return field.acceleration(r) + mu * r / np.linalg.norm(r, axis=-1, keepdims=True) ** 3
 
 
+def non_central(r: np.ndarray, field: GravityField) -> np.ndarray:
+    """A field's gravity less its own central term at r (..., 3): what it adds to a point mass of its GM."""
+    return unmodelled_acceleration(r, field, field.gm)
+
+
 def unmodelled_summary(frames: pd.DataFrame, field: GravityField, mu: float) -> dict[str, float]:
     """|a_field - a_point_mass| along a truth trajectory (`truth_orbit`'s frames): mean, max, and the rms
     of its part that varies over the run (minus its mean vector), m/s^2."""
@@ -240,12 +245,10 @@ def local_components(frames: pd.DataFrame, field: GravityField, mu: float) -> di
     """The unmodelled acceleration along the truth's local axes -- up, along track (the horizontal velocity),
     cross track -- over a trajectory: per-axis mean and rms (3,), m/s^2. A near-constant pull along one axis
     (mean ~ rms) is a bias every trial near this trajectory shares."""
+    from trn.geo.frames import local_axes
+
     r, v = frames[["x", "y", "z"]].to_numpy(), frames[["vx", "vy", "vz"]].to_numpy()
-    a = unmodelled_acceleration(r, field, mu)
-    up = r / np.linalg.norm(r, axis=1, keepdims=True)
-    along = v - np.sum(v * up, axis=1, keepdims=True) * up
-    along /= np.linalg.norm(along, axis=1, keepdims=True)
-    comp = np.stack([np.sum(a * e, axis=1) for e in (up, along, np.cross(up, along))], axis=1)
+    comp = np.einsum("nij,nj->ni", local_axes(v, r), unmodelled_acceleration(r, field, mu))
     return {"mean_mps2": comp.mean(axis=0), "rms_mps2": np.sqrt(np.mean(comp**2, axis=0))}
 
 

@@ -115,9 +115,9 @@ class CraterNavigator:
         # (GRGM900C from `gravity_file`), as flight filters carry; the Gauss-Markov states then estimate what
         # the truth has beyond it. F keeps the point mass's gradient (the field's terms are ~1e-3 of it).
         self.gravity_degree = int(gravity_degree or 0)
-        self.field = sh.truth_gravity(self.gravity_degree, gravity_file) if self.gravity_degree >= 2 else None
         if self.gravity_degree == 1 or self.gravity_degree < 0:
             raise ValueError(f"filter.gravity_degree={gravity_degree}: expected null or 0 (point mass), or >= 2")
+        self.field = sh.truth_gravity(self.gravity_degree, gravity_file) if self.gravity_degree else None
         _refuse_auto("trn.sim.setup.acceleration_model", acceleration_sigma=acceleration_sigma,
                      acceleration_time_s=acceleration_time_s)  # fmt: skip
         self.acceleration_sigma = None if not acceleration_sigma else float(acceleration_sigma)

@@ -22,6 +22,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from trn.atomic import atomic_write
+from trn.geo.frames import local_axes
 from trn.nav.ekf import nees
 from trn.nav.navigator import CraterNavigator
 from trn.sim.sources import frame_at
@@ -158,20 +159,12 @@ def _nees_parts(x: np.ndarray, P: np.ndarray, xt: np.ndarray, up: np.ndarray, he
             float((e_r @ up) ** 2 / (up @ P[3:6, 3:6] @ up))]  # fmt: skip
 
 
-def local_axes(xt: np.ndarray) -> np.ndarray:
-    """Rows up (radial), along track (the truth's horizontal velocity), cross track (up x along) at a truth
-    state [v, r]."""
-    up = xt[3:6] / np.linalg.norm(xt[3:6])
-    along = xt[:3] - (xt[:3] @ up) * up
-    along = along / np.linalg.norm(along)
-    return np.stack([up, along, np.cross(up, along)])
-
-
 def _local_parts(x: np.ndarray, P: np.ndarray, xt: np.ndarray, healthy: bool) -> list[float]:
-    """LOCAL_COLUMNS: per part (position, velocity) the signed errors along `local_axes`, then their NEES."""
+    """LOCAL_COLUMNS: per part (position, velocity) the signed errors along the truth's local axes
+    (`trn.geo.frames.local_axes`), then their NEES."""
     if not healthy:
         return [np.nan] * len(LOCAL_COLUMNS)
-    T = local_axes(xt)
+    T = local_axes(xt[:3], xt[3:6])
     out = []
     for s in (slice(3, 6), slice(0, 3)):
         e = T @ (x[s] - xt[s])

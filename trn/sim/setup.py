@@ -457,9 +457,7 @@ def acceleration_model(trajectory_cfg, frames: pd.DataFrame | None, kw: dict) ->
     unmodelled = sh.unmodelled_acceleration(r, field, mu)
     filter_degree = int(kw.get("gravity_degree") or 0)
     if filter_degree >= 2:  # the filter's own field: the states carry what the truth has beyond it
-        from trn.nav.dynamics import non_central
-
-        unmodelled = unmodelled - non_central(r, sh.truth_gravity(filter_degree, kw.get("gravity_file")))
+        unmodelled = unmodelled - sh.non_central(r, sh.truth_gravity(filter_degree, kw.get("gravity_file")))
     fit = sh.gauss_markov_fit([unmodelled], _time_step(frames))
     out = {"acceleration_sigma": kw["acceleration_sigma"], "acceleration_time_s": kw["acceleration_time_s"]}
     if out["acceleration_sigma"] == "auto":
