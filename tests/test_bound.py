@@ -118,18 +118,29 @@ def test_decorrelation_factor():
         decorrelation_factor(1.0)
 
 
-def test_a_common_gauss_markov_bias_raises_the_bound_and_vanishes_with_its_sigma():
+def _steady_bound(n: int):
+    """The simulated system's bound along a true orbit of n frames, as a function of the bound's options:
+    (steady-state 3D position bound over the last 20 frames, the bound covariances)."""
     from tests.test_nav import _monte_carlo
     from trn.nav import dynamics
     from trn.sim.bound import simulated_system_bound
 
-    truth = dynamics.truth_orbit(n=80, inclination_deg=85.0, raan_deg=165.0)
+    truth = dynamics.truth_orbit(n=n, inclination_deg=85.0, raan_deg=165.0)
     mc = _monte_carlo(sigma_px=0.5, truth=truth)
     Phi = dynamics.truth_transition(mc.x_true, 1.0)
 
-    def steady_pos(**kw):
+    def steady(**kw):
         B = simulated_system_bound(mc, 0.5, dynamics.OMEGA_MOON, transitions=Phi, **kw)
-        return float(np.sqrt(np.trace(B[-20:, 3:, 3:], axis1=1, axis2=2)).mean())
+        return float(np.sqrt(np.trace(B[-20:, 3:, 3:], axis1=1, axis2=2)).mean()), B
+
+    return steady
+
+
+def test_a_common_gauss_markov_bias_raises_the_bound_and_vanishes_with_its_sigma():
+    bound = _steady_bound(80)
+
+    def steady_pos(**kw):
+        return bound(**kw)[0]
 
     white = steady_pos()
     assert steady_pos(bias_sigma_px=1e-4, bias_time_s=30.0) == pytest.approx(white, rel=1e-3)
@@ -138,3 +149,36 @@ def test_a_common_gauss_markov_bias_raises_the_bound_and_vanishes_with_its_sigma
     assert steady_pos(bias_sigma_px=0.5) > large  # a constant bias is never averaged out
     # R inflated by (1 + rho) / (1 - rho) = 9: the bound rises by up to 3x (less: the prior and altimeter stay)
     assert 1.5 * white < steady_pos(rho=0.8) <= 3.0 * white * (1 + 1e-9)
+
+
+def test_an_unknown_acceleration_raises_the_bound_vanishes_with_its_sigma_and_stacks_with_a_bias():
+    steady = _steady_bound(120)
+    white, B0 = steady()
+    tiny, _ = steady(acceleration_sigma=1e-9, acceleration_time_s=300.0)
+    assert tiny == pytest.approx(white, rel=1e-4)
+    small, Bs = steady(acceleration_sigma=1e-4, acceleration_time_s=300.0)
+    large, Bl = steady(acceleration_sigma=1e-3, acceleration_time_s=300.0)
+    assert white * 1.005 < small < large
+    # a bound with more unknowns is larger in every direction (the difference is positive semi-definite)
+    assert np.linalg.eigvalsh(Bl[-1] - B0[-1]).min() > -1e-9 * np.abs(B0[-1]).max()
+    # a near-constant acceleration moves the position more than a fast-varying one of the same sigma (which
+    # averages out over a step's motion): the harder unknown
+    fast, _ = steady(acceleration_sigma=1e-4, acceleration_time_s=10.0)
+    assert white < fast < small
+    both, _ = steady(acceleration_sigma=1e-4, acceleration_time_s=300.0, bias_sigma_px=0.3, bias_time_s=30.0)
+    bias, _ = steady(bias_sigma_px=0.3, bias_time_s=30.0)
+    assert both > max(small, bias)
+
+
+def test_bounds_of_several_truths_pool_as_their_trials_rms_does():
+    from trn.sim.summary import bound_curves, pooled_bound_curves
+
+    rng = np.random.default_rng(3)
+    B = [np.einsum("nij,nkj->nik", A, A) for A in rng.normal(size=(3, 10, 6, 6))]
+    x = np.tile(np.r_[0.0, 1600.0, 0.0, 1837e3, 0.0, 0.0], (10, 1))
+    curves = [bound_curves(b, x) for b in B]
+    pooled = pooled_bound_curves(curves)
+    assert pooled_bound_curves(curves[:1]).equals(curves[0])
+    expected = np.sqrt(np.mean([np.trace(b[:, 3:, 3:], axis1=1, axis2=2) for b in B], axis=0))
+    np.testing.assert_allclose(pooled["pcrb_pos"], expected)
+    assert (pooled["pcrb_vel"] <= np.max([c["pcrb_vel"] for c in curves], axis=0) + 1e-12).all()

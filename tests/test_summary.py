@@ -107,6 +107,19 @@ def test_nees_band_of_one_trial_per_truth_counts_only_independent_trials():
     )
 
 
+def test_the_steady_states_nees_band_is_counted_beside_the_whole_runs():
+    """NEES far over its band for the first 70 % of the frames, 6 after: the whole run's fraction is the 30 %,
+    the steady state's (the last 20 %) all of it."""
+    table = _trial_table({k: [100.0] * N for k in range(4)}, N)
+    late = table["frame"] >= int(0.7 * N)
+    table["nees"] = np.where(late, 6.0, 60.0)
+    m = summarize(table, per_frame(table), steady_fraction=0.2)
+    assert m["nees_in_band_fraction"] == pytest.approx(late.groupby(table["frame"]).first().mean())
+    assert m["steady_nees_in_band_fraction"] == 1.0
+    table["nees"] = 60.0
+    assert summarize(table, per_frame(table), steady_fraction=0.2)["steady_nees_in_band_fraction"] == 0.0
+
+
 def test_nees_after_a_wrong_match_is_told_apart_from_the_clean_frames():
     n = 200
     frames = np.tile(np.arange(n), 2)

@@ -15,6 +15,8 @@ from trn.sim.truths import (
     CatalogError,
     Dispersions,
     IntrinsicsError,
+    Spread,
+    TruthModel,
     perturbed_attitudes,
     rng_for,
     small_rotation,
@@ -37,6 +39,36 @@ def test_dispersions_drawn_match_their_config():
     assert draws[0]["n"] == 5 and draws[0]["_target_"] == NOMINAL["_target_"]
     with pytest.raises(ValueError, match="task.dispersions.raan_deg"):
         Dispersions(raan_deg=-1.0)
+
+
+def test_the_spread_draws_uniform_starts_and_leaves_the_dispersions_draws_as_they_were():
+    s = Spread(arg_lat0_deg=[-25.0, 25.0], raan_deg=(-10.0, 5.0))
+    d = Dispersions(arg_lat0_deg=2.0, raan_deg=1.0)
+    spread, fixed = TruthModel(d, s), TruthModel(d)
+    truths = [spread.draw_truth(NOMINAL, 7, j) for j in range(3000)]
+    plain = [fixed.draw_truth(NOMINAL, 7, j) for j in range(3000)]
+    offsets = {
+        k: np.array([t[k] - p[k] for t, p in zip(truths, plain, strict=True)]) for k in ("arg_lat0_deg", "raan_deg")
+    }
+    # the uniform offset is all that differs: the same Gaussian draw on top of it
+    for key, (lo, hi) in (("arg_lat0_deg", (-25.0, 25.0)), ("raan_deg", (-10.0, 5.0))):
+        v = offsets[key]
+        assert lo <= v.min() < lo + 0.1 * (hi - lo) and hi - 0.1 * (hi - lo) < v.max() <= hi, key
+        assert v.std() == pytest.approx((hi - lo) / np.sqrt(12), rel=0.05), key
+    assert truths[3] == spread.draw_truth(NOMINAL, 7, 3)  # a pure function of (seed, j)
+    # the planned arcs are drawn like the truths, from their own stream: the nominal first, none a truth
+    arcs = spread.planning_arcs(NOMINAL, 7, 24)
+    assert len(arcs) == 24 and arcs[0] == NOMINAL
+    raans = {round(t["raan_deg"], 9) for t in truths}
+    assert not any(round(a["raan_deg"], 9) in raans for a in arcs[1:])
+    assert all(150.0 < a["raan_deg"] < 175.0 for a in arcs)
+    nothing = TruthModel()
+    assert nothing.fixed and nothing.planning_arcs(NOMINAL, 7, 24) == [NOMINAL]
+    assert nothing.draw_truth(NOMINAL, 7, 5) == NOMINAL
+    with pytest.raises(ValueError, match=r"task.spread.raan_deg"):
+        Spread(raan_deg=[5.0, -10.0])
+    with pytest.raises(ValueError, match=r"task.spread.arg_lat0_deg"):
+        Spread(arg_lat0_deg=3.0)
 
 
 def test_attitude_errors_hold_a_fixed_misalignment_plus_white_noise_of_their_sigmas():

@@ -19,6 +19,14 @@ progress: true
 error_correlation_time_s: null  # a number: also the bound for AR(1) pixel errors of this correlation time (s)
 # -- the truths (trn.sim.truths): each realization its own trajectory, detections and errors ----------
 realizations: null        # K truths, trial i flies truth i mod K; null: one per trial (independent trials)
+spread:                   # where over the region the truths fly: uniform offsets [low, high] of the start (deg),
+  # before the dispersions. What the filter's point mass leaves out of the truth's field is nearly constant over
+  # one arc and changes from arc to arc; spread, each truth draws its own pull, as the filter's Gauss-Markov
+  # prior (fitted over arcs drawn the same way) assumes -- dispersed a few km apart they would all share one
+  # (trn.sim.truths.Spread). Nominal (165 E, from the equator north): starts 25 S to 25 N, nodes 155-170 E,
+  # so every 100 km patch of a 500 s arc stays inside the held-out 150-180 E band. [0, 0] both: the shared pull.
+  arg_lat0_deg: [-25.0, 25.0]
+  raan_deg: [-10.0, 5.0]
 dispersions:              # 1-sigma of the true initial state around data.datasets.trajectory
   arg_lat0_deg: 2.0       # along-track phase (about 60 km)
   raan_deg: 2.0           # start longitude (node)

@@ -26,6 +26,12 @@ What it assumes, exactly:
   image-plane offset common to every crater. States per crater in view (added when it enters, marginalised
   when it leaves) and two common ones, the covariance recursion of that linear system along the truth --
   for a linear-Gaussian system the posterior covariance is the bound;
+- or, with `acceleration_sigma`, the truth's field beyond what the estimator knows as an unknown
+  acceleration: three first-order Gauss-Markov states (the sigma and correlation time fitted over the
+  planned arcs, `trn.sim.setup.acceleration_model`), prior and process noise from them. Where the truths
+  spread over a region, that acceleration differs from truth to truth, and this is the bound of an
+  estimator that knows the field only to the filter's degree; the `pcrb` above is that of one that knows
+  it all;
 - altimeter: |r| - R with independent N(0, sigma_alt^2), when the Monte Carlo has one.
 """
 
@@ -64,28 +70,43 @@ def crater_information(mc, sigma_px: float, r_inflation: float = 1.0, bias_state
 def simulated_system_bound(mc, sigma_px: float, omega: float, rho: float = 0.0, mu: float | None = None,
                            track_frames: float | None = None,
                            transitions: np.ndarray | None = None, bias_sigma_px: float = 0.0,
-                           bias_time_s: float | None = None) -> np.ndarray:  # fmt: skip
+                           bias_time_s: float | None = None, acceleration_sigma: float = 0.0,
+                           acceleration_time_s: float | None = None) -> np.ndarray:  # fmt: skip
     """Bound covariances (N, 6, 6) of the Monte Carlo `mc` (see the module docstring for the assumptions):
     `rho` = 0 for white pixel errors, the AR(1) coefficient for the R-inflated correlated version;
-    `bias_sigma_px` > 0 adds the Gauss-Markov common bias (correlation time `bias_time_s`, None: constant).
+    `bias_sigma_px` > 0 adds the Gauss-Markov common bias (correlation time `bias_time_s`, None: constant);
+    `acceleration_sigma` > 0 adds an unknown acceleration (m/s^2 per axis), first-order Gauss-Markov of
+    correlation time `acceleration_time_s` -- the field beyond what the estimator knows, as a random process
+    over the truths (three states feeding [v, r] as the filter's own do: held over a step).
     `omega`: the truth's frame rotation rate (0 for an inertial truth); `transitions`: the truth's, if
     already computed."""
     dt = float(np.median(np.diff(mc.t))) if len(mc.t) > 1 else 1.0
     if transitions is None:
         transitions = dynamics.truth_transition(mc.x_true, dt, mc.navigator.mu if mu is None else mu, omega)
     P0 = mc.initial.P0()
-    if not bias_sigma_px:
+    if not bias_sigma_px and not acceleration_sigma:
         return pcrb(P0, transitions, crater_information(mc, sigma_px, decorrelation_factor(rho, track_frames)), Q=None)
-    phi = 1.0 if bias_time_s is None else float(np.exp(-dt / float(bias_time_s)))
-    n = len(transitions)
-    F = np.zeros((n, 8, 8))
+    n, nb, na = len(transitions), 2 if bias_sigma_px else 0, 3 if acceleration_sigma else 0
+    dim = 6 + nb + na
+    F = np.zeros((n, dim, dim))
     F[:, :6, :6] = transitions
-    F[:, 6:, 6:] = phi * np.eye(2)
-    Q = np.zeros((8, 8))
-    Q[6:, 6:] = bias_sigma_px**2 * (1.0 - phi**2) * np.eye(2)
-    P0_aug = np.zeros((8, 8))
-    P0_aug[:6, :6], P0_aug[6:, 6:] = P0, bias_sigma_px**2 * np.eye(2)
-    info = crater_information(mc, sigma_px, decorrelation_factor(rho), bias_states=True)
+    Q, P0_aug, info = np.zeros((dim, dim)), np.zeros((dim, dim)), np.zeros((len(mc.x_true), dim, dim))
+    P0_aug[:6, :6] = P0
+    if nb:
+        phi = 1.0 if bias_time_s is None else float(np.exp(-dt / float(bias_time_s)))
+        F[:, 6:8, 6:8] = phi * np.eye(2)
+        Q[6:8, 6:8] = bias_sigma_px**2 * (1.0 - phi**2) * np.eye(2)
+        P0_aug[6:8, 6:8] = bias_sigma_px**2 * np.eye(2)
+        info[:, :8, :8] = crater_information(mc, sigma_px, decorrelation_factor(rho), bias_states=True)
+    else:
+        info[:, :6, :6] = crater_information(mc, sigma_px, decorrelation_factor(rho, track_frames))
+    if na:
+        a = slice(6 + nb, dim)
+        phi = 1.0 if acceleration_time_s is None else float(np.exp(-dt / float(acceleration_time_s)))
+        F[:, :3, a], F[:, 3:6, a] = dt * np.eye(3), 0.5 * dt * dt * np.eye(3)
+        F[:, a, a] = phi * np.eye(3)
+        Q[a, a] = acceleration_sigma**2 * (1.0 - phi**2) * np.eye(3)
+        P0_aug[a, a] = acceleration_sigma**2 * np.eye(3)
     return pcrb(P0_aug, F, info, Q)[:, :6, :6]
 
 

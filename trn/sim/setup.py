@@ -35,7 +35,6 @@ from trn.sim.truths import (
     ATTITUDE_STREAM,
     CATALOG_STREAM,
     INTRINSICS_STREAM,
-    TRUTH_STREAM,
     TruthModel,
     perturbed_attitudes,
     rng_for,
@@ -45,7 +44,10 @@ log = logging.getLogger(__name__)
 
 #: The keys of `task` (task=monte_carlo and those built on it) that decide the trials' set-up.
 SETUP_KEYS = ("seed", "frames", "initial_error", "altimeter_sigma_m", "realizations", "dispersions", "attitude_error",
-              "catalog_error", "intrinsics_error")  # fmt: skip
+              "catalog_error", "intrinsics_error", "spread")  # fmt: skip
+#: Planned arcs (the nominal and this many less one drawn like the truths) the Gauss-Markov acceleration model is
+#: fitted over when the truths spread over a region.
+PLAN_ARCS = 24
 #: Bump when the in-memory render + detect path changes what it produces (cached detections are keyed by it).
 RENDER_VERSION = 1
 
@@ -262,6 +264,7 @@ def build_monte_carlo(
     attitude_error: dict | None = None,
     catalog_error: dict | None = None,
     intrinsics_error: dict | None = None,
+    spread: dict | None = None,
     navigator_cls=None,
     error_correlation_time_s: float | None = None,
     progress: bool = True,
@@ -271,17 +274,17 @@ def build_monte_carlo(
     trial i flies truth i mod K), each with its measurement source (rendered and detected, cached, if it
     needs images), the catalog near the tracks, the filter; trial i draws its initial error and noise from
     the generator seeded [seed, i]; only the first `frames` frames; the altimeter (None: none). Returns
-    (monte_carlo, the Cramer-Rao bound curves per frame along truth 0; error_correlation_time_s adds the
-    AR(1)-error bound)."""
+    (monte_carlo, the Cramer-Rao bound curves per frame, pooled over the truths -- the root mean square over them
+    of each truth's bound, as the trials' RMS error pools them; error_correlation_time_s adds the AR(1)-error
+    bound)."""
     camera = instantiate(cfg.camera)
     source = instantiate(cfg.measurement)
-    model = TruthModel.from_config(dispersions, attitude_error, catalog_error, intrinsics_error)
+    model = TruthModel.from_config(dispersions, attitude_error, catalog_error, intrinsics_error, spread)
     K = max(1, int(realizations or 1))
     nominal = _pick(cfg.data.datasets.trajectory)
-    if model.dispersions.none and K > 1:
-        log.warning("task.realizations=%d with no task.dispersions: the truths share one trajectory", K)
-    truths = [model.dispersions.draw(nominal, rng_for(seed, TRUTH_STREAM, j)) if j or not model.dispersions.none
-              else dict(nominal) for j in range(K)]  # fmt: skip
+    if model.fixed and K > 1:
+        log.warning("task.realizations=%d with no task.dispersions or task.spread: the truths share one trajectory", K)
+    truths = [model.draw_truth(nominal, seed, j) for j in range(K)]
     trajectories = []
     for spec in truths:
         traj = instantiate(spec)
@@ -324,8 +327,9 @@ def build_monte_carlo(
     kw.update(crater_state_model(errors, kw))
     error_correlation_time_s = error_correlation_time_s or tau
     if "auto" in (kw.get("acceleration_sigma"), kw.get("acceleration_time_s")):
-        kw.update(acceleration_model(cfg.data.datasets.trajectory, trajectories[0] if model.dispersions.none else None,
-                                     kw))  # fmt: skip
+        planned = [] if model.fixed else model.planning_arcs(nominal, seed, PLAN_ARCS)
+        arcs = [instantiate(spec).iloc[: len(trajectories[0])] for spec in planned] or [trajectories[0]]
+        kw.update(acceleration_model(cfg.data.datasets.trajectory, arcs, kw))
     if model.catalog:
         kw["landmark_track_frames"] = landmark_track_frames(sources)
     if kw.get("pointing_states"):  # estimated: not considered as well
@@ -345,37 +349,42 @@ def build_monte_carlo(
     mc = MonteCarlo(first.navigator, first.source, first.x_true, first.t, first.C, init, altimeter_sigma_m, int(seed),
                     truths=realized, truth_model=model, detector_errors=errors)  # fmt: skip
 
-    # The bound of the simulated system along truth 0 (truth dynamics, no process noise, its craters in view).
+    # The bounds of the simulated system (truth dynamics, no process noise, each truth's own craters in view):
+    # per truth, pooled over the truths (what the trials' RMS over those truths is set against).
+    fit = _fitted(errors)
+    common_sigma_px = pointing_sigma_px(model, views, camera)
     truth_cfg = cfg.data.datasets.trajectory
+    curves = [
+        _truth_bound(mc.on_truth(j), truth_cfg, dt, float(source.sigma_px), error_correlation_time_s, tau,
+                     frames_tracked, fit, model.catalog.position_sigma_m if model.catalog else 0.0, common_sigma_px)
+        for j in tqdm(range(mc.realizations), desc="bounds", unit="truth", disable=not progress or K == 1)
+    ]  # fmt: skip
+    bound = summary.pooled_bound_curves(curves)
+    return mc, bound
+
+
+def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_correlation_time_s: float | None,
+                 tau: float | None, frames_tracked: float | None, fit: dict, landmark_sigma_m: float,
+                 common_sigma_px: float) -> pd.DataFrame:  # fmt: skip
+    """The bound curves along one truth (`mc` on it): white errors of the source's sigma; with a correlation time,
+    the AR(1) version; and the error model the simulated system has (the detector's measured bias, drift and
+    white rest, its catalog and pointing errors), whatever model the filter was told."""
     omega = OMEGA_MOON if truth_cfg.get("moon_rotation", True) else 0.0
     mu = float(truth_cfg.get("mu", GM_MOON))
-    Phi = dynamics.truth_transition(
-        first.x_true,
-        dt,
-        mu,
-        omega,
-        gravity_degree=truth_cfg.get("gravity_degree"),
-        gravity_file=truth_cfg.get("gravity_file"),
-    )
-    sigma_true = float(source.sigma_px)
-    bound = summary.bound_curves(simulated_system_bound(mc, sigma_true, omega, mu=mu, transitions=Phi), first.x_true)
+    Phi = dynamics.truth_transition(mc.x_true, dt, mu, omega, gravity_degree=truth_cfg.get("gravity_degree"),
+                                    gravity_file=truth_cfg.get("gravity_file"))  # fmt: skip
+    bound = summary.bound_curves(simulated_system_bound(mc, sigma_true, omega, mu=mu, transitions=Phi), mc.x_true)
     if error_correlation_time_s:  # the correlated-error version: AR(1) pixel errors of this correlation time
         rho = float(np.exp(-dt / float(error_correlation_time_s)))
-        B = simulated_system_bound(
-            mc,
-            sigma_true,
-            omega,
-            rho=rho,
-            mu=mu,
-            transitions=Phi,
-            track_frames=frames_tracked if error_correlation_time_s == tau else None,
-        )
-        bound = pd.concat([bound, summary.bound_curves(B, first.x_true, prefix="pcrb_ar1")], axis=1)
-    # The bound of the error model the simulated system has (the detector's measured bias, drift and white
-    # rest, its catalog and pointing errors), whatever model the filter was told.
-    fit = _fitted(errors)
-    landmark_sigma_m = model.catalog.position_sigma_m if model.catalog else 0.0
-    common_sigma_px = pointing_sigma_px(model, views, camera)
+        tracked = frames_tracked if error_correlation_time_s == tau else None
+        B = simulated_system_bound(mc, sigma_true, omega, rho=rho, mu=mu, transitions=Phi, track_frames=tracked)
+        bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_ar1")], axis=1)
+    nav = mc.navigator
+    if nav.acceleration_sigma:  # the field beyond the filter's as the filter's prior has it: unknown, per truth
+        B = simulated_system_bound(mc, sigma_true, omega, mu=mu, transitions=Phi,
+                                   acceleration_sigma=float(nav.acceleration_sigma),
+                                   acceleration_time_s=float(nav.acceleration_time_s))  # fmt: skip
+        bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_field")], axis=1)
     if fit or landmark_sigma_m or common_sigma_px:
         tau_g = fit.get("common_time_s")
         constant = float(np.hypot(common_sigma_px, fit.get("common_offset_px", 0.0)))  # pointing + detector offset
@@ -384,8 +393,8 @@ def build_monte_carlo(
                                fit.get("common_sigma_px", 0.0), tau_g if tau_g and np.isfinite(tau_g) else None,
                                transitions=Phi,
                                common_drift_sigma_pxps=fit.get("drift_common_sigma_pxps", 0.0))  # fmt: skip
-        bound = pd.concat([bound, summary.bound_curves(B, first.x_true, prefix="pcrb_corr")], axis=1)
-    return mc, bound
+        bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_corr")], axis=1)
+    return bound
 
 
 def _correlation_model(errors: tuple[dict, pd.DataFrame] | None) -> tuple[float | None, float | None]:
@@ -438,36 +447,41 @@ def crater_state_model(errors: tuple[dict, pd.DataFrame] | None, kw: dict) -> di
     return out
 
 
-def acceleration_model(trajectory_cfg, frames: pd.DataFrame | None, kw: dict) -> dict:
+def acceleration_model(trajectory_cfg, arcs: list[pd.DataFrame] | None, kw: dict) -> dict:
     """`filter.acceleration_sigma` / `acceleration_time_s` = auto: the Gauss-Markov fit of what the filter's
-    point mass leaves out of the truth's field along the *nominal* trajectory (the mission as planned, known
-    before flight; the trials' dispersed truths are not looked at) -- sigma the rms per axis, tau the 1/e
-    time of its autocorrelation (`trn.nav.gravity.gauss_markov_fit`). No field in the truth: no states."""
+    point mass leaves out of the truth's field along the *planned* arcs (`arcs`: the nominal trajectory and,
+    with a `task.spread`, arcs drawn from the truths' distribution on their own stream -- the mission as
+    planned, known before flight; the trials' truths are not looked at; None: the nominal alone) -- sigma
+    the rms per axis, tau the 1/e time of its autocorrelation (`trn.nav.gravity.gauss_markov_fit`). No field
+    in the truth: no states."""
     from trn.nav import gravity as sh
 
     degree = sh.truth_gravity_degree(trajectory_cfg)
     if degree < 2:
         log.info("filter.acceleration_sigma=auto: the truth is the point mass, no Gauss-Markov acceleration states")
         return {"acceleration_sigma": None, "acceleration_time_s": 1.0}
-    if frames is None:
-        frames = instantiate(trajectory_cfg)
-    r = frames[["x", "y", "z"]].to_numpy()
+    arcs = arcs or [instantiate(trajectory_cfg)]
     field = sh.truth_gravity(degree, trajectory_cfg.get("gravity_file"))
     mu = float(trajectory_cfg.get("mu", GM_MOON))
-    unmodelled = sh.unmodelled_acceleration(r, field, mu)
     filter_degree = int(kw.get("gravity_degree") or 0)
-    if filter_degree >= 2:  # the filter's own field: the states carry what the truth has beyond it
-        unmodelled = unmodelled - sh.non_central(r, sh.truth_gravity(filter_degree, kw.get("gravity_file")))
-    fit = sh.gauss_markov_fit([unmodelled], _time_step(frames))
+    own = sh.truth_gravity(filter_degree, kw.get("gravity_file")) if filter_degree >= 2 else None
+    series = []
+    for frames in arcs:
+        r = frames[["x", "y", "z"]].to_numpy()
+        unmodelled = sh.unmodelled_acceleration(r, field, mu)
+        if own is not None:  # the filter's own field: the states carry what the truth has beyond it
+            unmodelled = unmodelled - sh.non_central(r, own)
+        series.append(unmodelled)
+    fit = sh.gauss_markov_fit(series, _time_step(arcs[0]))
     out = {"acceleration_sigma": kw["acceleration_sigma"], "acceleration_time_s": kw["acceleration_time_s"]}
     if out["acceleration_sigma"] == "auto":
         out["acceleration_sigma"] = fit["sigma_per_axis_mps2"]
     if out["acceleration_time_s"] == "auto":
         out["acceleration_time_s"] = fit["tau_s"]
     log.info("filter: Gauss-Markov acceleration states, sigma %.2e m/s^2 per axis, tau %.0f s (the degree-%d "
-             "field minus the filter's %s along the nominal trajectory)", out["acceleration_sigma"],
-             out["acceleration_time_s"], degree,
-             f"degree-{filter_degree} field" if filter_degree >= 2 else "point mass")  # fmt: skip
+             "field minus the filter's %s along %s)", out["acceleration_sigma"], out["acceleration_time_s"], degree,
+             f"degree-{filter_degree} field" if filter_degree >= 2 else "point mass",
+             "the nominal trajectory" if len(arcs) == 1 else f"{len(arcs)} planned arcs")  # fmt: skip
     return out
 
 

@@ -14,6 +14,7 @@ BOUND_LABELS = {
     "pcrb": "PCRB: truth dynamics, no process noise, white pixel errors",
     "pcrb_ar1": "PCRB: as above, AR(1) pixel errors (R inflated over a crater's track)",
     "pcrb_corr": "PCRB: as above, crater bias + drift, catalog errors, common offsets + drift",
+    "pcrb_field": "PCRB: white pixel errors, the field beyond the filter's unknown (Gauss-Markov)",
 }
 
 
@@ -28,6 +29,17 @@ def bound_curves(B: np.ndarray, x_true: np.ndarray, prefix: str = "pcrb") -> pd.
         f"{prefix}_pos": np.sqrt(tr), f"{prefix}_horiz": np.sqrt(np.maximum(tr - var_up, 0)),
         f"{prefix}_alt": np.sqrt(var_up), f"{prefix}_vel": np.sqrt(np.trace(B[:, :3, :3], axis1=1, axis2=2)),
     })  # fmt: skip
+
+
+def pooled_bound_curves(curves: list[pd.DataFrame]) -> pd.DataFrame:
+    """The bound curves of several truths (each from `bound_curves`) pooled frame by frame as the trials' RMS
+    error pools those truths: the root of the mean of their variances (equal weights: trial i flies truth
+    i mod K, so the truths are flown equally often up to one trial)."""
+    if len(curves) == 1:
+        return curves[0]
+    n = min(len(c) for c in curves)
+    stacked = np.stack([c.iloc[:n].to_numpy() ** 2 for c in curves])
+    return pd.DataFrame(np.sqrt(stacked.mean(axis=0)), columns=curves[0].columns)
 
 
 def per_frame(table: pd.DataFrame) -> pd.DataFrame:
@@ -129,6 +141,12 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         "lock_loss_fraction": 1.0 - converged_fraction,
         "diverged_trials": float((last["frame"] < n - 1).sum()),
         "nees_in_band_fraction": float(((stats["nees"] >= lo) & (stats["nees"] <= hi))[valid].mean()),
+        # beside the whole run (the headline): the steady state alone, where the transient is over
+        "steady_nees_in_band_fraction": float(
+            ((steady["nees"] >= steady["nees_lo"]) & (steady["nees"] <= steady["nees_hi"]))[
+                steady["nees"].notna()
+            ].mean()
+        ),
         "steady_nees_mean": float(steady["nees"].mean()),
         **{
             f"steady_nees_{part}_mean": float(steady[f"nees_{part}"].mean())
@@ -152,7 +170,7 @@ def summarize(table: pd.DataFrame, stats: pd.DataFrame, steady_fraction: float =
         m["pcrb_final_vel_mps"] = float(stats["pcrb_vel"].iloc[-1])
         m["steady_rms_pos_m"] = float(np.sqrt(np.mean(np.square(steady["rms_pos"]))))
         m["steady_rms_over_pcrb"] = m["steady_rms_pos_m"] / m["pcrb_steady_pos_m"]
-    for prefix, name in (("pcrb_corr", "correlated"), ("pcrb_ar1", "ar1")):
+    for prefix, name in (("pcrb_corr", "correlated"), ("pcrb_ar1", "ar1"), ("pcrb_field", "field")):
         if f"{prefix}_pos" in stats:
             m[f"pcrb_{name}_steady_pos_m"] = float(steady[f"{prefix}_pos"].mean())
             if "steady_rms_pos_m" in m:
@@ -259,7 +277,9 @@ def error_figure(table: pd.DataFrame, stats: pd.DataFrame, title: str, max_lines
         ax.plot(stats["t"], stats[f"mean_{q}"], color="C0", lw=2, label="mean")
         ax.plot(stats["t"], stats[f"rms_{q}"], color="C1", lw=2, label="RMS")
         ax.plot(stats["t"], stats[f"sig3_{q}"], color="C3", lw=1.5, ls="--", label="3σ (filter, mean)")
-        for (prefix, bound), ls, color in zip(BOUND_LABELS.items(), (":", "-.", "-"), ("k", "k", "C2"), strict=True):
+        for (prefix, bound), ls, color in zip(
+            BOUND_LABELS.items(), (":", "-.", "-", "--"), ("k", "k", "C2", "C4"), strict=True
+        ):
             if f"{prefix}_{q}" in stats:
                 ax.plot(stats["t"], stats[f"{prefix}_{q}"], color=color, lw=1.5, ls=ls, label=f"{bound} (RMS)")
         ax.set_yscale("log")

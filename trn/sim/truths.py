@@ -26,6 +26,8 @@ ARCSEC = math.pi / (180.0 * 3600.0)
 
 #: Generator streams (the middle seed word) of the truth's random draws, apart from the trials' [seed, i].
 TRUTH_STREAM, ATTITUDE_STREAM, CATALOG_STREAM, INTRINSICS_STREAM = 1_000_001, 1_000_002, 1_000_003, 1_000_004
+#: ... the spread of the truths' starts, and the planning arcs the filter's gravity model is fitted over.
+SPREAD_STREAM, PLAN_STREAM = 1_000_005, 1_000_006
 
 
 def rng_for(seed: int, stream: int, realization: int) -> np.random.Generator:
@@ -61,6 +63,45 @@ class Dispersions:
             out[key] = float(nominal.get(key, 0.0)) + (float(rng.normal(0.0, sigma)) if sigma else 0.0)
         if self.velocity_mps:
             out["delta_v_mps"] = rng.normal(0.0, self.velocity_mps, 3).tolist()
+        return out
+
+
+@dataclass
+class Spread:
+    """Where over the region the truths fly: uniform offsets [low, high] of the start's along-track phase and
+    node (deg) around the nominal trajectory, drawn before the Gaussian dispersions.
+
+    Why: what the filter's point mass leaves out of the truth's gravity is nearly constant over one 500 s arc
+    and changes from arc to arc (`python -m trn.nav.gravity`). Truths a few dispersion sigmas apart all fly the
+    same pull, so their trials average over one realization of the field -- a bias they share, which no
+    zero-mean prior describes and which the ensemble's NEES then reports as overconfidence. Spread over the
+    region, each truth draws its own pull, as the filter's Gauss-Markov prior (fitted over the same spread:
+    `trn.sim.setup.acceleration_model`) assumes. Null or [0, 0]: the old, shared-pull ensemble."""
+
+    arg_lat0_deg: tuple[float, float] = (0.0, 0.0)
+    raan_deg: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self):
+        for name in ("arg_lat0_deg", "raan_deg"):
+            value = getattr(self, name)
+            try:  # a list, a tuple or the config's ListConfig
+                pair = tuple(float(v) for v in value)
+            except (TypeError, ValueError):
+                pair = ()
+            if len(pair) != 2 or not all(math.isfinite(v) for v in pair) or pair[0] > pair[1]:
+                raise ValueError(f"task.spread.{name}={value!r}: expected [low, high] offsets in deg, low <= high")
+            setattr(self, name, pair)
+
+    @property
+    def none(self) -> bool:
+        return all(lo == hi == 0.0 for lo, hi in (self.arg_lat0_deg, self.raan_deg))
+
+    def draw(self, nominal: dict, rng: np.random.Generator) -> dict:
+        out = dict(nominal)
+        for key in ("arg_lat0_deg", "raan_deg"):
+            lo, hi = getattr(self, key)
+            if lo or hi:
+                out[key] = float(nominal.get(key, 0.0)) + float(rng.uniform(lo, hi))
         return out
 
 
@@ -188,17 +229,40 @@ class TruthModel:
     an error set to null in the config is off."""
 
     dispersions: Dispersions = field(default_factory=Dispersions)
+    spread: Spread = field(default_factory=Spread)
     attitude: AttitudeError | None = field(default_factory=AttitudeError)
     catalog: CatalogError | None = field(default_factory=CatalogError)
     intrinsics: IntrinsicsError | None = field(default_factory=IntrinsicsError)
 
     @classmethod
     def from_config(cls, dispersions: dict | None, attitude_error: dict | None, catalog_error: dict | None,
-                    intrinsics_error: dict | None) -> TruthModel:  # fmt: skip
-        return cls(Dispersions(**(dispersions or {})),
+                    intrinsics_error: dict | None, spread: dict | None = None) -> TruthModel:  # fmt: skip
+        return cls(Dispersions(**(dispersions or {})), Spread(**(spread or {})),
                    AttitudeError(**attitude_error) if attitude_error is not None else None,
                    CatalogError(**catalog_error) if catalog_error is not None else None,
                    IntrinsicsError(**intrinsics_error) if intrinsics_error is not None else None)  # fmt: skip
+
+    @property
+    def fixed(self) -> bool:
+        """Every truth is the nominal trajectory itself (no spread, no dispersion)."""
+        return self.dispersions.none and self.spread.none
+
+    def draw_truth(self, nominal: dict, seed: int, j: int) -> dict:
+        """Truth j's trajectory keywords: the spread (its own stream, so the dispersions' draws are those of a
+        run without one), then the dispersions. A fixed model's truths are the nominal."""
+        if self.fixed:
+            return dict(nominal)
+        spread = self.spread.draw(nominal, rng_for(seed, SPREAD_STREAM, j))
+        return self.dispersions.draw(spread, rng_for(seed, TRUTH_STREAM, j))
+
+    def planning_arcs(self, nominal: dict, seed: int, n: int) -> list[dict]:
+        """The nominal and n - 1 trajectories drawn like the truths but from their own stream: the arcs a
+        mission planner fits the filter's models over (the distribution of the truths, not the truths)."""
+        if self.fixed:
+            return [dict(nominal)]
+        return [dict(nominal)] + [
+            self.dispersions.draw(self.spread.draw(nominal, rng_for(seed, PLAN_STREAM, 2 * j)),
+                                  rng_for(seed, PLAN_STREAM, 2 * j + 1)) for j in range(n - 1)]  # fmt: skip
 
     def summary(self) -> dict[str, float]:
         """The magnitudes every Monte Carlo's metrics.json reports."""
@@ -206,4 +270,6 @@ class TruthModel:
             "attitude_sigma_arcsec": self.attitude.sigma_arcsec if self.attitude else 0.0,
             "catalog_sigma_m": self.catalog.position_sigma_m if self.catalog else 0.0,
             "intrinsics_scale_sigma": self.intrinsics.scale_sigma if self.intrinsics else 0.0,
+            "spread_arg_lat0_width_deg": float(self.spread.arg_lat0_deg[1] - self.spread.arg_lat0_deg[0]),
+            "spread_raan_width_deg": float(self.spread.raan_deg[1] - self.spread.raan_deg[0]),
         }

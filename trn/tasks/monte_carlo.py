@@ -41,12 +41,17 @@ def _print_table(metrics: dict, paper: dict) -> pd.DataFrame:
         ("PCRB steady-state 3D position (m), white errors", "pcrb_steady_pos_m"),
         ("PCRB steady-state 3D position (m), AR(1) errors", "pcrb_ar1_steady_pos_m"),
         ("PCRB steady-state 3D position (m), the measured error model", "pcrb_correlated_steady_pos_m"),
+        (
+            "PCRB steady-state 3D position (m), white errors, the field beyond the filter's unknown",
+            "pcrb_field_steady_pos_m",
+        ),
         ("converged runs (fraction)", "converged_fraction"),
         ("lock lost: stopped or final error above the limit (fraction)", "lock_loss_fraction"),
         ("trials alive at the last frame", "final_trials_alive"),
         ("truth realizations", "realizations"),
         ("std between realizations of the steady-state 3D error (m)", "between_realization_std_m"),
         ("NEES inside 95% band (fraction of frames)", "nees_in_band_fraction"),
+        ("NEES inside 95% band over the steady state alone (fraction of its frames)", "steady_nees_in_band_fraction"),
         ("3D error inside the filter's 3 sigma (fraction of trial-frames)", "inside_3sigma_fraction"),
         ("matches used per frame", "matches_per_frame"),
         ("correct matches (fraction)", "correct_match_fraction"),
@@ -64,14 +69,14 @@ def run(cfg: DictConfig, tracker, n_trials: int, n_jobs: int, seed: int, frames:
         altimeter_sigma_m: float | None, steady_fraction: float, converged_m: float, publish_dir: str | None,
         paper: dict | None, progress: bool, error_correlation_time_s: float | None = None,
         realizations: int | None = None, dispersions: dict | None = None, attitude_error: dict | None = None,
-        catalog_error: dict | None = None, intrinsics_error: dict | None = None,
+        catalog_error: dict | None = None, intrinsics_error: dict | None = None, spread: dict | None = None,
         publish: bool | None = None) -> dict[str, float]:  # fmt: skip
     # The settings and their defaults: conf/task/monte_carlo.yaml.
     name = str(cfg.get("name", "monte_carlo"))
     setup = {"seed": seed, "frames": frames, "initial_error": initial_error, "altimeter_sigma_m": altimeter_sigma_m,
              "realizations": int(realizations or n_trials), "dispersions": dispersions,
              "attitude_error": attitude_error, "catalog_error": catalog_error,
-             "intrinsics_error": intrinsics_error}  # fmt: skip
+             "intrinsics_error": intrinsics_error, "spread": spread}  # fmt: skip
     mc, bound = build_monte_carlo(cfg, **setup, error_correlation_time_s=error_correlation_time_s, progress=progress)
     source, matcher, traj_frames = mc.source, mc.navigator.matcher, len(mc.x_true)
     folder_trials = trial_folder(cfg, setup, name)
@@ -85,6 +90,7 @@ def run(cfg: DictConfig, tracker, n_trials: int, n_jobs: int, seed: int, frames:
     metrics["mc_seconds"] = seconds
     metrics["truth_gravity_degree"] = float(truth_gravity_degree(cfg.data.datasets.trajectory))  # 0: point mass
     nav = mc.navigator  # the filter's model of what its point mass leaves out (0: white Q alone)
+    metrics["filter_gravity_degree"] = float(nav.gravity_degree or 0)
     metrics["filter_acceleration_sigma_mps2"] = float(nav.acceleration_sigma or 0.0)
     metrics["filter_acceleration_time_s"] = float(nav.acceleration_time_s) if nav.acceleration_sigma else 0.0
     if ran:
