@@ -146,3 +146,48 @@ def test_the_gauss_markov_fit_carries_only_what_the_filters_field_leaves_out():
     ten = acceleration_model(cfg, None, {**auto, "gravity_degree": 10})["acceleration_sigma"]
     same = acceleration_model(cfg, None, {**auto, "gravity_degree": 20})["acceleration_sigma"]
     assert 0 < ten < point and same < 1e-3 * ten  # what is left: the two GM constants differ (~1e-8 m/s^2)
+
+
+def test_over_the_default_spread_only_the_oblateness_pulls_every_pass_alike(tmp_path):
+    """Why the truths spread and the filter carries degree 2 (conf/task/monte_carlo.yaml, conf/filter/ekf.yaml):
+    along the planned arcs what a point mass leaves out pulls along track the same way on every pass (the
+    zonal J2, over the same latitudes), and beyond degree 2 the pull takes either sign from pass to pass, as
+    a zero-mean prior assumes; the fit over the spread is the rms over every arc, not one arc's."""
+    from omegaconf import OmegaConf
+
+    from tests.test_experiments_compose import compose_experiment
+    from trn.geo.constants import GM_MOON
+    from trn.geo.frames import local_axes
+    from trn.nav import gravity as sh
+    from trn.nav.dynamics import truth_orbit
+    from trn.sim.setup import PLAN_ARCS, acceleration_model
+    from trn.sim.truths import TruthModel
+
+    cfg = compose_experiment("mc_5km_white", tmp_path)
+    nominal = OmegaConf.to_container(cfg.data.datasets.trajectory, resolve=True)
+    model = TruthModel.from_config(OmegaConf.to_container(cfg.task.dispersions), None, None, None,
+                                   OmegaConf.to_container(cfg.task.spread))  # fmt: skip
+    specs = model.planning_arcs(nominal, 0, PLAN_ARCS)
+    field = sh.truth_gravity(20, nominal["gravity_file"])
+    oblate = sh.truth_gravity(2, nominal["gravity_file"])
+    along = {0: [], 2: []}
+    arcs = []
+    for spec in specs:
+        spec = {k: v for k, v in spec.items() if k != "_target_"}
+        frames = truth_orbit(**{**spec, "n": 200, "dt_s": 2.5})
+        arcs.append(frames)
+        r, v = frames[["x", "y", "z"]].to_numpy(), frames[["vx", "vy", "vz"]].to_numpy()
+        point = sh.unmodelled_acceleration(r, field, GM_MOON)
+        for degree, a in ((0, point), (2, point - sh.non_central(r, oblate))):
+            along[degree].append(np.einsum("nij,nj->ni", local_axes(v, r), a)[:, 1].mean())
+    point_mass, beyond_2 = np.array(along[0]), np.array(along[2])
+    assert abs(point_mass.mean()) > 2.0 * point_mass.std()  # one sign, pass after pass
+    assert (beyond_2 > 0).sum() >= 3 and (beyond_2 < 0).sum() >= 3
+    assert abs(beyond_2.mean()) < beyond_2.std()
+    auto = {"acceleration_sigma": "auto", "acceleration_time_s": "auto", "gravity_degree": 2}
+    spread = acceleration_model(cfg.data.datasets.trajectory, arcs, auto)["acceleration_sigma"]
+    one = acceleration_model(cfg.data.datasets.trajectory, arcs[:1], auto)["acceleration_sigma"]
+    power = np.mean([np.mean(np.sum((sh.unmodelled_acceleration(f[["x", "y", "z"]].to_numpy(), field, GM_MOON)
+                                     - sh.non_central(f[["x", "y", "z"]].to_numpy(), oblate)) ** 2, axis=1))
+                     for f in arcs])  # fmt: skip
+    assert spread == pytest.approx(np.sqrt(power / 3.0), rel=1e-9) and spread != pytest.approx(one, rel=0.05)

@@ -5,14 +5,18 @@ _partial_: true
 sigma_px: ${measurement.sigma_px}  # per-axis pixel sigma of R ...
 r_scale: 1.0                       # ... times this (the paper's mc_1km_500: 2, the 2-sigma bound)
 sigma_acc: 1.0e-5                  # white acceleration noise in Q, m/s^2/sqrt(Hz) (beside the states below)
-# What the filter's point mass leaves out of the truth's gravity (GRGM900C to degree 20: ~2.4e-4 m/s^2 on a
-# 100 km orbit, nearly constant over 500 s) as three first-order Gauss-Markov acceleration states, x = [v, r, a_u]
-# (dynamic model compensation): steady-state sigma per axis (m/s^2) and correlation time (s). auto: fitted to that
-# difference along the nominal trajectory (trn.sim.setup.acceleration_model; none when the truth is the point
-# mass). null: no states, the white sigma_acc alone (which cannot describe a slowly varying acceleration:
-# experiments/mc_5km/README.md has the measurements).
-gravity_degree: null               # the filter's gravity: null / 0 the point mass (the paper's); >= 2 GRGM900C to it
+# The filter's own gravity: GRGM900C to this degree and order (2: the oblateness, J2 and C22, that every lunar
+# navigation filter carries: zonal, it pulls every pass over the same latitudes alike, so no zero-mean prior
+# describes it -- experiments/mc_5km_white/README.md). null / 0: the point mass (the paper's).
+gravity_degree: 2
 gravity_file: ${data.datasets.trajectory.gravity_file}
+# What the filter's gravity leaves out of the truth's (GRGM900C to degree 20: ~2.5e-4 m/s^2 on a 100 km orbit beyond
+# degree 2, nearly constant over one 500 s pass, different from pass to pass) as three first-order Gauss-Markov
+# acceleration states, x = [v, r, a_u] (dynamic model compensation): steady-state sigma per axis (m/s^2) and
+# correlation time (s). auto: fitted to that difference along the planned arcs (the nominal trajectory and arcs
+# drawn like the truths, task.spread: trn.sim.setup.acceleration_model; none when the truth is the point mass).
+# null: no states, the white sigma_acc alone (which cannot describe a slowly varying acceleration:
+# experiments/mc_5km/README.md has the measurements).
 acceleration_sigma: auto
 acceleration_time_s: auto
 attitude: nadir                    # nadir (of the estimate; the orthographic patch) | known (star tracker)
