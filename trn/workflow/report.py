@@ -67,6 +67,20 @@ NEES_PART_ROWS = [
     ),
 ]
 
+#: What the truths' gravity is and what the filter makes of it (every Monte Carlo's table).
+GRAVITY_MODEL_ROWS = [
+    Row("truth gravity: GRGM900C to degree", "truth_gravity_degree", fmt="{:.0f}"),
+    Row("truths' start spread: along-track phase, width (deg)", "spread_arg_lat0_width_deg", fmt="{:.0f}"),
+    Row("truths' start spread: node, width (deg)", "spread_raan_width_deg", fmt="{:.0f}"),
+    Row("filter: its own gravity, GRGM900C to degree (0: point mass)", "filter_gravity_degree", fmt="{:.0f}"),
+    Row(
+        "filter: Gauss-Markov acceleration sigma per axis (m/s^2, fitted: auto)",
+        "filter_acceleration_sigma_mps2",
+        fmt="{:.2e}",
+    ),
+    Row("filter: Gauss-Markov acceleration correlation time (s)", "filter_acceleration_time_s", fmt="{:.0f}"),
+]
+
 #: Beside each Monte Carlo's headline: lock loss, the converged trials alone, the truths flown, the gate bypass.
 MC_STAT_ROWS = [
     Row("lock lost (fraction: stopped, or final error above the limit)", "lock_loss_fraction", fmt="{:.3f}"),
@@ -81,6 +95,11 @@ MC_STAT_ROWS = [
         "nees_in_band_fraction_one_per_truth",
         fmt="{:.2f}",
     ),
+    Row(
+        "NEES inside its 95% band over the steady state alone (fraction of its frames)",
+        "steady_nees_in_band_fraction",
+        fmt="{:.2f}",
+    ),  # fmt: skip
     Row("steady-state NEES (mean; 6 expected)", "steady_nees_mean", fmt="{:.2f}"),
     *NEES_PART_ROWS,
     Row("steady-state NIS per degree of freedom (1 expected)", "steady_nis_per_dof", fmt="{:.2f}"),
@@ -92,12 +111,11 @@ MC_STAT_ROWS = [
     ),
     Row("steady-state RMS 3D error / that correlated bound", "steady_rms_over_pcrb_correlated", fmt="{:.2f}"),
     Row(
-        "filter: Gauss-Markov acceleration sigma per axis (m/s^2, fitted: auto)",
-        "filter_acceleration_sigma_mps2",
-        fmt="{:.2e}",
+        "Cramer-Rao bound with white errors and the field beyond the filter's unknown (m; Gauss-Markov, the "
+        "filter's fitted sigma and tau)",
+        "pcrb_field_steady_pos_m",
     ),
-    Row("filter: Gauss-Markov acceleration correlation time (s)", "filter_acceleration_time_s", fmt="{:.0f}"),
-    Row("truth gravity: GRGM900C to degree", "truth_gravity_degree", fmt="{:.0f}"),
+    *GRAVITY_MODEL_ROWS,
     Row("attitude error, cross-boresight 1 sigma (arcsec: tracker noise + misalignment)", "attitude_sigma_arcsec"),
     Row("catalog position error, 1 sigma per axis (m)", "catalog_sigma_m"),
     Row("detector error along the tracks: robust sigma, 5 px gate (px)", "error_sigma_robust_px", fmt="{:.3f}"),
@@ -160,10 +178,11 @@ MC_1KM_ROWS = [
 #: The paper's configurations differ from trn's Monte Carlo in what the truth holds; listed beside results.
 TRUTH_NOTES = (
     "Deviations from the paper, all of which make the numbers harder: each trial flies its own truth "
-    "(start state dispersed: task.dispersions), moved by the GRGM900C field to degree 20 while the filter "
-    "keeps a point mass and estimates what it leaves out as three Gauss-Markov acceleration states (sigma and "
-    "correlation time fitted to the field along the nominal trajectory: filter.acceleration_sigma/time_s=auto; "
-    "its evidence: experiments/mc_5km_white), with star-tracker noise and a camera misalignment "
+    "(its start spread uniformly over the held-out band, task.spread, then dispersed, task.dispersions), moved "
+    "by the GRGM900C field to degree 20 while the filter carries that field to degree 2 (J2, C22; the paper's: "
+    "a point mass) and estimates the rest as three Gauss-Markov acceleration states (sigma and correlation "
+    "time fitted to the field over 24 planned arcs drawn like the truths: filter.acceleration_sigma/time_s="
+    "auto; its evidence: experiments/mc_5km_white), with star-tracker noise and a camera misalignment "
     "(Blue Canyon NST data sheet; Speyerer et al. 2016), catalog errors (one 100 m WAC pixel) and a focal "
     "length / pixel-scale error (1e-4, an assumption). The paper's own runs had none of these."
 )
@@ -233,31 +252,93 @@ MC_1KM_GUARDED_PREDECESSOR = (
     "2.5 px) left 1.4 % wrong, NEES 6.97, 0.656 in band with one trial per truth."
 )
 
-#: Issue 17's along-track finding (2026-12-18), under mc_5km_white and mc_1km_500_guarded.
-GRAVITY_PULL_NOTES = (
-    " **Along track the filter is overconfident, and the cause is the one gravity field every trial flies.** The "
-    "rows of the state's NEES along the local axes (up, along track, cross track; 1 expected each) and the mean "
-    "velocity error along track, with its standard error over truths beside it, show it: the velocity along "
-    "track is the part in excess, and its error is a bias every truth shares (a mean many standard errors from "
-    "zero). `python -m trn.nav.gravity +experiment=mc_5km` prints why: what the point mass leaves out of the "
-    "degree-20 field along this orbit is a near-constant pull along track (mean -2.05e-4 m/s^2, rms 2.18e-4) "
-    "where the Gauss-Markov states' one sigma, the rms over the three axes, is 1.41e-4 (cross track: rms "
-    "6.9e-5). The dispersed starts (2 deg, ~60 km) all see that same pull; a Gauss-Markov state starting at "
-    "zero has not learnt it within the 500 s, and the 50 (or 500) trials average over one realization of the "
-    "field, never over the field the filter's prior describes. On mc_5km_white with every drawn crater in the "
-    "catalog (`python -m trn.run +experiment=mc_5km_white world.listing.max_rim_erased=null task.publish=false`, "
-    "2026-12-18) the same excess was there -- velocity NEES along track 1.46 -- hidden by cross-track "
-    "underconfidence (0.30: the isotropic sigma is twice the cross-track pull), so the 6-state NEES (5.80) sat "
-    "in its band on 0.952 of frames; with the listed catalog (the world's default since 2026-12-18: about 5 % "
-    "fewer fixes a frame) the balance tips (the rows above) and issue 17's 0.85 fails. Sigmas per local axis "
-    "from the same fit (tried 2026-12-18, not kept) fix the cross track and leave the along-track bias, and "
-    "the radial velocity then runs above 1. The filter's own field to degree 10, half the truth's "
-    "(`python -m trn.run +experiment=mc_5km_white filter.gravity_degree=10 task.publish=false`, 2026-12-18; the "
-    "Gauss-Markov fit then carries degrees 11-20, sigma 1.06e-4 m/s^2, tau 226 s): the along-track excess goes "
-    "(0.71, mean velocity error -0.011 m/s) and a cross-track one appears (1.89), NEES 6.75, in band on 0.846 of "
-    "frames, RMS 1.28x the bound -- the same near-constant residual, on another axis. So the trials need to "
-    "sample the field the prior describes (truths spread over the band, the fit over their arcs), or the "
-    "filter a field close enough to the truth's that what is left is small beside the fixes; not settled."
+#: The white check's table (mc_5km_white and its known-field variant).
+WHITE_ROWS = [
+    Row("final 3D position error (m, mean)", "final_pos_mean_m"),
+    Row("steady-state 3D position error (m, mean of last 20%)", "steady_pos_mean_m"),
+    Row("steady-state 3D position error (m, RMS of last 20%)", "steady_rms_pos_m"),
+    Row("Cramer-Rao bound, steady-state 3D position (m), white errors, the truth's field known", "pcrb_steady_pos_m"),
+    Row("steady-state RMS / bound (target <= 1.25)", "steady_rms_over_pcrb", fmt="{:.2f}"),
+    Row(
+        "Cramer-Rao bound, white errors, the field beyond the filter's unknown (m; Gauss-Markov, the filter's "
+        "fitted sigma and tau)",
+        "pcrb_field_steady_pos_m",
+    ),
+    Row("steady-state RMS / that bound", "steady_rms_over_pcrb_field", fmt="{:.2f}"),
+    Row("NEES inside its 95% band (fraction of frames; target >= 0.85)", "nees_in_band_fraction", fmt="{:.3f}"),
+    Row(
+        "NEES inside its 95% band over the steady state alone (fraction of its frames)",
+        "steady_nees_in_band_fraction",
+        fmt="{:.3f}",
+    ),  # fmt: skip
+    Row("steady-state NEES (mean; 6 expected)", "steady_nees_mean", fmt="{:.2f}"),
+    *NEES_PART_ROWS,
+    Row("steady-state NIS per degree of freedom (1 expected)", "steady_nis_per_dof", fmt="{:.2f}"),
+    Row("3D error inside the filter's 3 sigma (fraction of trial-frames)", "inside_3sigma_fraction", fmt="{:.3f}"),
+    Row("truth realizations", "realizations", fmt="{:.0f}"),
+    *GRAVITY_MODEL_ROWS,
+]
+
+#: Why Gauss-Markov states (mc_5km_white).
+WHITE_Q_NOTES = (
+    "Why Gauss-Markov states, not a white Q: what the filter's gravity leaves out of the degree-20 field is "
+    "nearly constant over one 500 s pass (`python -m trn.nav.gravity +experiment=mc_5km` prints it and the fit). "
+    "A white acceleration density cannot describe a slowly varying bias: the sweep in the experiment config's "
+    "header (white Q alone, sigma_acc 1e-5, 1e-3, 1e-2; compare with `make compare`) leaves NEES outside its band "
+    "on most frames, too high for small Q and too low for large. The states' sigma and correlation time are "
+    "fitted to the field over 24 planned arcs drawn like the truths (known before flight; the truths themselves "
+    "are not looked at), not tuned on the result."
+)
+
+#: Issue 17's along-track finding and its fix (2026-12-18), under mc_5km_white (and, shorter, the CNN runs).
+FIELD_REALIZATION_NOTES = (
+    " **Each truth its own pull (2026-12-18, session 14).** Until then the truths' starts were dispersed 2 deg "
+    "(~60 km) about one nominal pass, and every trial flew the same unmodelled pull -- a near-constant vector over "
+    "one 500 s pass (along track: mean -2.05e-4 m/s^2 where the Gauss-Markov sigma was 1.41e-4) -- so the "
+    "trials averaged over one realization of the field and the ensemble's NEES read that shared bias as "
+    "overconfidence: in band 0.680, velocity NEES along track 1.76, mean velocity error along track +0.032 m/s, "
+    "12 standard errors over truths from zero (published at git 54b194f). Now each truth's start is spread "
+    "uniformly over the held-out band (task.spread: phases 25 S-25 N, nodes 155-170 E, before the dispersions; "
+    "trn.sim.truths.Spread), so each draws its own pull, and the Gauss-Markov fit is over 24 planned arcs drawn "
+    "the same way on their own random stream. The spread alone did not do it: with the point-mass filter "
+    "(`python -m trn.run +experiment=mc_5km_white filter.gravity_degree=0 task.publish=false`) NEES was in band "
+    "on 0.798 of frames and the along-track velocity still biased (+0.039 m/s, 8.7 standard errors), because "
+    "what a point mass leaves out is, pass after pass, pulled the same way along track by the zonal J2 over the "
+    "same latitudes -- no zero-mean prior describes it (tests/test_filter_models.py checks this over the "
+    "spread: beyond degree 2 the pull takes either sign from pass to pass). So the filter now carries the field "
+    "to degree 2 (filter.gravity_degree: 2; the paper's filter: a point mass): the rows above. Higher degrees "
+    "tried (`filter.gravity_degree=8` / `12`): what is left varies faster than a first-order Gauss-Markov "
+    "process describes (fitted tau 166 / 128 s), NEES 7.56 / 7.10, in band on 0.790 / 0.784 of frames: not kept. "
+    "**The bound.** The white-error bound assumes an estimator that knows the truth's whole field; the filter "
+    "knows it to degree 2, and its RMS error sits about 1.6x that bound -- issue 17's 1.25x is not met by trn's "
+    "filter. The bound of an estimator that knows the field to degree 2 and has the rest as the filter's own "
+    "Gauss-Markov prior over the truths (the second bound row) is what it can approach: 1.1x. The check with "
+    "the filter knowing the whole field, the measurement side alone, is experiments/mc_5km_white_known_field. "
+    "Every bound row is now pooled over the truths (the root mean square of each truth's bound, as the trials' "
+    "RMS pools them), not truth 0's alone."
+)
+
+#: What spreading the truths over the band did to the CNN runs (2026-12-18), under mc_5km and mc_1km_500_guarded.
+SPREAD_NOTES = (
+    " **Spread over the band (2026-12-18, session 14).** The truths' starts now span the held-out band "
+    "(task.spread) so that each draws its own gravity pull, and the filter carries the field to degree 2 "
+    "(experiments/mc_5km_white has why: its white check now holds its band). With the CNN detector that cost "
+    "the NEES band, which had held on truths that all flew one pass (mc_5km: in band on 0.822 of frames at git "
+    "54b194f). On mc_5km the filter is now overconfident through the first 300 s -- the mean NEES over the 50 "
+    "trials is 7.5-8.2 there -- and in its band on 0.74 of the steady state's frames (the row above): in the "
+    "velocity (NEES along track 1.50, cross track 1.32) and the cross-track position (1.50), and the "
+    "along-track velocity error is biased, +0.083 m/s, 7 standard errors over truths from zero, where the white "
+    "check on the same truths has none (-0.001 m/s): an error of the detector along these truths' frames that "
+    "the error model's zero-mean states do not hold. With the point-mass filter on the same truths "
+    "(`python -m trn.run +experiment=mc_5km filter.gravity_degree=0 task.publish=false`, 2026-12-18) the bias "
+    "is gone (-0.002 m/s) and the band is 0.370; a wider shared-drift prior "
+    "(`filter.common_drift_sigma_pxps=0.0008`) made it worse (0.268, bias +0.092 m/s). Not settled: the next "
+    "step is the detector's errors per truth (do the truths at higher latitudes, under another local sun, "
+    "carry another bias?) and the drift's mean (+0.0005 px/s along image x over every truth), which the "
+    "shared-drift states take as zero-mean. On mc_1km_500_guarded (the same change, 2026-12-18): the "
+    "steady-state NEES came closer to 6 (6.40, was 6.85) and the along-track velocity bias shrank (+0.054 m/s, "
+    "2.5 standard errors; was +0.095, 4.5), but the band with one trial per truth fell (0.538, was 0.862): the "
+    "cross-track position now runs over (NEES 1.43, was 1.05) and the radial under (0.77)."
 )
 
 REPORTS = [
@@ -286,40 +367,27 @@ REPORTS = [
             Row("correct matches (fraction)", "correct_match_fraction", fmt="{:.3f}")],
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
-           + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR),
+           + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES),
     Report("mc_5km_white", "The filter on white pixel errors: consistency and the bound (mc_5km's truths)",
-           "Not in the paper (issue 17's check): mc_5km's set-up, its GRGM900C truths and dispersed starts, with "
+           "Not in the paper (issue 17's check): mc_5km's set-up, its GRGM900C truths spread over the band, with "
            "the simulated detector's independent white errors of the characterised sigma and no attitude, catalog "
-           "or intrinsics errors. The filter must be consistent here -- NEES inside its 95% band on >= 85% of "
-           "frames, steady-state RMS error <= 1.25x the white-error Cramer-Rao bound -- before the CNN's correlated "
+           "or intrinsics errors, and trn's default filter (the field to degree 2, the rest as Gauss-Markov "
+           "states). The filter must be consistent here -- NEES inside its 95% band on >= 85% of frames, "
+           "steady-state RMS error <= 1.25x the white-error Cramer-Rao bound -- before the CNN's correlated "
            "errors enter.",
            "python -m trn.run +experiment=mc_5km_white",
-           [Row("final 3D position error (m, mean)", "final_pos_mean_m"),
-            Row("steady-state 3D position error (m, mean of last 20%)", "steady_pos_mean_m"),
-            Row("steady-state 3D position error (m, RMS of last 20%)", "steady_rms_pos_m"),
-            Row("Cramer-Rao bound, steady-state 3D position (m), white errors", "pcrb_steady_pos_m"),
-            Row("steady-state RMS / bound (target <= 1.25)", "steady_rms_over_pcrb", fmt="{:.2f}"),
-            Row("NEES inside its 95% band (fraction of frames; target >= 0.85)", "nees_in_band_fraction",
-                fmt="{:.3f}"),
-            Row("steady-state NEES (mean; 6 expected)", "steady_nees_mean", fmt="{:.2f}"),
-            *NEES_PART_ROWS,
-            Row("steady-state NIS per degree of freedom (1 expected)", "steady_nis_per_dof", fmt="{:.2f}"),
-            Row("3D error inside the filter's 3 sigma (fraction of trial-frames)", "inside_3sigma_fraction",
-                fmt="{:.3f}"),
-            Row("truth realizations", "realizations", fmt="{:.0f}"),
-            Row("truth gravity: GRGM900C to degree", "truth_gravity_degree", fmt="{:.0f}"),
-            Row("filter: Gauss-Markov acceleration sigma per axis (m/s^2, fitted: auto)",
-                "filter_acceleration_sigma_mps2", fmt="{:.2e}"),
-            Row("filter: Gauss-Markov acceleration correlation time (s)", "filter_acceleration_time_s",
-                fmt="{:.0f}")],
+           WHITE_ROWS,
            ["errors.png", "consistency.png"],
-           "Why Gauss-Markov states, not a white Q: the point mass leaves out ~2.4e-4 m/s^2 of the degree-20 field "
-           "on this orbit, nearly constant over the 500 s (`python -m trn.nav.gravity +experiment=mc_5km` prints "
-           "it and the fit). A white acceleration density cannot describe a slowly varying bias: the sweep in the "
-           "experiment config's header (white Q alone, sigma_acc 1e-5, 1e-3, 1e-2; compare with `make compare`) "
-           "leaves NEES outside its band on most frames, too high for small Q and too low for large. The states' "
-           "sigma and correlation time are fitted to the field along the nominal trajectory (known before flight; "
-           "the trials' dispersed truths are not looked at), not tuned on the result." + GRAVITY_PULL_NOTES),
+           WHITE_Q_NOTES + FIELD_REALIZATION_NOTES),
+    Report("mc_5km_white_known_field", "The white check with the filter knowing the truth's field",
+           "Not in the paper: mc_5km_white with the filter's gravity the truth's own (GRGM900C to degree 20) and no "
+           "Gauss-Markov states -- issue 17's first check as it was first posed, when truth and filter shared the "
+           "point mass: the measurement side alone (linearisation, gating, R), the gravity taken out.",
+           "python -m trn.run +experiment=mc_5km_white_known_field",
+           WHITE_ROWS,
+           ["errors.png", "consistency.png"],
+           " The filter's dynamics here are the truth's: this checks the filter's measurement model, not the "
+           "navigation a mission would get (mc_5km_white, and mc_5km with the CNN detector, do that)."),
     Report("mc_1km_500", "Bearing-only descent Monte Carlo from 1 km per axis (500 trials), as the paper wrote it",
            "Sec. IV-D: a 500 s descent (trn: from the apolune of a 100 x 15 km descent orbit; the paper does not state "
            "the profile), R from the characterised sigma (2-sigma bound) with adaptive scaling, the bare quadrant-"
@@ -338,7 +406,7 @@ REPORTS = [
            "make mc-1km-guarded    # = python -m trn.run +experiment=mc_1km_500_guarded",
            MC_1KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
-           TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + GRAVITY_PULL_NOTES),
+           TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
