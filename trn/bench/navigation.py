@@ -60,8 +60,8 @@ def run(n_trials: int = 6, full_trials: int = 500) -> dict[str, float]:
     from trn.sim.setup import build_monte_carlo, setup_of
 
     cfg = _compose(["+experiment=mc_1km_500", "measurement=simulated", "logger=none"])
-    mc, _ = build_monte_carlo(cfg, **setup_of(cfg.task))
-    mc_ref, _ = build_monte_carlo(cfg, **setup_of(cfg.task), navigator_cls=FilterpyNavigator)
+    mc, _ = build_monte_carlo(cfg, **setup_of(cfg.task), bounds=False)
+    mc_ref, _ = build_monte_carlo(cfg, **setup_of(cfg.task), navigator_cls=FilterpyNavigator, bounds=False)
     mc.run_trial(0), mc_ref.run_trial(0)  # warm-up (imports, caches)
     rates, finals = {}, {}
     for name, m in (("trn", mc), ("filterpy", mc_ref)):

@@ -268,7 +268,8 @@ def build_monte_carlo(
     navigator_cls=None,
     error_correlation_time_s: float | None = None,
     progress: bool = True,
-) -> tuple[MonteCarlo, pd.DataFrame]:
+    bounds: bool = True,
+) -> tuple[MonteCarlo, pd.DataFrame | None]:
     """Everything a Monte Carlo needs from the config groups and the task's set-up: `realizations` truths
     (each its own trajectory drawn from `dispersions`, its own attitude, catalog and intrinsics errors;
     trial i flies truth i mod K), each with its measurement source (rendered and detected, cached, if it
@@ -276,7 +277,7 @@ def build_monte_carlo(
     the generator seeded [seed, i]; only the first `frames` frames; the altimeter (None: none). Returns
     (monte_carlo, the Cramer-Rao bound curves per frame, pooled over the truths -- the root mean square over them
     of each truth's bound, as the trials' RMS error pools them; error_correlation_time_s adds the AR(1)-error
-    bound)."""
+    bound; `bounds=False`: None, for callers that report none -- each truth's bound costs seconds)."""
     camera = instantiate(cfg.camera)
     source = instantiate(cfg.measurement)
     model = TruthModel.from_config(dispersions, attitude_error, catalog_error, intrinsics_error, spread)
@@ -349,6 +350,8 @@ def build_monte_carlo(
     mc = MonteCarlo(first.navigator, first.source, first.x_true, first.t, first.C, init, altimeter_sigma_m, int(seed),
                     truths=realized, truth_model=model, detector_errors=errors)  # fmt: skip
 
+    if not bounds:
+        return mc, None
     # The bounds of the simulated system (truth dynamics, no process noise, each truth's own craters in view):
     # per truth, pooled over the truths (what the trials' RMS over those truths is set against).
     fit = _fitted(errors)

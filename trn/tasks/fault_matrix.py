@@ -42,7 +42,7 @@ def run(cfg: DictConfig, tracker, cases: dict, diverged_factor: float, n_trials:
         case = cfg.copy()
         OmegaConf.set_struct(case, False)
         case.measurement = OmegaConf.merge(cfg.measurement, faults or {})
-        mc, _ = build_monte_carlo(case, **setup)
+        mc, _ = build_monte_carlo(case, **setup, bounds=False)  # the fault matrix reports no bound
         table, _ = run_trials(mc, int(n_trials), trial_folder(case, setup, f"fault_matrix-{name}"), n_jobs, progress)
         stats = summary.per_frame(table)
         m = summary.summarize(table, stats, steady_fraction, converged_m)
