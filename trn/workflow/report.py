@@ -397,7 +397,11 @@ REPORTS = [
            "mc_1km_500_guarded.",
            "make mc-1km    # = python -m trn.run +experiment=mc_1km_500",
            MC_1KM_ROWS,
-           ["errors.png", "consistency.png", "error_autocorrelation.png"], TRUTH_NOTES),
+           ["errors.png", "consistency.png", "error_autocorrelation.png"],
+           TRUTH_NOTES + " With the truths spread over the band and the filter's degree-2 field (2026-12-18, session "
+           "14; experiments/mc_5km_white has why) the bare quadrant spread loses lock on 0.318 of the trials, "
+           "where it lost 0.182 with every truth on one pass (git 54b194f): more of the band's terrain to "
+           "mismatch on, or the filter; not analysed."),
     Report("mc_1km_500_guarded", "The 1 km descent Monte Carlo with trn's guards on the quadrant spread",
            "As mc_1km_500 (the paper's Sec. IV-D set-up) with the quadrant spread's guards: a pre-shift by the "
            "dominant offset for the first 10 frames, anchors walking to the nearest detection with a catalog crater "
