@@ -20,7 +20,7 @@ error_correlation_time_s: null  # a number: also the bound for AR(1) pixel error
 # -- the truths (trn.sim.truths): each realization its own trajectory, detections and errors ----------
 realizations: null        # K truths, trial i flies truth i mod K; null: one per trial (independent trials)
 spread:                   # where over the region the truths fly: uniform offsets [low, high] of the start (deg),
-  # before the dispersions. What the filter's point mass leaves out of the truth's field is nearly constant over
+  # before the dispersions. What the filter's gravity leaves out of the truth's field is nearly constant over
   # one arc and changes from arc to arc; spread, each truth draws its own pull, as the filter's Gauss-Markov
   # prior (fitted over arcs drawn the same way) assumes -- dispersed a few km apart they would all share one
   # (trn.sim.truths.Spread). Nominal (165 E, from the equator north): starts 25 S to 25 N, nodes 155-170 E,

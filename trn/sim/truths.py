@@ -1,6 +1,7 @@
-"""The truths a Monte Carlo samples: each realization is its own true trajectory (drawn from the
-dispersions of the nominal one), its own attitude-knowledge errors and its own errors of the catalog the
-filter matches against -- so its frames, the craters in view and the detector's errors are its own.
+"""The truths a Monte Carlo samples: each realization is its own true trajectory (its start spread over the
+region, then drawn from the dispersions of the nominal one), its own attitude-knowledge errors and its own
+errors of the catalog the filter matches against -- so its frames, the craters in view and the detector's
+errors are its own.
 
 Every default magnitude is from a cited source (conf/task/monte_carlo.yaml says which):
 - attitude: star-tracker noise, white per frame, and a fixed camera misalignment per realization;
@@ -71,7 +72,7 @@ class Spread:
     """Where over the region the truths fly: uniform offsets [low, high] of the start's along-track phase and
     node (deg) around the nominal trajectory, drawn before the Gaussian dispersions.
 
-    Why: what the filter's point mass leaves out of the truth's gravity is nearly constant over one 500 s arc
+    Why: what the filter's gravity model leaves out of the truth's is nearly constant over one 500 s arc
     and changes from arc to arc (`python -m trn.nav.gravity`). Truths a few dispersion sigmas apart all fly the
     same pull, so their trials average over one realization of the field -- a bias they share, which no
     zero-mean prior describes and which the ensemble's NEES then reports as overconfidence. Spread over the

@@ -99,7 +99,7 @@ MC_STAT_ROWS = [
         "NEES inside its 95% band over the steady state alone (fraction of its frames)",
         "steady_nees_in_band_fraction",
         fmt="{:.2f}",
-    ),  # fmt: skip
+    ),
     Row("steady-state NEES (mean; 6 expected)", "steady_nees_mean", fmt="{:.2f}"),
     *NEES_PART_ROWS,
     Row("steady-state NIS per degree of freedom (1 expected)", "steady_nis_per_dof", fmt="{:.2f}"),
@@ -270,7 +270,7 @@ WHITE_ROWS = [
         "NEES inside its 95% band over the steady state alone (fraction of its frames)",
         "steady_nees_in_band_fraction",
         fmt="{:.3f}",
-    ),  # fmt: skip
+    ),
     Row("steady-state NEES (mean; 6 expected)", "steady_nees_mean", fmt="{:.2f}"),
     *NEES_PART_ROWS,
     Row("steady-state NIS per degree of freedom (1 expected)", "steady_nis_per_dof", fmt="{:.2f}"),
