@@ -8,6 +8,7 @@ import pytest
 
 from tests.test_nav import _monte_carlo, _state
 from trn.geo.constants import GM_MOON
+from trn.geo.frames import local_axes
 from trn.nav import dynamics
 from trn.nav import gravity as sh
 from trn.sim.montecarlo import run_trials
@@ -142,9 +143,13 @@ def test_the_gauss_markov_fit_carries_only_what_the_filters_field_leaves_out():
 
     cfg = OmegaConf.create(traj)
     auto = {"acceleration_sigma": "auto", "acceleration_time_s": "auto"}
-    point = acceleration_model(cfg, None, auto)["acceleration_sigma"]
-    ten = acceleration_model(cfg, None, {**auto, "gravity_degree": 10})["acceleration_sigma"]
-    same = acceleration_model(cfg, None, {**auto, "gravity_degree": 20})["acceleration_sigma"]
+
+    def rms(kw):  # auto: one sigma per local axis
+        sigma = acceleration_model(cfg, None, {**auto, **kw})["acceleration_sigma"]
+        assert len(sigma) == 3
+        return float(np.sqrt(np.mean(np.square(sigma))))
+
+    point, ten, same = rms({}), rms({"gravity_degree": 10}), rms({"gravity_degree": 20})
     assert 0 < ten < point and same < 1e-3 * ten  # what is left: the two GM constants differ (~1e-8 m/s^2)
 
 
@@ -152,12 +157,13 @@ def test_over_the_default_spread_only_the_oblateness_pulls_every_pass_alike(tmp_
     """Why the truths spread and the filter carries degree 2 (conf/task/monte_carlo.yaml, conf/filter/ekf.yaml):
     along the planned arcs what a point mass leaves out pulls along track the same way on every pass (the
     zonal J2, over the same latitudes), and beyond degree 2 the pull takes either sign from pass to pass, as
-    a zero-mean prior assumes; the fit over the spread is the rms over every arc, not one arc's."""
+    a zero-mean prior assumes; the fit over the spread is the rms over every arc, not one arc's. And why the
+    sigma is per local axis: beyond degree 2 the pull is mostly radial over this band (the fit's up sigma
+    well above the along- and cross-track ones), which an isotropic sigma underrates."""
     from omegaconf import OmegaConf
 
     from tests.test_experiments_compose import compose_experiment
     from trn.geo.constants import GM_MOON
-    from trn.geo.frames import local_axes
     from trn.nav import gravity as sh
     from trn.nav.dynamics import truth_orbit
     from trn.sim.setup import PLAN_ARCS, acceleration_model
@@ -187,7 +193,64 @@ def test_over_the_default_spread_only_the_oblateness_pulls_every_pass_alike(tmp_
     auto = {"acceleration_sigma": "auto", "acceleration_time_s": "auto", "gravity_degree": 2}
     spread = acceleration_model(cfg.data.datasets.trajectory, arcs, auto)["acceleration_sigma"]
     one = acceleration_model(cfg.data.datasets.trajectory, arcs[:1], auto)["acceleration_sigma"]
-    power = np.mean([np.mean(np.sum((sh.unmodelled_acceleration(f[["x", "y", "z"]].to_numpy(), field, GM_MOON)
-                                     - sh.non_central(f[["x", "y", "z"]].to_numpy(), oblate)) ** 2, axis=1))
-                     for f in arcs])  # fmt: skip
-    assert spread == pytest.approx(np.sqrt(power / 3.0), rel=1e-9) and spread != pytest.approx(one, rel=0.05)
+    local = np.concatenate([
+        np.einsum("nij,nj->ni", local_axes(f[["vx", "vy", "vz"]].to_numpy(), f[["x", "y", "z"]].to_numpy()),
+                  sh.unmodelled_acceleration(f[["x", "y", "z"]].to_numpy(), field, GM_MOON)
+                  - sh.non_central(f[["x", "y", "z"]].to_numpy(), oblate))
+        for f in arcs])  # fmt: skip
+    np.testing.assert_allclose(spread, np.sqrt(np.mean(local**2, axis=0)), rtol=1e-9)  # rms per local axis
+    assert spread != pytest.approx(one, rel=0.05)
+    up, along_sigma, cross = spread
+    assert up > 1.5 * along_sigma and up > 1.5 * cross
+
+
+def test_a_sigma_per_local_axis_follows_the_state_and_equals_the_isotropic_one_when_all_three_agree():
+    """filter.acceleration_sigma as [up, along, cross]: the Gauss-Markov states' prior and Q are T' diag T at the
+    current estimate (its local axes T), so equal sigmas are the isotropic filter; unequal ones put the
+    variance on the local axes; a wrong length is refused, naming the key."""
+    from trn.nav.navigator import CraterNavigator
+
+    x = _state()
+    mc = _monte_carlo(sigma_px=0.5, n=2)
+    base = {"camera": mc.navigator.camera, "index": mc.navigator.index, "matcher": mc.navigator.matcher, "dt": 1.0,
+            "sigma_acc": 1e-5, "acceleration_time_s": 250.0}  # fmt: skip
+    fixed = CraterNavigator(**base, acceleration_sigma=2e-4)
+    same = CraterNavigator(**base, acceleration_sigma=[2e-4, 2e-4, 2e-4])
+    assert same.acceleration_axes == "local" and fixed.acceleration_axes == "fixed"
+    P0 = np.eye(6)
+    np.testing.assert_allclose(same.initial_covariance(P0, x), fixed.initial_covariance(P0), rtol=1e-12, atol=1e-20)
+    np.testing.assert_allclose(same.process_noise(x), fixed.process_noise(x), rtol=1e-9, atol=1e-24)
+    local = CraterNavigator(**base, acceleration_sigma=[3e-4, 1e-4, 5e-5])
+    T = local_axes(x[:3], x[3:6])
+    A = local.initial_covariance(P0, x)[6:9, 6:9]
+    np.testing.assert_allclose(T @ A @ T.T, np.diag([3e-4, 1e-4, 5e-5]) ** 2, rtol=1e-9, atol=1e-20)
+    Q = local.process_noise(x)
+    np.testing.assert_allclose(Q, dynamics.gauss_markov_noise(1.0, 1e-5, A, 250.0), rtol=1e-9, atol=1e-24)
+    # Q moves with the state: a quarter orbit on, the radial variance sits on another Moon-fixed axis
+    later = np.concatenate([x[3:6] * -np.linalg.norm(x[:3]) / np.linalg.norm(x[3:6]), x[:3] * np.linalg.norm(
+        x[3:6]) / np.linalg.norm(x[:3])])  # fmt: skip
+    assert not np.allclose(local.process_noise(later), Q, rtol=1e-3, atol=0.0)
+    # and a state is needed for it
+    with pytest.raises(ValueError, match="per local axis"):
+        local.initial_covariance(P0)
+    with pytest.raises(ValueError, match="filter.acceleration_sigma"):
+        CraterNavigator(**base, acceleration_sigma=[1e-4, 2e-4])
+
+
+def test_the_field_bound_with_sigmas_per_local_axis():
+    """The field-unknown bound (`acceleration_axes='local'`) equals the isotropic one when the three sigmas
+    agree, and a larger radial sigma raises it."""
+    from trn.sim.bound import simulated_system_bound
+
+    truth = dynamics.truth_orbit(n=60, inclination_deg=85.0, raan_deg=165.0)
+    mc = _monte_carlo(sigma_px=0.5, truth=truth)
+    Phi = dynamics.truth_transition(mc.x_true, 1.0)
+
+    def steady(sigma, axes):
+        B = simulated_system_bound(mc, 0.5, dynamics.OMEGA_MOON, transitions=Phi, acceleration_sigma=sigma,
+                                   acceleration_time_s=300.0, acceleration_axes=axes)  # fmt: skip
+        return float(np.sqrt(np.trace(B[-10:, :3, :3], axis1=1, axis2=2)).mean())  # velocity, m/s
+
+    iso = steady(2e-4, "fixed")
+    assert steady(np.array([2e-4, 2e-4, 2e-4]), "local") == pytest.approx(iso, rel=1e-9)
+    assert steady(np.array([8e-4, 2e-4, 2e-4]), "local") > steady(np.array([2e-4, 2e-4, 2e-4]), "local")

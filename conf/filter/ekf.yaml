@@ -12,11 +12,14 @@ gravity_degree: 2
 gravity_file: ${data.datasets.trajectory.gravity_file}
 # What the filter's gravity leaves out of the truth's (GRGM900C to degree 20: ~2.5e-4 m/s^2 on a 100 km orbit beyond
 # degree 2, nearly constant over one 500 s pass, different from pass to pass) as three first-order Gauss-Markov
-# acceleration states, x = [v, r, a_u] (dynamic model compensation): steady-state sigma per axis (m/s^2) and
-# correlation time (s). auto: fitted to that difference along the planned arcs (the nominal trajectory and arcs
-# drawn like the truths, task.spread: trn.sim.setup.acceleration_model; none when the truth is the point mass).
-# null: no states, the white sigma_acc alone (which cannot describe a slowly varying acceleration:
-# experiments/mc_5km/README.md has the measurements).
+# acceleration states, x = [v, r, a_u] (dynamic model compensation): steady-state sigma (m/s^2) and correlation
+# time (s). acceleration_sigma: one number (the same along every Moon-fixed axis), or three, [up, along track, cross
+# track], along the local axes of the current estimate -- what a field leaves out at orbit height is mostly
+# radial, and an underrated radial pull biases the along-track velocity (the altimeter holds the radius, so
+# v^2 / r = g sets the speed: dv = r dg / 2v; experiments/mc_5km/README.md). auto: fitted to that difference along
+# the planned arcs (the nominal trajectory and arcs drawn like the truths, task.spread: trn.sim.setup.acceleration_model),
+# per local axis; none when the truth is the point mass. null: no states, the white sigma_acc alone (which cannot
+# describe a slowly varying acceleration: experiments/mc_5km/README.md has the measurements).
 acceleration_sigma: auto
 acceleration_time_s: auto
 attitude: nadir                    # nadir (of the estimate; the orthographic patch) | known (star tracker)

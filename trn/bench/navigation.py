@@ -29,7 +29,7 @@ class FilterpyNavigator(CraterNavigator):
 
     def predict(self, x, P):
         kf = self.kf
-        kf.x, kf.P, kf.F, kf.Q = x.copy(), P.copy(), self.F(x), self.Q
+        kf.x, kf.P, kf.F, kf.Q = x.copy(), P.copy(), self.F(x), self.process_noise(x)
         kf.predict()
         return kf.x, symmetrize(kf.P)
 

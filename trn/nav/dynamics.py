@@ -7,7 +7,8 @@
 - `process_noise`: Q of white acceleration noise; `gauss_markov_noise`: Q of the same plus a first-order
   Gauss-Markov acceleration carried as three more states, x = [v, r, a_u] (dynamic model compensation:
   Tapley, Schutz & Born 2004, Statistical Orbit Determination, Sec. 4.9): the unmodelled part of the
-  truth's gravity varies slowly along the orbit, which a white Q cannot describe. `propagate` and
+  truth's gravity varies slowly along the orbit, which a white Q cannot describe; its sigma isotropic or
+  per local axis (`local_acceleration_covariance`). `propagate` and
   `transition_jacobian` take either state;
 - `truth_orbit`: the truth, integrated accurately (`solve_ivp`, DOP853, tight tolerances): a circular
   orbit, or a descent coast from apolune toward a lower perilune; `truth_transition`: its state-transition
@@ -25,7 +26,7 @@ import pandas as pd
 from scipy.integrate import solve_ivp
 
 from trn.geo.constants import GM_MOON, OMEGA_MOON, R_MOON
-from trn.geo.frames import orbit_plane, xyz_to_latlonalt
+from trn.geo.frames import local_axes, orbit_plane, xyz_to_latlonalt
 from trn.nav import gravity as sh
 
 OMEGA = np.array([0.0, 0.0, OMEGA_MOON])
@@ -227,21 +228,33 @@ def process_noise(dt: float, sigma_acc: float) -> np.ndarray:
     return np.block([[q * dt * eye, q * dt**2 / 2 * eye], [q * dt**2 / 2 * eye, q * dt**3 / 3 * eye]])
 
 
-def gauss_markov_noise(dt: float, sigma_acc: float, sigma_u: float, tau_s: float) -> np.ndarray:
+def gauss_markov_noise(dt: float, sigma_acc: float, sigma_u: float | np.ndarray, tau_s: float) -> np.ndarray:
     """Q (9, 9) of x = [v, r, a_u] over dt: white acceleration noise of density sigma_acc^2 on v, and a_u a
-    first-order Gauss-Markov process of steady-state sigma `sigma_u` (m/s^2) and correlation time `tau_s`
-    (driving density 2 sigma_u^2 / tau), feeding v. Van Loan's exact discretisation of that linear model
-    (the gravity gradient left out of Q, as in `process_noise`)."""
+    first-order Gauss-Markov process of steady-state sigma `sigma_u` (m/s^2; or its steady-state covariance,
+    a (3, 3) matrix: `local_acceleration_covariance`) and correlation time `tau_s` (driving density
+    2 sigma_u^2 / tau), feeding v. Van Loan's exact discretisation of that linear model (the gravity gradient
+    left out of Q, as in `process_noise`)."""
     from scipy.linalg import expm
 
+    Sigma = np.asarray(sigma_u, dtype=float)
+    Sigma = Sigma**2 * np.eye(3) if Sigma.ndim == 0 else Sigma
     eye, A = np.eye(3), np.zeros((9, 9))
     A[:3, 6:], A[3:6, :3], A[6:, 6:] = eye, eye, -eye / float(tau_s)
     Qc = np.zeros((9, 9))
-    Qc[:3, :3], Qc[6:, 6:] = sigma_acc**2 * eye, 2.0 * sigma_u**2 / float(tau_s) * eye
+    Qc[:3, :3], Qc[6:, 6:] = sigma_acc**2 * eye, 2.0 / float(tau_s) * Sigma
     M = expm(np.block([[-A, Qc], [np.zeros((9, 9)), A.T]]) * float(dt))
     Phi_T = M[9:, 9:]
     Q = Phi_T.T @ M[:9, 9:]
     return 0.5 * (Q + Q.T)
+
+
+def local_acceleration_covariance(x: np.ndarray, sigma_local: np.ndarray) -> np.ndarray:
+    """The Moon-fixed covariance (3, 3) of an acceleration whose sigmas along the local axes of the state x
+    (`trn.geo.frames.local_axes`: up, along track, cross track) are `sigma_local` (3,), m/s^2: T' diag T.
+    What a field leaves out of another is not isotropic -- at orbit height mostly radial -- and the local
+    axes turn with the orbit, so its covariance in the Moon-fixed frame follows the state."""
+    T = local_axes(x[:3], x[3:6])
+    return T.T @ np.diag(np.asarray(sigma_local, dtype=float) ** 2) @ T
 
 
 def _initial_state(altitude_km, inclination_deg, raan_deg, arg_lat0_deg, perilune_altitude_km, mu):

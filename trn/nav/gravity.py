@@ -257,7 +257,9 @@ def gauss_markov_fit(series: list[np.ndarray], dt: float) -> dict[str, float]:
     (a list of (N, 3) arrays, m/s^2): sigma per axis, the rms of the components (mean included: the model
     has zero mean, and a filter state that starts at zero must reach the mean); the correlation time, where
     the pooled autocorrelation E[a(t) . a(t + lag)] / E[|a|^2] first falls below 1/e -- or, where it never
-    does within the arcs (a near-constant vector, as on a 500 s arc at degree 20), the arcs' duration."""
+    does within the arcs (a near-constant vector, as on a 500 s arc at degree 20), the arcs' duration; and the
+    rms of each component apart (`sigma_components_mps2`; for series along the local axes, `local_components`
+    of each arc: up, along track, cross track)."""
     power = float(np.mean([np.mean(np.sum(d * d, axis=1)) for d in series]))
     longest = max(len(d) for d in series)
     ac = []
@@ -266,7 +268,9 @@ def gauss_markov_fit(series: list[np.ndarray], dt: float) -> dict[str, float]:
         ac.append(np.mean(np.concatenate(parts)) / power)
     below = np.flatnonzero(np.asarray(ac) < np.exp(-1.0))
     tau = float(below[0] * dt) if len(below) else float((longest - 1) * dt)
-    return {"sigma_per_axis_mps2": float(np.sqrt(power / 3.0)), "tau_s": tau}
+    components = np.sqrt(np.mean(np.concatenate(series) ** 2, axis=0))
+    return {"sigma_per_axis_mps2": float(np.sqrt(power / 3.0)), "tau_s": tau,
+            "sigma_components_mps2": [float(c) for c in components]}  # fmt: skip
 
 
 def global_gauss_markov_fit(field: GravityField, mu: float, altitude_km: float = 100.0, n_arcs: int = 24,

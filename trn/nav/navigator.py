@@ -120,13 +120,20 @@ class CraterNavigator:
         self.field = sh.truth_gravity(self.gravity_degree, gravity_file) if self.gravity_degree else None
         _refuse_auto("trn.sim.setup.acceleration_model", acceleration_sigma=acceleration_sigma,
                      acceleration_time_s=acceleration_time_s)  # fmt: skip
-        self.acceleration_sigma = None if not acceleration_sigma else float(acceleration_sigma)
+        # The Gauss-Markov sigma: one number, the same along every Moon-fixed axis; or three, along the local axes
+        # (up, along track, cross track) of the current estimate -- what a field leaves out at orbit height is
+        # mostly radial, and a radial pull the filter underrates biases its along-track velocity (with the
+        # altimeter holding the radius, v^2 / r = g sets the speed: dv = r dg / 2v, experiments/mc_5km/README.md).
+        self.acceleration_sigma, self.acceleration_axes = _acceleration_sigma(acceleration_sigma)
         self.acceleration_time_s = float(acceleration_time_s)
-        if self.acceleration_sigma:
-            self.Q = dynamics.gauss_markov_noise(self.dt, float(sigma_acc), self.acceleration_sigma,
-                                                 self.acceleration_time_s)  # fmt: skip
-        else:
+        if self.acceleration_sigma is None:
             self.Q = dynamics.process_noise(self.dt, float(sigma_acc))
+        elif self.acceleration_axes == "fixed":
+            self.Q = dynamics.gauss_markov_noise(self.dt, float(sigma_acc), float(self.acceleration_sigma[0]),
+                                                 self.acceleration_time_s)  # fmt: skip
+        else:  # Q(x) = Q_white + Q_s (x) Sigma(x): the discretisation is linear in the driving covariance
+            self.Q = dynamics.gauss_markov_noise(self.dt, float(sigma_acc), 0.0, self.acceleration_time_s)
+            self._Q_unit = dynamics.gauss_markov_noise(self.dt, 0.0, 1.0, self.acceleration_time_s)[::3, ::3]
         self.omega = OMEGA_MOON if frame_rotation else 0.0
         if integrator not in dynamics.INTEGRATORS:
             raise ValueError(f"filter.integrator={integrator!r}: expected one of {dynamics.INTEGRATORS}")
@@ -208,7 +215,7 @@ class CraterNavigator:
     @property
     def n_dynamic(self) -> int:
         """6 ([v, r]) or 9 ([v, r, a_u] with the Gauss-Markov acceleration): the states f moves."""
-        return 9 if self.acceleration_sigma else 6
+        return 6 if self.acceleration_sigma is None else 9
 
     @property
     def n_states(self) -> int:
@@ -231,12 +238,13 @@ class CraterNavigator:
         self.bias_rows = np.zeros(0, dtype=np.int64)
         return np.concatenate([x[:6], np.zeros(self.n_states - 6)])
 
-    def initial_covariance(self, P0: np.ndarray) -> np.ndarray:
-        """The filter's P from the [v, r] prior covariance (a_u: its steady-state variance)."""
+    def initial_covariance(self, P0: np.ndarray, x: np.ndarray | None = None) -> np.ndarray:
+        """The filter's P from the [v, r] prior covariance (a_u: its steady-state covariance, at the state x
+        when its sigma is per local axis)."""
         P = np.zeros((self.n_states, self.n_states))
         P[:6, :6] = P0[:6, :6]
-        if self.acceleration_sigma:
-            P[6:9, 6:9] = self.acceleration_sigma**2 * np.eye(3)
+        if self.acceleration_sigma is not None:
+            P[6:9, 6:9] = self.acceleration_covariance(x)
         for i, (sigma, _phi) in enumerate(self.common_blocks):
             j = self.n_dynamic + 2 * i
             P[j : j + 2, j : j + 2] = sigma**2 * np.eye(2)
@@ -274,6 +282,21 @@ class CraterNavigator:
         ppm = self.camera.pixels_per_metre(self.model.pose(x[3:6], C), landmarks)
         return (self.landmark_sigma_m * ppm) ** 2
 
+    def acceleration_covariance(self, x: np.ndarray | None = None) -> np.ndarray:
+        """The Gauss-Markov acceleration's steady-state covariance (3, 3), Moon-fixed axes (at the state x when
+        its sigma is per local axis)."""
+        if self.acceleration_axes == "fixed":
+            return np.diag(self.acceleration_sigma**2)
+        if x is None:
+            raise ValueError("filter.acceleration_sigma per local axis: the covariance needs the state")
+        return dynamics.local_acceleration_covariance(x, self.acceleration_sigma)
+
+    def process_noise(self, x: np.ndarray) -> np.ndarray:
+        """Q of the dynamic states over one step from x."""
+        if self.acceleration_sigma is None or self.acceleration_axes == "fixed":
+            return self.Q
+        return self.Q + np.kron(self._Q_unit, self.acceleration_covariance(x))
+
     # -- models as callables -------------------------------------------------------------------------
     def f(self, x: np.ndarray) -> np.ndarray:
         return dynamics.propagate(x, self.dt, self.mu, self.omega, self.integrator, self.acceleration_time_s,
@@ -286,7 +309,7 @@ class CraterNavigator:
     def predict(self, x: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         nd, n = self.n_dynamic, self.n_states
         if len(x) == nd:
-            return predict(x, P, self.f, self.F(x), self.Q)
+            return predict(x, P, self.f, self.F(x), self.process_noise(x))
         # The pointing offset stays; each crater's bias moves by its drift.
         F = np.eye(len(x))
         F[:nd, :nd] = self.F(x[:nd])
@@ -296,7 +319,7 @@ class CraterNavigator:
         if self.common_drift_sigma:
             F[b, n - 2] = F[b + 1, n - 1] = self.dt
         Q = np.zeros((len(x), len(x)))
-        Q[:nd, :nd] = self.Q
+        Q[:nd, :nd] = self.process_noise(x[:nd])
         for i, (sigma, phi) in enumerate(self.common_blocks):  # the common offsets: Gauss-Markov (phi 1: constant)
             j = nd + 2 * i
             F[j : j + 2, j : j + 2] *= phi
@@ -419,6 +442,20 @@ class CraterNavigator:
             x, P, _ = self.kalman_update(x, P, z_alt, h_alt, altitude_H(x), np.array([[self.alt_sigma**2]]), False)
         info.healthy = bool(np.isfinite(x).all() and is_spd(P))
         return x, P, info
+
+
+def _acceleration_sigma(value) -> tuple[np.ndarray | None, str]:
+    """filter.acceleration_sigma as (per-axis sigmas (3,) or None, 'fixed' | 'local'): null / 0 -> no states; a
+    number -> that sigma along every Moon-fixed axis; three numbers -> up, along track, cross track."""
+    if value is None or (not hasattr(value, "__len__") and not float(value)):
+        return None, "fixed"
+    sigma = np.array([float(v) for v in value] if hasattr(value, "__len__") else [float(value)])
+    if sigma.size == 1:
+        return np.repeat(sigma, 3), "fixed"
+    if sigma.size != 3 or not np.all(np.isfinite(sigma)) or np.any(sigma < 0):
+        raise ValueError(f"filter.acceleration_sigma={value!r}: expected null, a number, or three non-negative "
+                         "numbers [up, along track, cross track] (m/s^2)")  # fmt: skip
+    return sigma, "local"
 
 
 def _refuse_auto(measured_by: str, **settings) -> None:

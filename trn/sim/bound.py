@@ -70,32 +70,35 @@ def crater_information(mc, sigma_px: float, r_inflation: float = 1.0, bias_state
 def simulated_system_bound(mc, sigma_px: float, omega: float, rho: float = 0.0, mu: float | None = None,
                            track_frames: float | None = None,
                            transitions: np.ndarray | None = None, bias_sigma_px: float = 0.0,
-                           bias_time_s: float | None = None, acceleration_sigma: float = 0.0,
-                           acceleration_time_s: float | None = None) -> np.ndarray:  # fmt: skip
+                           bias_time_s: float | None = None, acceleration_sigma: float | np.ndarray = 0.0,
+                           acceleration_time_s: float | None = None,
+                           acceleration_axes: str = "fixed") -> np.ndarray:  # fmt: skip
     """Bound covariances (N, 6, 6) of the Monte Carlo `mc` (see the module docstring for the assumptions):
     `rho` = 0 for white pixel errors, the AR(1) coefficient for the R-inflated correlated version;
     `bias_sigma_px` > 0 adds the Gauss-Markov common bias (correlation time `bias_time_s`, None: constant);
     `acceleration_sigma` > 0 adds an unknown acceleration (m/s^2 per axis), first-order Gauss-Markov of
     correlation time `acceleration_time_s` -- the field beyond what the estimator knows, as a random process
-    over the truths (three states feeding [v, r] as the filter's own do: held over a step).
+    over the truths (three states feeding [v, r] as the filter's own do: held over a step); three sigmas with
+    `acceleration_axes='local'`: along the truth's up, along-track and cross-track axes, as the filter's.
     `omega`: the truth's frame rotation rate (0 for an inertial truth); `transitions`: the truth's, if
     already computed."""
     dt = float(np.median(np.diff(mc.t))) if len(mc.t) > 1 else 1.0
     if transitions is None:
         transitions = dynamics.truth_transition(mc.x_true, dt, mc.navigator.mu if mu is None else mu, omega)
     P0 = mc.initial.P0()
-    if not bias_sigma_px and not acceleration_sigma:
+    sigma_a = np.broadcast_to(np.asarray(acceleration_sigma, dtype=float), (3,))
+    if not bias_sigma_px and not sigma_a.any():
         return pcrb(P0, transitions, crater_information(mc, sigma_px, decorrelation_factor(rho, track_frames)), Q=None)
-    n, nb, na = len(transitions), 2 if bias_sigma_px else 0, 3 if acceleration_sigma else 0
+    n, nb, na = len(transitions), 2 if bias_sigma_px else 0, 3 if sigma_a.any() else 0
     dim = 6 + nb + na
     F = np.zeros((n, dim, dim))
     F[:, :6, :6] = transitions
-    Q, P0_aug, info = np.zeros((dim, dim)), np.zeros((dim, dim)), np.zeros((len(mc.x_true), dim, dim))
+    Q, P0_aug, info = np.zeros((n, dim, dim)), np.zeros((dim, dim)), np.zeros((len(mc.x_true), dim, dim))
     P0_aug[:6, :6] = P0
     if nb:
         phi = 1.0 if bias_time_s is None else float(np.exp(-dt / float(bias_time_s)))
         F[:, 6:8, 6:8] = phi * np.eye(2)
-        Q[6:8, 6:8] = bias_sigma_px**2 * (1.0 - phi**2) * np.eye(2)
+        Q[:, 6:8, 6:8] = bias_sigma_px**2 * (1.0 - phi**2) * np.eye(2)
         P0_aug[6:8, 6:8] = bias_sigma_px**2 * np.eye(2)
         info[:, :8, :8] = crater_information(mc, sigma_px, decorrelation_factor(rho), bias_states=True)
     else:
@@ -105,8 +108,12 @@ def simulated_system_bound(mc, sigma_px: float, omega: float, rho: float = 0.0, 
         phi = 1.0 if acceleration_time_s is None else float(np.exp(-dt / float(acceleration_time_s)))
         F[:, :3, a], F[:, 3:6, a] = dt * np.eye(3), 0.5 * dt * dt * np.eye(3)
         F[:, a, a] = phi * np.eye(3)
-        Q[a, a] = acceleration_sigma**2 * (1.0 - phi**2) * np.eye(3)
-        P0_aug[a, a] = acceleration_sigma**2 * np.eye(3)
+        if acceleration_axes == "local":  # the truth's local axes, frame by frame
+            Sigma = np.stack([dynamics.local_acceleration_covariance(x, sigma_a) for x in mc.x_true])
+        else:
+            Sigma = np.broadcast_to(np.diag(sigma_a**2), (len(mc.x_true), 3, 3))
+        Q[:, a, a] = (1.0 - phi**2) * Sigma[:n]
+        P0_aug[a, a] = Sigma[0]
     return pcrb(P0_aug, F, info, Q)[:, :6, :6]
 
 

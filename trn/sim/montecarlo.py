@@ -118,7 +118,7 @@ class MonteCarlo:
         rng = np.random.default_rng([int(self.seed), int(trial)])
         nav, N = self.navigator, len(self.x_true)
         x = nav.initial_state(self.x_true[0] + self.initial.sample(rng))
-        P = nav.initial_covariance(self.initial.P0())
+        P = nav.initial_covariance(self.initial.P0(), x)
         radius = nav.radius
         out = np.full((N, len(COLUMNS)), np.nan)
         for k in range(N):

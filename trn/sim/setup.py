@@ -25,6 +25,7 @@ from trn.data.catalog.index import CraterIndex
 from trn.eval.correlation import along_sources
 from trn.geo.cameras import nadir_pose
 from trn.geo.constants import GM_MOON, OMEGA_MOON, R_MOON
+from trn.geo.frames import local_axes
 from trn.nav import dynamics
 from trn.sim import summary
 from trn.sim.bound import crater_state_bound, simulated_system_bound
@@ -383,10 +384,11 @@ def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_
         B = simulated_system_bound(mc, sigma_true, omega, rho=rho, mu=mu, transitions=Phi, track_frames=tracked)
         bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_ar1")], axis=1)
     nav = mc.navigator
-    if nav.acceleration_sigma:  # the field beyond the filter's as the filter's prior has it: unknown, per truth
+    if nav.acceleration_sigma is not None:  # the field beyond the filter's as its prior has it: unknown, per truth
         B = simulated_system_bound(mc, sigma_true, omega, mu=mu, transitions=Phi,
-                                   acceleration_sigma=float(nav.acceleration_sigma),
-                                   acceleration_time_s=float(nav.acceleration_time_s))  # fmt: skip
+                                   acceleration_sigma=nav.acceleration_sigma,
+                                   acceleration_time_s=float(nav.acceleration_time_s),
+                                   acceleration_axes=nav.acceleration_axes)  # fmt: skip
         bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_field")], axis=1)
     if fit or landmark_sigma_m or common_sigma_px:
         tau_g = fit.get("common_time_s")
@@ -470,19 +472,22 @@ def acceleration_model(trajectory_cfg, arcs: list[pd.DataFrame] | None, kw: dict
     own = sh.truth_gravity(filter_degree, kw.get("gravity_file")) if filter_degree >= 2 else None
     series = []
     for frames in arcs:
-        r = frames[["x", "y", "z"]].to_numpy()
+        r, v = frames[["x", "y", "z"]].to_numpy(), frames[["vx", "vy", "vz"]].to_numpy()
         unmodelled = sh.unmodelled_acceleration(r, field, mu)
         if own is not None:  # the filter's own field: the states carry what the truth has beyond it
             unmodelled = unmodelled - sh.non_central(r, own)
-        series.append(unmodelled)
+        series.append(np.einsum("nij,nj->ni", local_axes(v, r), unmodelled))  # up, along track, cross track
     fit = sh.gauss_markov_fit(series, _time_step(arcs[0]))
     out = {"acceleration_sigma": kw["acceleration_sigma"], "acceleration_time_s": kw["acceleration_time_s"]}
-    if out["acceleration_sigma"] == "auto":
-        out["acceleration_sigma"] = fit["sigma_per_axis_mps2"]
+    if out["acceleration_sigma"] == "auto":  # per local axis: mostly radial at orbit height
+        out["acceleration_sigma"] = fit["sigma_components_mps2"]
     if out["acceleration_time_s"] == "auto":
         out["acceleration_time_s"] = fit["tau_s"]
-    log.info("filter: Gauss-Markov acceleration states, sigma %.2e m/s^2 per axis, tau %.0f s (the degree-%d "
-             "field minus the filter's %s along %s)", out["acceleration_sigma"], out["acceleration_time_s"], degree,
+    sigma = out["acceleration_sigma"]
+    log.info("filter: Gauss-Markov acceleration states, sigma %s m/s^2, tau %.0f s (the degree-%d field minus the "
+             "filter's %s along %s)",
+             ", ".join(f"{v:.2e}" for v in sigma) + " (up, along, cross track)" if isinstance(sigma, list)
+             else f"{float(sigma):.2e} per axis", out["acceleration_time_s"], degree,
              f"degree-{filter_degree} field" if filter_degree >= 2 else "point mass",
              "the nominal trajectory" if len(arcs) == 1 else f"{len(arcs)} planned arcs")  # fmt: skip
     return out

@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import time
 
+import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
@@ -91,8 +92,12 @@ def run(cfg: DictConfig, tracker, n_trials: int, n_jobs: int, seed: int, frames:
     metrics["truth_gravity_degree"] = float(truth_gravity_degree(cfg.data.datasets.trajectory))  # 0: point mass
     nav = mc.navigator  # the filter's model of what its point mass leaves out (0: white Q alone)
     metrics["filter_gravity_degree"] = float(nav.gravity_degree or 0)
-    metrics["filter_acceleration_sigma_mps2"] = float(nav.acceleration_sigma or 0.0)
-    metrics["filter_acceleration_time_s"] = float(nav.acceleration_time_s) if nav.acceleration_sigma else 0.0
+    sigma_a = np.zeros(3) if nav.acceleration_sigma is None else nav.acceleration_sigma
+    metrics["filter_acceleration_sigma_mps2"] = float(np.sqrt(np.mean(sigma_a**2)))  # rms over the three axes
+    for axis, value in zip(("up", "along", "cross"), sigma_a, strict=True):  # local axes; equal if isotropic
+        metrics[f"filter_acceleration_sigma_{axis}_mps2"] = float(value)
+    states = nav.acceleration_sigma is not None
+    metrics["filter_acceleration_time_s"] = float(nav.acceleration_time_s) if states else 0.0
     if ran:
         metrics["trials_per_s"] = ran / seconds
     print(f"\n{name}: {int(n_trials)} trials on {mc.realizations} truths x {traj_frames} frames, "

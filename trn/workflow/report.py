@@ -74,9 +74,17 @@ GRAVITY_MODEL_ROWS = [
     Row("truths' start spread: node, width (deg)", "spread_raan_width_deg", fmt="{:.0f}"),
     Row("filter: its own gravity, GRGM900C to degree (0: point mass)", "filter_gravity_degree", fmt="{:.0f}"),
     Row(
-        "filter: Gauss-Markov acceleration sigma per axis (m/s^2, fitted: auto)",
+        "filter: Gauss-Markov acceleration sigma, rms over the axes (m/s^2, fitted: auto)",
         "filter_acceleration_sigma_mps2",
         fmt="{:.2e}",
+    ),
+    *(
+        Row(
+            f"filter: Gauss-Markov acceleration sigma {name} (m/s^2)",
+            f"filter_acceleration_sigma_{axis}_mps2",
+            fmt="{:.2e}",
+        )
+        for axis, name in (("up", "up"), ("along", "along track"), ("cross", "cross track"))
     ),
     Row("filter: Gauss-Markov acceleration correlation time (s)", "filter_acceleration_time_s", fmt="{:.0f}"),
 ]
