@@ -271,3 +271,21 @@ def test_the_gravity_cli_prints_what_the_filters_field_leaves_out_over_the_plann
     assert mean[0] > spread[0] and rms[0] > 1.5 * max(rms[1], rms[2])
     dv = float(re.search(r"velocity error ([-+]\d\.\d+) m/s", out).group(1))
     assert dv == pytest.approx(mean[0] * (1737.4e3 + 100e3) / (2 * 1633.0), rel=0.05) and 0.05 < dv < 0.3
+
+
+def test_the_fit_leaves_a_filter_without_acceleration_states_alone():
+    """filter.acceleration_sigma=null with acceleration_time_s still auto (mc_5km_white_known_field): no states,
+    and no error formatting a sigma that is not there; a number or three given by hand pass through."""
+    from omegaconf import OmegaConf
+
+    from trn.sim.setup import acceleration_model
+
+    traj = {"_target_": "trn.nav.dynamics.truth_orbit", "n": 50, "dt_s": 1.0, "altitude_km": 100.0,
+            "inclination_deg": 85.0, "raan_deg": 165.0, "arg_lat0_deg": 0.0, "gravity_degree": 20}  # fmt: skip
+    cfg = OmegaConf.create(traj)
+    assert acceleration_model(cfg, None, {"acceleration_sigma": None, "acceleration_time_s": "auto"})[
+        "acceleration_sigma"] is None  # fmt: skip
+    given = acceleration_model(cfg, None, {"acceleration_sigma": [3e-4, 2e-4, 1e-4], "acceleration_time_s": "auto"})
+    assert given["acceleration_sigma"] == [3e-4, 2e-4, 1e-4] and given["acceleration_time_s"] > 0
+    one = acceleration_model(cfg, None, {"acceleration_sigma": 2e-4, "acceleration_time_s": 100.0})
+    assert one == {"acceleration_sigma": 2e-4, "acceleration_time_s": 100.0}

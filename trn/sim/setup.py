@@ -484,9 +484,11 @@ def acceleration_model(trajectory_cfg, arcs: list[pd.DataFrame] | None, kw: dict
     if out["acceleration_time_s"] == "auto":
         out["acceleration_time_s"] = fit["tau_s"]
     sigma = out["acceleration_sigma"]
+    if sigma is None:
+        return out  # no states asked for (filter.acceleration_sigma=null): the fitted tau means nothing
     log.info("filter: Gauss-Markov acceleration states, sigma %s m/s^2, tau %.0f s (the degree-%d field minus the "
              "filter's %s along %s)",
-             ", ".join(f"{v:.2e}" for v in sigma) + " (up, along, cross track)" if isinstance(sigma, list)
+             ", ".join(f"{float(v):.2e}" for v in sigma) + " (up, along, cross track)" if np.ndim(sigma)
              else f"{float(sigma):.2e} per axis", out["acceleration_time_s"], degree,
              f"degree-{filter_degree} field" if filter_degree >= 2 else "point mass",
              "the nominal trajectory" if len(arcs) == 1 else f"{len(arcs)} planned arcs")  # fmt: skip
