@@ -54,18 +54,22 @@ def test_crater_states_make_the_filter_consistent_with_catalog_errors_that_white
     assert 4.5 < stats["nees"].iloc[20:].mean() < 7.5
 
 
-def test_the_crater_state_bound_is_the_filters_covariance_on_an_exact_linear_case():
+@pytest.mark.parametrize("rotation", [0.0, 2e-3])
+def test_the_crater_state_bound_is_the_filters_covariance_on_an_exact_linear_case(rotation):
     """Perfect detections and the filter's own dynamics, started at the truth: the EKF stays on the truth, so
-    its covariance is the covariance recursion of the linear system the bound computes."""
+    its covariance is the covariance recursion of the linear system the bound computes (with and without the
+    camera's turn about its boresight as a state)."""
     mc = _monte_carlo(sigma_px=0.0, filter_sigma_px=0.3, sigma_acc=1e-12, adaptive=False, n=60)
     nav = mc.navigator
     nav.crater_bias_sigma, nav.crater_drift_sigma, nav.crater_white_sigma = 0.25, 0.004, 0.2
     nav.landmark_sigma_m, nav.Q = 150.0, np.zeros((6, 6))
     nav.common_blocks = [(0.1, 1.0), (0.05, float(np.exp(-1.0 / 200.0)))]  # pointing offset; shading, tau 200 s
     nav.common_drift_sigma = 0.002  # a drift every crater's bias shares
+    nav.rotation_sigma = rotation
     Phi = np.stack([nav.F(x) for x in mc.x_true[:-1]])
     B = crater_state_bound(mc, 0.2, 0.25, 0.004, landmark_sigma_m=150.0, common_sigma_px=0.1, shading_sigma_px=0.05,
-                           shading_time_s=200.0, transitions=Phi, common_drift_sigma_pxps=0.002)  # fmt: skip
+                           shading_time_s=200.0, transitions=Phi, common_drift_sigma_pxps=0.002,
+                           rotation_sigma_rad=rotation)  # fmt: skip
     x, P = nav.initial_state(mc.x_true[0]), nav.initial_covariance(mc.initial.P0())
     rng = np.random.default_rng(0)
     for k in range(len(mc.x_true)):
@@ -75,7 +79,7 @@ def test_the_crater_state_bound_is_the_filters_covariance_on_an_exact_linear_cas
         assert info.used == info.matched > 0
         np.testing.assert_allclose(P[:6, :6], B[k], rtol=2e-3, atol=1e-9)
         assert np.linalg.norm(x[3:6] - mc.x_true[k, 3:]) < 1e-3
-        assert len(x) == 12 + 4 * len(nav.bias_rows)  # states only for the craters in view
+        assert len(x) == 12 + (rotation > 0) + 4 * len(nav.bias_rows)  # states only for the craters in view
         if k + 1 < len(mc.x_true):
             x, P = nav.predict(x, P)
 

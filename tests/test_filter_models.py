@@ -289,3 +289,36 @@ def test_the_fit_leaves_a_filter_without_acceleration_states_alone():
     assert given["acceleration_sigma"] == [3e-4, 2e-4, 1e-4] and given["acceleration_time_s"] > 0
     one = acceleration_model(cfg, None, {"acceleration_sigma": 2e-4, "acceleration_time_s": 100.0})
     assert one == {"acceleration_sigma": 2e-4, "acceleration_time_s": 100.0}
+
+
+def test_the_boresight_rotation_state_recovers_a_turned_image():
+    """filter.rotation_state: detections of the true craters turned by psi = 1e-3 rad about the image centre; the
+    filter at the true state, updated frame after frame with them, estimates psi (one constant state) within
+    its own 3 sigma and far inside its prior -- a turn is seen in the spread of a frame's craters, which no
+    position offset imitates."""
+    from trn.nav.navigator import CraterNavigator, Frame
+
+    mc = _monte_carlo(sigma_px=0.2, n=2)
+    base = {"camera": mc.navigator.camera, "index": mc.navigator.index, "matcher": mc.navigator.matcher, "dt": 1.0,
+            "sigma_px": 0.2, "adaptive_r": False}  # fmt: skip
+    nav = CraterNavigator(**base, rotation_state=True, rotation_sigma_rad=4e-3)
+    assert nav.n_states == 7 and nav.rotation_index == 6
+    x_true = mc.x_true[0]
+    seen = nav.predicted_craters(x_true)
+    assert len(seen["x"]) >= 5
+    psi, (cx, cy) = 1e-3, nav.camera.center
+    rng = np.random.default_rng(1)
+
+    def frame():
+        u, v = seen["x"] - cx, seen["y"] - cy
+        det = {"x": cx + u - psi * v + rng.normal(0, 0.2, len(u)), "y": cy + v + psi * u + rng.normal(0, 0.2, len(u)),
+               "a": seen["a"], "catalog_row": seen["catalog_row"]}  # fmt: skip
+        return Frame(detections=det)
+
+    x, P = nav.initial_state(x_true), nav.initial_covariance(np.diag([1.0] * 3 + [50.0**2] * 3))
+    assert P[6, 6] == pytest.approx(4e-3**2)
+    for k in range(30):
+        x, P, info = nav.update(x, P, frame(), k)
+        assert info.used == len(seen["x"])
+    sigma = float(np.sqrt(P[6, 6]))
+    assert abs(x[6] - psi) < 3 * sigma and sigma < 0.1 * 4e-3

@@ -57,3 +57,8 @@ consider_biases: true
 # Estimate that pointing offset instead (two image-plane states, constant, prior sigma from the truth model's
 # misalignment); the consider term is then not added.
 pointing_states: false
+# Estimate the misalignment about the boresight (the image's turn about its centre: one constant state, prior sigma
+# the truth model's misalignment; none without one). Off: not modelled -- it turns every crater's flow across
+# track, psi v / gsd, which the consider term above does not hold (with the simulated detector on mc_5km's truths:
+# cross-track velocity NEES 3.4 without it, 0.87 with it; experiments/mc_5km/README.md).
+rotation_state: true

@@ -83,6 +83,8 @@ class CraterNavigator:
         crater_white_sigma_px: float | str | None = None,
         pointing_states: bool = False,
         pointing_sigma_px: float | None = None,
+        rotation_state: bool = False,
+        rotation_sigma_rad: float | None = None,
         common_offset_sigma_px: float | str | None = None,
         common_bias_sigma_px: float | str | None = None,
         common_bias_time_s: float | str | None = None,
@@ -178,6 +180,13 @@ class CraterNavigator:
         if self.pointing_sigma_px and self.consider_sigma_m:
             raise ValueError("filter: the pointing offset is either estimated (pointing_sigma_px) or considered "
                              "(consider_pointing_sigma_m), not both")  # fmt: skip
+        # The camera's misalignment about its boresight turns the image: a crater at p from the image centre c
+        # moves by psi (-(p_y - c_y), p_x - c_x), and as it crosses the image along track its error grows across
+        # track -- every crater alike, psi v / gsd (4e-4 rad: 1.7e-3 px/s, 0.65 m/s of cross-track velocity to a
+        # filter that does not know it; the consider term holds only the offset of the other two axes). With
+        # `rotation_state`, psi is one constant state (prior sigma from the truth model's misalignment), after the
+        # common offsets: the rotation is seen in the spread of each frame's craters, as an offset is not.
+        self.rotation_sigma = float(rotation_sigma_rad or 0.0) if rotation_state else 0.0
         # The detector's error common to every crater of a frame (the same sun, the same terrain type: shading
         # moves every centre the same way), varying slowly along the orbit: two more image-plane states g,
         # first-order Gauss-Markov of `common_bias_sigma_px` and `common_bias_time_s`. Invisible in the
@@ -221,7 +230,12 @@ class CraterNavigator:
     def n_states(self) -> int:
         """The states every flight has: the dynamic ones, then the pointing offset c when estimated (the
         crater states follow while craters are in view)."""
-        return self.n_dynamic + 2 * len(self.common_blocks) + (2 if self.common_drift_sigma else 0)
+        return self.rotation_index + (1 if self.rotation_sigma else 0) + (2 if self.common_drift_sigma else 0)
+
+    @property
+    def rotation_index(self) -> int:
+        """Where the boresight rotation psi sits in x (when estimated): after the common offsets."""
+        return self.n_dynamic + 2 * len(self.common_blocks)
 
     @property
     def crater_biases(self) -> bool:
@@ -248,6 +262,8 @@ class CraterNavigator:
         for i, (sigma, _phi) in enumerate(self.common_blocks):
             j = self.n_dynamic + 2 * i
             P[j : j + 2, j : j + 2] = sigma**2 * np.eye(2)
+        if self.rotation_sigma:
+            P[self.rotation_index, self.rotation_index] = self.rotation_sigma**2
         if self.common_drift_sigma:
             P[self.n_states - 2 :, self.n_states - 2 :] = self.common_drift_sigma**2 * np.eye(2)
         return P
@@ -397,6 +413,11 @@ class CraterNavigator:
                 x, P = self.with_crater_states(x, P, rows, self.crater_bias_variance(landmarks, frame.C, x))
             hx = self.model.h(x, landmarks, frame.C)
             H = self.model.H(x, landmarks, frame.C)
+            if self.rotation_sigma:  # the image turned by psi about its centre (before any offset moves it)
+                rel = hx.reshape(-1, 2) - np.asarray(self.camera.center, dtype=float)
+                turn = np.stack([-rel[:, 1], rel[:, 0]], axis=1).reshape(-1)
+                H[:, self.rotation_index] = turn
+                hx = hx + x[self.rotation_index] * turn
             if self.crater_biases:  # each measurement is its crater's projection plus its crater states
                 cols = self.crater_state_columns(rows)
                 idx = np.arange(len(rows))

@@ -23,9 +23,9 @@ What it assumes, exactly:
 - or (`crater_state_bound`), the error model the simulated system has: each crater's error its own bias
   (at its first frame in view: the detector's, plus its catalog position error) that drifts at its own
   constant rate while it crosses the image, plus a white rest; the camera misalignment a constant
-  image-plane offset common to every crater. States per crater in view (added when it enters, marginalised
-  when it leaves) and two common ones, the covariance recursion of that linear system along the truth --
-  for a linear-Gaussian system the posterior covariance is the bound;
+  image-plane offset common to every crater, and its turn about the boresight. States per crater in view
+  (added when it enters, marginalised when it leaves) and the common ones, the covariance recursion of that
+  linear system along the truth -- for a linear-Gaussian system the posterior covariance is the bound;
 - or, with `acceleration_sigma`, the truth's field beyond what the estimator knows as an unknown
   acceleration: three first-order Gauss-Markov states (the sigma and correlation time fitted over the
   planned arcs, `trn.sim.setup.acceleration_model`), prior and process noise from them. Where the truths
@@ -120,24 +120,26 @@ def simulated_system_bound(mc, sigma_px: float, omega: float, rho: float = 0.0, 
 def crater_state_bound(mc, white_sigma_px: float, bias_sigma_px: float, drift_sigma_pxps: float = 0.0,
                        landmark_sigma_m: float = 0.0, common_sigma_px: float = 0.0, shading_sigma_px: float = 0.0,
                        shading_time_s: float | None = None, transitions: np.ndarray | None = None,
-                       omega: float = 0.0, mu: float | None = None,
-                       common_drift_sigma_pxps: float = 0.0) -> np.ndarray:  # fmt: skip
+                       omega: float = 0.0, mu: float | None = None, common_drift_sigma_pxps: float = 0.0,
+                       rotation_sigma_rad: float = 0.0) -> np.ndarray:  # fmt: skip
     """Bound covariances (N, 6, 6) with per-crater biases and drifts, catalog errors, a constant common
     pointing offset and a Gauss-Markov common detector offset (`shading_*`: the same sun moves every centre of
-    a frame alike) and a drift every crater's bias shares (`common_drift_sigma_pxps`) -- the module docstring's
+    a frame alike) and a drift every crater's bias shares (`common_drift_sigma_pxps`), and the camera's constant
+    turn about its boresight (`rotation_sigma_rad`: the misalignment's third axis) -- the module docstring's
     last model -- along truth 0 of `mc`."""
     nav, source, x_true = mc.navigator, mc.source, mc.x_true
     dt = float(np.median(np.diff(mc.t))) if len(mc.t) > 1 else 1.0
     if transitions is None:
         transitions = dynamics.truth_transition(x_true, dt, nav.mu if mu is None else mu, omega)
     per = 4 if drift_sigma_pxps else 2  # bias (u, v), drift (u, v)
-    base = 12  # [v, r], the common pointing offset, the common detector offset, the common drift
+    base = 13  # [v, r], the common pointing offset, the common detector offset, the common drift, the turn
     phi_g = 1.0 if not shading_time_s else float(np.exp(-dt / float(shading_time_s)))
     P = np.zeros((base, base))
     P[:6, :6] = mc.initial.P0()
     P[6:8, 6:8] = common_sigma_px**2 * np.eye(2)
     P[8:10, 8:10] = shading_sigma_px**2 * np.eye(2)
     P[10:12, 10:12] = common_drift_sigma_pxps**2 * np.eye(2)
+    P[12, 12] = rotation_sigma_rad**2
     rows = np.zeros(0, dtype=np.int64)
     p_detect = float(getattr(source, "detection_probability", 1.0))
     out = np.empty((len(x_true), 6, 6))
@@ -167,6 +169,10 @@ def crater_state_bound(mc, white_sigma_px: float, bias_sigma_px: float, drift_si
             H = np.zeros((2 * len(here), len(P)))
             H[:, :6] = nav.model.H(x, nav.index.unit[here] * nav.index.radius, mc.C[k])[:, :6]
             H[:, 6:10] = np.tile(np.hstack([np.eye(2), np.eye(2)]), (len(here), 1))
+            if rotation_sigma_rad:  # the image turned about its centre: (-(y - c_y), x - c_x) per crater
+                rel = nav.model.h(x, nav.index.unit[here] * nav.index.radius, mc.C[k]).reshape(-1, 2)
+                rel = rel - np.asarray(nav.camera.center, dtype=float)
+                H[:, 12] = np.stack([-rel[:, 1], rel[:, 0]], axis=1).reshape(-1)
             idx = np.arange(len(here))
             H[2 * idx, cols], H[2 * idx + 1, cols + 1] = 1.0, 1.0
             # a source that misses craters at random: the expected information, i.e. R / p_detect

@@ -334,6 +334,8 @@ def build_monte_carlo(
         kw.update(acceleration_model(cfg.data.datasets.trajectory, arcs, kw))
     if model.catalog:
         kw["landmark_track_frames"] = landmark_track_frames(sources)
+    if kw.get("rotation_state"):  # the misalignment about the boresight, estimated
+        kw["rotation_sigma_rad"] = model.attitude.misalignment_arcsec * ARCSEC if model.attitude else 0.0
     if kw.get("pointing_states"):  # estimated: not considered as well
         kw["pointing_sigma_px"] = pointing_sigma_px(model, views, camera)
     elif kw.get("consider_biases"):
@@ -357,10 +359,12 @@ def build_monte_carlo(
     # per truth, pooled over the truths (what the trials' RMS over those truths is set against).
     fit = _fitted(errors)
     common_sigma_px = pointing_sigma_px(model, views, camera)
+    rotation_sigma_rad = model.attitude.misalignment_arcsec * ARCSEC if model.attitude else 0.0  # about the boresight
     truth_cfg = cfg.data.datasets.trajectory
     curves = [
         _truth_bound(mc.on_truth(j), truth_cfg, dt, float(source.sigma_px), error_correlation_time_s, tau,
-                     frames_tracked, fit, model.catalog.position_sigma_m if model.catalog else 0.0, common_sigma_px)
+                     frames_tracked, fit, model.catalog.position_sigma_m if model.catalog else 0.0, common_sigma_px,
+                     rotation_sigma_rad)
         for j in tqdm(range(mc.realizations), desc="bounds", unit="truth", disable=not progress or K == 1)
     ]  # fmt: skip
     bound = summary.pooled_bound_curves(curves)
@@ -369,7 +373,7 @@ def build_monte_carlo(
 
 def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_correlation_time_s: float | None,
                  tau: float | None, frames_tracked: float | None, fit: dict, landmark_sigma_m: float,
-                 common_sigma_px: float) -> pd.DataFrame:  # fmt: skip
+                 common_sigma_px: float, rotation_sigma_rad: float = 0.0) -> pd.DataFrame:  # fmt: skip
     """The bound curves along one truth (`mc` on it): white errors of the source's sigma; with a correlation time,
     the AR(1) version; and the error model the simulated system has (the detector's measured bias, drift and
     white rest, its catalog and pointing errors), whatever model the filter was told."""
@@ -390,14 +394,15 @@ def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_
                                    acceleration_time_s=float(nav.acceleration_time_s),
                                    acceleration_axes=nav.acceleration_axes)  # fmt: skip
         bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_field")], axis=1)
-    if fit or landmark_sigma_m or common_sigma_px:
+    if fit or landmark_sigma_m or common_sigma_px or rotation_sigma_rad:
         tau_g = fit.get("common_time_s")
         constant = float(np.hypot(common_sigma_px, fit.get("common_offset_px", 0.0)))  # pointing + detector offset
         B = crater_state_bound(mc, fit.get("drift_white_sigma_px", sigma_true), fit.get("drift_bias_sigma_px", 0.0),
                                fit.get("drift_sigma_pxps", 0.0), landmark_sigma_m, constant,
                                fit.get("common_sigma_px", 0.0), tau_g if tau_g and np.isfinite(tau_g) else None,
                                transitions=Phi,
-                               common_drift_sigma_pxps=fit.get("drift_common_sigma_pxps", 0.0))  # fmt: skip
+                               common_drift_sigma_pxps=fit.get("drift_common_sigma_pxps", 0.0),
+                               rotation_sigma_rad=rotation_sigma_rad)  # fmt: skip
         bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_corr")], axis=1)
     return bound
 
