@@ -256,20 +256,19 @@ def test_the_field_bound_with_sigmas_per_local_axis():
     assert steady(np.array([8e-4, 2e-4, 2e-4]), "local") > steady(np.array([2e-4, 2e-4, 2e-4]), "local")
 
 
-def test_the_gravity_cli_prints_what_the_filters_field_leaves_out_over_the_planned_arcs(capsys):
-    """`python -m trn.nav.gravity +experiment=mc_5km`: over the planned arcs beyond the filter's degree 2, the
-    pull is mostly radial and of one sign (the mean up well above its spread between arcs), and the along-track
-    velocity error such a pull gives, r g_up / 2v, is the size of the CNN runs' bias (experiments/mc_5km)."""
-    import re
+def test_what_the_filters_field_leaves_out_over_the_planned_arcs_is_mostly_a_radial_pull(capsys):
+    """`python -m trn.sim.planned_field +experiment=mc_5km`: over the planned arcs beyond the filter's degree 2,
+    the pull is mostly radial and of one sign (the mean up above its spread between arcs), the rms per axis is
+    what `filter.acceleration_sigma=auto` fits, and the along-track velocity error such a pull gives, r g_up /
+    2v, is the size of the CNN runs' bias (experiments/mc_5km)."""
+    from trn.sim.planned_field import main
 
-    sh.main(["+experiment=mc_5km"])
-    out = capsys.readouterr().out
-    line = out[out.index("planned arcs") :].splitlines()[1]
-    mean = [float(v) for v in re.findall(r"[-+]\d\.\d+e-\d+", line.split(";")[0])]
-    rms = [float(v) for v in re.findall(r"\d\.\d+e-\d+", line.split(";")[1])]
-    spread = [float(v) for v in re.findall(r"\d\.\d+e-\d+", line.split(";")[2])]
-    assert mean[0] > spread[0] and rms[0] > 1.5 * max(rms[1], rms[2])
-    dv = float(re.search(r"velocity error ([-+]\d\.\d+) m/s", out).group(1))
+    out = main(["+experiment=mc_5km"])
+    assert "along-track velocity error" in capsys.readouterr().out
+    (up, along, cross), mean = out["rms_mps2"], out["mean_mps2"]
+    assert out["filter_degree"] == 2 and out["arcs"] == 24
+    assert mean[0] > out["arc_mean_std_mps2"][0] and up > 1.5 * max(along, cross)
+    dv = out["along_velocity_error_mps"]
     assert dv == pytest.approx(mean[0] * (1737.4e3 + 100e3) / (2 * 1633.0), rel=0.05) and 0.05 < dv < 0.3
 
 

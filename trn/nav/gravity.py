@@ -288,56 +288,6 @@ def global_gauss_markov_fit(field: GravityField, mu: float, altitude_km: float =
     return {**gauss_markov_fit(series, dt), "altitude_km": altitude_km, "arcs": n_arcs}
 
 
-def _planned_arcs_summary(cfg, degree: int) -> None:
-    """Over the Monte Carlo's planned arcs (drawn like its truths: trn.sim.truths.TruthModel.planning_arcs), what
-    the filter's own field (`filter.gravity_degree`) leaves out of the truth's, along the local axes: the mean
-    and rms per axis (the Gauss-Markov fit's sigmas are the rms), and the along-track velocity error an
-    unestimated mean radial pull g_up gives a filter whose radius the altimeter holds (v^2 / r = g: dv = r g_up /
-    2v; positive g_up, the truth pulled down less than the filter thinks, and the filter flies faster)."""
-    from omegaconf import OmegaConf
-
-    from trn.geo.constants import GM_MOON
-    from trn.geo.frames import local_axes
-    from trn.nav.dynamics import truth_orbit
-    from trn.sim.setup import PLAN_ARCS
-    from trn.sim.truths import TruthModel
-
-    def plain(node):
-        return OmegaConf.to_container(node, resolve=True) if node is not None else None
-
-    task, traj = cfg.task, cfg.data.datasets.trajectory
-    model = TruthModel.from_config(plain(task.get("dispersions")), None, None, None, plain(task.get("spread")))
-    own_degree = int(cfg.get("filter", {}).get("gravity_degree") or 0)
-    field = truth_gravity(degree, traj.get("gravity_file"))
-    own = truth_gravity(own_degree, traj.get("gravity_file")) if own_degree >= 2 else None
-    comps, speed, radius = [], [], []
-    for spec in model.planning_arcs(plain(traj), int(task.get("seed", 0)), PLAN_ARCS):
-        frames = truth_orbit(**{k: v for k, v in spec.items() if k != "_target_"})
-        r, v = frames[["x", "y", "z"]].to_numpy(), frames[["vx", "vy", "vz"]].to_numpy()
-        a = unmodelled_acceleration(r, field, GM_MOON) - (non_central(r, own) if own is not None else 0.0)
-        comps.append(np.einsum("nij,nj->ni", local_axes(v, r), a))
-        speed.append(np.linalg.norm(v, axis=1).mean())
-        radius.append(np.linalg.norm(r, axis=1).mean())
-    c = np.concatenate(comps)
-    per_arc = np.array([x.mean(axis=0) for x in comps])
-    mean, rms = c.mean(axis=0), np.sqrt(np.mean(c**2, axis=0))
-    dv = float(np.mean(radius) * mean[0] / (2.0 * np.mean(speed)))
-    print(
-        f"  over {len(comps)} planned arcs (task.spread), degree {degree} minus the filter's "
-        f"{'degree ' + str(own_degree) if own is not None else 'point mass'}, along (up, along track, cross track):"
-    )
-    print(
-        "     mean "
-        + ", ".join(f"{v:+.2e}" for v in mean)
-        + "; rms "
-        + ", ".join(f"{v:.2e}" for v in rms)
-        + "; std of the arcs' means "
-        + ", ".join(f"{v:.2e}" for v in per_arc.std(axis=0))
-        + " m/s^2"
-    )
-    print(f"     a mean radial pull left unestimated, with the radius held: along-track velocity error {dv:+.3f} m/s")
-
-
 def main(argv: list[str] | None = None) -> None:
     """`python -m trn.nav.gravity [hydra overrides]`: the unmodelled acceleration along the configured truth
     trajectory (`data.datasets.trajectory`) for degrees 2, 8 and the configured one, and the white
@@ -382,8 +332,6 @@ def main(argv: list[str] | None = None) -> None:
             + ", ".join(f"{v:.2e}" for v in local["rms_mps2"])
             + " m/s^2 (the fit's one sigma is their rms)"
         )
-    if degree >= 2 and "spread" in cfg.get("task", {}):  # a Monte Carlo: what its filter's field leaves out
-        _planned_arcs_summary(cfg, degree)
     if degree >= 2:  # what a filter modelling J2 (the field's own C20) would still leave out
         field = truth_gravity(degree, traj.get("gravity_file"))
         r = frames[["x", "y", "z"]].to_numpy()
