@@ -188,9 +188,10 @@ TRUTH_NOTES = (
     "Deviations from the paper, all of which make the numbers harder: each trial flies its own truth "
     "(its start spread uniformly over the held-out band, task.spread, then dispersed, task.dispersions), moved "
     "by the GRGM900C field to degree 20 while the filter carries that field to degree 2 (J2, C22; the paper's: "
-    "a point mass) and estimates the rest as three Gauss-Markov acceleration states (sigma and correlation "
-    "time fitted to the field over 24 planned arcs drawn like the truths: filter.acceleration_sigma/time_s="
-    "auto; its evidence: experiments/mc_5km_white), with star-tracker noise and a camera misalignment "
+    "a point mass) and estimates the rest as three Gauss-Markov acceleration states (a sigma per local axis -- "
+    "up, along track, cross track -- and a correlation time, fitted to the field over 24 planned arcs drawn like "
+    "the truths: filter.acceleration_sigma/time_s=auto; its evidence: experiments/mc_5km_white and "
+    "experiments/mc_5km), with star-tracker noise and a camera misalignment "
     "(Blue Canyon NST data sheet; Speyerer et al. 2016), catalog errors (one 100 m WAC pixel) and a focal "
     "length / pixel-scale error (1e-4, an assumption). The paper's own runs had none of these."
 )
@@ -205,9 +206,10 @@ ERROR_MODEL_NOTES = (
     "every centre alike) -- and a drift every crater of a truth shares (drift_fit: the spread over truths of "
     "their craters' mean drift, less what the craters' own drifts put into a mean of that many; two constant "
     "states that move every crater's bias). The crater states live in x while the crater is in view (added on "
-    "its first match, marginalised when it leaves); the camera misalignment stays a consider term. The "
-    "correlated Cramer-Rao bound is that same model's covariance recursion along truth 0 (catalog and pointing "
-    "errors included). Why the shared drift: without it (mc_5km's filter of 2026-12-16, `python -m trn.run "
+    "its first match, marginalised when it leaves); the camera misalignment's offset stays a consider term, and "
+    "its turn about the boresight is a state (filter.rotation_state, since session 15; below). The correlated "
+    "Cramer-Rao bound is that same model's covariance recursion along each truth (catalog and pointing errors "
+    "and the turn included). Why the shared drift: without it (mc_5km's filter of 2026-12-16, `python -m trn.run "
     "+experiment=mc_5km filter.common_drift_sigma_pxps=null`, rerun 2026-12-17) the steady-state NEES of the "
     "position alone was 2.98 (3 expected) and of the velocity alone 3.94, NEES in band on 0.10 of frames: the "
     "overconfidence was all in the velocity, and a drift every crater shares is, to crater fixes, a velocity "
@@ -320,7 +322,9 @@ FIELD_REALIZATION_NOTES = (
     "**The bound.** The white-error bound assumes an estimator that knows the truth's whole field; the filter "
     "knows it to degree 2, and its RMS error sits about 1.6x that bound -- issue 17's 1.25x is not met by trn's "
     "filter. The bound of an estimator that knows the field to degree 2 and has the rest as the filter's own "
-    "Gauss-Markov prior over the truths (the second bound row) is what it can approach: 1.1x. The check with "
+    "Gauss-Markov prior over the truths (the second bound row) is what it can approach: about 1.15x. Since "
+    "session 15 that prior's sigma is per local axis (up, along, cross track; experiments/mc_5km has why): NEES "
+    "in band 0.924 with the isotropic sigma (git 5e51af3), the rows above with it. The check with "
     "the filter knowing the whole field, the measurement side alone, is experiments/mc_5km_white_known_field. "
     "Every bound row is now pooled over the truths (the root mean square of each truth's bound, as the trials' "
     "RMS pools them), not truth 0's alone."
@@ -349,13 +353,55 @@ SPREAD_NOTES = (
     "(`python -m trn.run +experiment=mc_5km filter.acceleration_sigma=1.4e-4 task.publish=false`) it is worse "
     "(band 0.008, NEES 11.3, along-track velocity NEES 4.9, bias +0.110 m/s). The along-track velocity bias of "
     "~+0.1 m/s comes with the degree-2 field in CNN mode and not in the white check: an error of the detector "
-    "along these frames that the point mass's unmodelled J2 pull happened to offset. Not settled: the next step "
-    "is the detector's drift (+0.0005 px/s along image x, the mean over every truth's craters, which the "
-    "shared-drift states take as zero-mean) and its sign against the along-track axis. "
+    "along these frames that the point mass's unmodelled J2 pull happened to offset -- so I wrote then; session 15 "
+    "found it is not the detector's (the next paragraph). "
     "On mc_1km_500_guarded (the same change, 2026-12-18): the "
     "steady-state NEES came closer to 6 (6.40, was 6.85) and the along-track velocity bias shrank (+0.054 m/s, "
     "2.5 standard errors; was +0.095, 4.5), but the band with one trial per truth fell (0.538, was 0.862): the "
     "cross-track position now runs over (NEES 1.43, was 1.05) and the radial under (0.77)."
+)
+
+#: Session 15's finding (2026-12-18): the CNN runs' along-track bias is the field's radial pull, not the detector.
+RADIAL_PULL_NOTES = (
+    " **The radial pull (2026-12-18, session 15): the sigma per local axis.** The +0.08 m/s along-track velocity "
+    "bias above was not the detector's. The same filter, its error model held at the values fitted to the CNN's "
+    "errors, on the simulated detector's white errors (`python -m trn.run +experiment=mc_5km "
+    "measurement=simulated filter.crater_bias_sigma_px=0.296 filter.crater_drift_sigma_pxps=0.00425 "
+    "filter.crater_white_sigma_px=0.4285 filter.common_offset_sigma_px=0.0219 filter.common_bias_sigma_px=0.0507 "
+    "filter.common_bias_time_s=79.6 filter.common_drift_sigma_pxps=0.000428 task.publish=false`, at git 5e51af3, "
+    "the isotropic sigma) was biased the same, +0.080 m/s at 9 standard errors: no detector in it. It is the "
+    "field: over the planned arcs what degree 2 leaves out is mostly radial and of one sign over this band "
+    "(`python -m trn.sim.planned_field +experiment=mc_5km`: mean up +2.7e-4 m/s^2, the arcs' means spread "
+    "1.7e-4; rms up 3.6e-4, along track 1.8e-4, cross track 1.9e-4). With the altimeter holding the radius, v^2 "
+    "/ r = g sets the speed, and a radial pull the filter does not know moves its along-track velocity by r g_up "
+    "/ 2v = +0.15 m/s. The white check's fixes pin the along-track position frame after frame, so its velocity "
+    "comes from the fixes and it showed no bias; the CNN runs' crater states (each crater's own bias and drift) "
+    "leave the fixes little velocity information, so the velocity comes from the dynamics, and the isotropic "
+    "Gauss-Markov sigma (2.6e-4 m/s^2, the rms over the three axes) underrated the radial pull. The sigma is now "
+    "fitted per local axis (filter.acceleration_sigma=auto: [up, along, cross], the covariance following the "
+    "estimate's axes): the rows above. The bias is still there (the states cannot tell a radial pull from an "
+    "along-track velocity with the radius held), but the filter's covariance now holds it: mc_5km's NEES in band "
+    "rose from 0.298 to the row above, the white check's from 0.924 to 1.000. Measured beside it, not adopted "
+    "this session: R inflated for an AR(1) correlation instead of the crater states (the predecessor above) on "
+    "these truths with the isotropic sigma: in band 0.914, bias +0.097 m/s, its wider R holding the same bias; "
+    "the pointing offset estimated as states instead of a consider term (`filter.pointing_states=true`): 0.828; "
+    "and, as a session patch only (not in the repo), the detector's common offset fitted per image axis -- it is "
+    "anisotropic, 0.070 px with a 142 s correlation time along image x (the sun's axis) against 0.033 px and 32 "
+    "s along y, where the pooled fit has 0.051 px and 80 s: 0.820, cross-track velocity NEES 1.09 (1.39 pooled). "
+    "**The turn about the boresight (session 15).** What was left across track was the camera misalignment's "
+    "third axis. With the simulated detector's white errors on mc_5km's truths -- their attitude, catalog and "
+    "intrinsics errors kept, which the white check drops -- the filter was overconfident across track (`python "
+    "-m trn.run +experiment=mc_5km measurement=simulated task.publish=false` at git 62ebefa, before the state: "
+    "NEES in band 0.150, steady-state NEES 8.15, cross-track velocity NEES 3.41); with no misalignment "
+    "(`task.attitude_error.misalignment_arcsec=0`) 0.296 and 0.86 (under-confident: the crater states it then "
+    "carries are for a catalog error alone); with the misalignment about the camera x and y axes but not about "
+    "the boresight (a session patch) 0.966 and 0.83. A turn psi of the image (82.5 arcsec, 4e-4 rad, 1 sigma) "
+    "moves each crater's error across track as it crosses the image, psi v / gsd = 1.7e-3 px/s every crater "
+    "alike -- 0.65 m/s of cross-track velocity to a filter that does not know it -- and the consider term holds "
+    "only the offset of the other two axes. The filter now estimates psi (filter.rotation_state: one constant "
+    "state, prior sigma the misalignment's; a turn shows in the spread of a frame's craters, where an offset "
+    "does not): the same command now is in band on 0.990 of frames, cross-track velocity NEES 0.87. The rows "
+    "above are with it."
 )
 
 REPORTS = [
@@ -384,7 +430,7 @@ REPORTS = [
             Row("correct matches (fraction)", "correct_match_fraction", fmt="{:.3f}")],
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
-           + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES),
+           + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES),
     Report("mc_5km_white", "The filter on white pixel errors: consistency and the bound (mc_5km's truths)",
            "Not in the paper (issue 17's check): mc_5km's set-up, its GRGM900C truths spread over the band, with "
            "the simulated detector's independent white errors of the characterised sigma and no attitude, catalog "
@@ -427,7 +473,7 @@ REPORTS = [
            "make mc-1km-guarded    # = python -m trn.run +experiment=mc_1km_500_guarded",
            MC_1KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
-           TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES),
+           TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
