@@ -13,7 +13,7 @@ from trn.sim.montecarlo import LOCAL_COLUMNS
 BOUND_LABELS = {
     "pcrb": "PCRB: truth dynamics, no process noise, white pixel errors",
     "pcrb_ar1": "PCRB: as above, AR(1) pixel errors (R inflated over a crater's track)",
-    "pcrb_corr": "PCRB: as above, crater bias + drift, catalog errors, common offsets + drift",
+    "pcrb_corr": "PCRB: as above, crater bias + drift, catalog errors, common offsets + drift, boresight turn",
     "pcrb_field": "PCRB: white pixel errors, the field beyond the filter's unknown (Gauss-Markov)",
 }
 
@@ -281,7 +281,8 @@ def error_figure(table: pd.DataFrame, stats: pd.DataFrame, title: str, max_lines
             BOUND_LABELS.items(), (":", "-.", "-", "--"), ("k", "k", "C2", "C4"), strict=True
         ):
             if f"{prefix}_{q}" in stats:
-                ax.plot(stats["t"], stats[f"{prefix}_{q}"], color=color, lw=1.5, ls=ls, label=f"{bound} (RMS)")
+                ax.plot(stats["t"], stats[f"{prefix}_{q}"], color=color, lw=1.5, ls=ls,
+                        label=f"{bound} (RMS over the truths)")  # fmt: skip
         ax.set_yscale("log")
         ax.set_ylabel(label)
         ax.grid(True, which="both", alpha=0.3)
