@@ -381,27 +381,37 @@ RADIAL_PULL_NOTES = (
     "fitted per local axis (filter.acceleration_sigma=auto: [up, along, cross], the covariance following the "
     "estimate's axes): the rows above. The bias is still there (the states cannot tell a radial pull from an "
     "along-track velocity with the radius held), but the filter's covariance now holds it: mc_5km's NEES in band "
-    "rose from 0.298 to the row above, the white check's from 0.924 to 1.000. Measured beside it, not adopted "
-    "this session: R inflated for an AR(1) correlation instead of the crater states (the predecessor above) on "
-    "these truths with the isotropic sigma: in band 0.914, bias +0.097 m/s, its wider R holding the same bias; "
-    "the pointing offset estimated as states instead of a consider term (`filter.pointing_states=true`): 0.828; "
-    "and, as a session patch only (not in the repo), the detector's common offset fitted per image axis -- it is "
-    "anisotropic, 0.070 px with a 142 s correlation time along image x (the sun's axis) against 0.033 px and 32 "
-    "s along y, where the pooled fit has 0.051 px and 80 s: 0.820, cross-track velocity NEES 1.09 (1.39 pooled). "
-    "**The turn about the boresight (session 15).** What was left across track was the camera misalignment's "
-    "third axis. With the simulated detector's white errors on mc_5km's truths -- their attitude, catalog and "
-    "intrinsics errors kept, which the white check drops -- the filter was overconfident across track (`python "
-    "-m trn.run +experiment=mc_5km measurement=simulated task.publish=false` at git 62ebefa, before the state: "
-    "NEES in band 0.150, steady-state NEES 8.15, cross-track velocity NEES 3.41); with no misalignment "
-    "(`task.attitude_error.misalignment_arcsec=0`) 0.296 and 0.86 (under-confident: the crater states it then "
-    "carries are for a catalog error alone); with the misalignment about the camera x and y axes but not about "
-    "the boresight (a session patch) 0.966 and 0.83. A turn psi of the image (82.5 arcsec, 4e-4 rad, 1 sigma) "
-    "moves each crater's error across track as it crosses the image, psi v / gsd = 1.7e-3 px/s every crater "
-    "alike -- 0.65 m/s of cross-track velocity to a filter that does not know it -- and the consider term holds "
-    "only the offset of the other two axes. The filter now estimates psi (filter.rotation_state: one constant "
-    "state, prior sigma the misalignment's; a turn shows in the spread of a frame's craters, where an offset "
-    "does not): the same command now is in band on 0.990 of frames, cross-track velocity NEES 0.87. The rows "
-    "above are with it."
+    "rose from 0.298 to 0.814 (`python -m trn.run +experiment=mc_5km filter.rotation_state=false "
+    "task.publish=false`; with the turn below, 0.900: experiments/mc_5km), the white check's from 0.924 to "
+    "1.000. Measured beside it, not adopted this session: R inflated for an AR(1) correlation instead of the "
+    "crater states (the predecessor above) on these truths with the isotropic sigma: in band 0.914, bias +0.097 "
+    "m/s, its wider R holding the same bias; the pointing offset estimated as states instead of a consider term "
+    "(`filter.pointing_states=true`): 0.828; and, as a session patch only (not in the repo), the detector's "
+    "common offset fitted per image axis -- it is anisotropic, 0.070 px with a 142 s correlation time along "
+    "image x (the sun's axis) against 0.033 px and 32 s along y, where the pooled fit has 0.051 px and 80 s: "
+    "0.820, cross-track velocity NEES 1.09 (1.39 pooled). **The turn about the boresight (session 15).** What "
+    "was left across track was the camera misalignment's third axis. With the simulated detector's white errors "
+    "on mc_5km's truths -- their attitude, catalog and intrinsics errors kept, which the white check drops -- "
+    "the filter was overconfident across track (`python -m trn.run +experiment=mc_5km measurement=simulated "
+    "task.publish=false` at git 62ebefa, before the state: NEES in band 0.150, steady-state NEES 8.15, "
+    "cross-track velocity NEES 3.41); with no misalignment (`task.attitude_error.misalignment_arcsec=0`) 0.296 "
+    "and 0.86 (under-confident: the crater states it then carries are for a catalog error alone); with the "
+    "misalignment about the camera x and y axes but not about the boresight (a session patch) 0.966 and 0.83. A "
+    "turn psi of the image (82.5 arcsec, 4e-4 rad, 1 sigma) moves each crater's error across track as it crosses "
+    "the image, psi v / gsd = 1.7e-3 px/s every crater alike -- 0.65 m/s of cross-track velocity to a filter "
+    "that does not know it -- and the consider term holds only the offset of the other two axes. The filter now "
+    "estimates psi (filter.rotation_state: one constant state, prior sigma the misalignment's; a turn shows in "
+    "the spread of a frame's craters, where an offset does not): the same command now is in band on 0.990 of "
+    "frames, cross-track velocity NEES 0.87. The published rows are with both changes."
+)
+
+#: Session 15's two changes on the 1 km descent (mc_1km_500_guarded).
+GUARDED_SESSION15_NOTES = (
+    " On mc_1km_500_guarded (pinhole camera, no altimeter) both changes together: NEES in band with one trial "
+    "per truth 0.538 -> 0.778 (the rows above), over all 500 trials 0.270 -> 0.462. Ten trials share each truth "
+    "here (task.realizations: 50), so the band of their mean is narrower than their independence warrants; the "
+    "run issue 17 asks for, a truth per trial (`python -m trn.run +experiment=mc_1km_500_guarded "
+    "task.realizations=500`: 250,000 frames to render and detect, about 2 h on 2 cores), is not made yet."
 )
 
 REPORTS = [
@@ -473,7 +483,8 @@ REPORTS = [
            "make mc-1km-guarded    # = python -m trn.run +experiment=mc_1km_500_guarded",
            MC_1KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
-           TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES),
+           TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES
+           + GUARDED_SESSION15_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
