@@ -114,7 +114,7 @@ MC_STAT_ROWS = [
     Row("Cramer-Rao bound with AR(1) errors of the measured correlation time (m)", "pcrb_ar1_steady_pos_m"),
     Row(
         "Cramer-Rao bound with the measured error model: crater bias + drift, catalog errors, common pointing + "
-        "detector offsets, shared drift (m)",
+        "detector offsets, shared drift, the boresight turn (m)",
         "pcrb_correlated_steady_pos_m",
     ),
     Row("steady-state RMS 3D error / that correlated bound", "steady_rms_over_pcrb_correlated", fmt="{:.2f}"),
