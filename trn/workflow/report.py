@@ -472,9 +472,16 @@ REPORTS = [
            MC_1KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + " With the truths spread over the band and the filter's degree-2 field (2026-12-18, session "
-           "14; experiments/mc_5km_white has why) the bare quadrant spread loses lock on 0.318 of the trials, "
+           "14; experiments/mc_5km_white has why) the bare quadrant spread lost lock on 0.318 of the trials, "
            "where it lost 0.182 with every truth on one pass (git 54b194f): more of the band's terrain to "
-           "mismatch on, or the filter; not analysed."),
+           "mismatch on, or the filter; not analysed. Since session 15 (the Gauss-Markov sigma per local axis, the "
+           "boresight turn as a state: experiments/mc_5km) it loses lock on 0.530 (the row above): the sigma per "
+           "axis does it -- with the isotropic sigma and its tau (`python -m trn.run +experiment=mc_1km_500 "
+           "filter.acceleration_sigma=2.592e-4 filter.acceleration_time_s=278 filter.rotation_state=false "
+           "task.publish=false`) 0.318 again; without the turn alone (`filter.rotation_state=false`) or with the "
+           "old tau alone (`filter.acceleration_time_s=278`) 0.530. On this descent there is no altimeter, and "
+           "the larger radial sigma (3.6e-4 m/s^2, was 2.6e-4 on every axis) loosens the radius the bare "
+           "quadrant spread matches from; the guarded variant (mc_1km_500_guarded) loses lock on 0.002."),
     Report("mc_1km_500_guarded", "The 1 km descent Monte Carlo with trn's guards on the quadrant spread",
            "As mc_1km_500 (the paper's Sec. IV-D set-up) with the quadrant spread's guards: a pre-shift by the "
            "dominant offset for the first 10 frames, anchors walking to the nearest detection with a catalog crater "
