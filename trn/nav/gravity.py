@@ -241,14 +241,25 @@ def unmodelled_summary(frames: pd.DataFrame, field: GravityField, mu: float) -> 
             "varying_rms_mps2": float(np.sqrt((varying**2).mean()))}  # fmt: skip
 
 
+def left_out_along_local_axes(frames: pd.DataFrame, field: GravityField, mu: float,
+                              own: GravityField | None = None) -> np.ndarray:  # fmt: skip
+    """What a filter's gravity (the point mass `mu`, plus `own`'s non-central terms when given) leaves out of the
+    field's along a trajectory, on the local axes -- up, along track (the horizontal velocity), cross track:
+    (N, 3), m/s^2."""
+    from trn.geo.frames import local_axes
+
+    r, v = frames[["x", "y", "z"]].to_numpy(), frames[["vx", "vy", "vz"]].to_numpy()
+    a = unmodelled_acceleration(r, field, mu)
+    if own is not None:
+        a = a - non_central(r, own)
+    return np.einsum("nij,nj->ni", local_axes(v, r), a)
+
+
 def local_components(frames: pd.DataFrame, field: GravityField, mu: float) -> dict[str, np.ndarray]:
     """The unmodelled acceleration along the truth's local axes -- up, along track (the horizontal velocity),
     cross track -- over a trajectory: per-axis mean and rms (3,), m/s^2. A near-constant pull along one axis
     (mean ~ rms) is a bias every trial near this trajectory shares."""
-    from trn.geo.frames import local_axes
-
-    r, v = frames[["x", "y", "z"]].to_numpy(), frames[["vx", "vy", "vz"]].to_numpy()
-    comp = np.einsum("nij,nj->ni", local_axes(v, r), unmodelled_acceleration(r, field, mu))
+    comp = left_out_along_local_axes(frames, field, mu)
     return {"mean_mps2": comp.mean(axis=0), "rms_mps2": np.sqrt(np.mean(comp**2, axis=0))}
 
 

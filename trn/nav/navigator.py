@@ -468,9 +468,9 @@ class CraterNavigator:
 def _acceleration_sigma(value) -> tuple[np.ndarray | None, str]:
     """filter.acceleration_sigma as (per-axis sigmas (3,) or None, 'fixed' | 'local'): null / 0 -> no states; a
     number -> that sigma along every Moon-fixed axis; three numbers -> up, along track, cross track."""
-    if value is None or (not hasattr(value, "__len__") and not float(value)):
+    sigma = np.array([float(v) for v in value] if hasattr(value, "__len__") else [float(value or 0.0)])
+    if sigma.size == 1 and not sigma[0]:
         return None, "fixed"
-    sigma = np.array([float(v) for v in value] if hasattr(value, "__len__") else [float(value)])
     if sigma.size == 1:
         return np.repeat(sigma, 3), "fixed"
     if sigma.size != 3 or not np.all(np.isfinite(sigma)) or np.any(sigma < 0):

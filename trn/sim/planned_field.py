@@ -16,7 +16,6 @@ from omegaconf import DictConfig, OmegaConf
 
 from trn import REPO_ROOT
 from trn.geo.constants import GM_MOON
-from trn.geo.frames import local_axes
 from trn.nav import gravity as sh
 from trn.nav.dynamics import truth_orbit
 from trn.sim.setup import PLAN_ARCS
@@ -42,11 +41,9 @@ def planned_field(cfg: DictConfig) -> dict[str, np.ndarray | float | int]:
     comps, speed, radius = [], [], []
     for spec in model.planning_arcs(_plain(traj), int(task.get("seed", 0)), PLAN_ARCS):
         frames = truth_orbit(**{k: v for k, v in spec.items() if k != "_target_"})
-        r, v = frames[["x", "y", "z"]].to_numpy(), frames[["vx", "vy", "vz"]].to_numpy()
-        a = sh.unmodelled_acceleration(r, field, GM_MOON) - (sh.non_central(r, own) if own is not None else 0.0)
-        comps.append(np.einsum("nij,nj->ni", local_axes(v, r), a))
-        speed.append(np.linalg.norm(v, axis=1).mean())
-        radius.append(np.linalg.norm(r, axis=1).mean())
+        comps.append(sh.left_out_along_local_axes(frames, field, float(traj.get("mu", GM_MOON)), own))
+        speed.append(np.linalg.norm(frames[["vx", "vy", "vz"]].to_numpy(), axis=1).mean())
+        radius.append(np.linalg.norm(frames[["x", "y", "z"]].to_numpy(), axis=1).mean())
     c = np.concatenate(comps)
     mean = c.mean(axis=0)
     return {"degree": degree, "filter_degree": own_degree, "arcs": len(comps), "mean_mps2": mean,

@@ -25,7 +25,6 @@ from trn.data.catalog.index import CraterIndex
 from trn.eval.correlation import along_sources
 from trn.geo.cameras import nadir_pose
 from trn.geo.constants import GM_MOON, OMEGA_MOON, R_MOON
-from trn.geo.frames import local_axes
 from trn.nav import dynamics
 from trn.sim import summary
 from trn.sim.bound import crater_state_bound, simulated_system_bound
@@ -335,7 +334,7 @@ def build_monte_carlo(
     if model.catalog:
         kw["landmark_track_frames"] = landmark_track_frames(sources)
     if kw.get("rotation_state"):  # the misalignment about the boresight, estimated
-        kw["rotation_sigma_rad"] = model.attitude.misalignment_arcsec * ARCSEC if model.attitude else 0.0
+        kw["rotation_sigma_rad"] = rotation_sigma_rad(model)
     if kw.get("pointing_states"):  # estimated: not considered as well
         kw["pointing_sigma_px"] = pointing_sigma_px(model, views, camera)
     elif kw.get("consider_biases"):
@@ -359,12 +358,11 @@ def build_monte_carlo(
     # per truth, pooled over the truths (what the trials' RMS over those truths is set against).
     fit = _fitted(errors)
     common_sigma_px = pointing_sigma_px(model, views, camera)
-    rotation_sigma_rad = model.attitude.misalignment_arcsec * ARCSEC if model.attitude else 0.0  # about the boresight
     truth_cfg = cfg.data.datasets.trajectory
     curves = [
         _truth_bound(mc.on_truth(j), truth_cfg, dt, float(source.sigma_px), error_correlation_time_s, tau,
                      frames_tracked, fit, model.catalog.position_sigma_m if model.catalog else 0.0, common_sigma_px,
-                     rotation_sigma_rad)
+                     rotation_sigma_rad(model))
         for j in tqdm(range(mc.realizations), desc="bounds", unit="truth", disable=not progress or K == 1)
     ]  # fmt: skip
     bound = summary.pooled_bound_curves(curves)
@@ -373,7 +371,7 @@ def build_monte_carlo(
 
 def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_correlation_time_s: float | None,
                  tau: float | None, frames_tracked: float | None, fit: dict, landmark_sigma_m: float,
-                 common_sigma_px: float, rotation_sigma_rad: float = 0.0) -> pd.DataFrame:  # fmt: skip
+                 common_sigma_px: float, turn_sigma_rad: float = 0.0) -> pd.DataFrame:  # fmt: skip
     """The bound curves along one truth (`mc` on it): white errors of the source's sigma; with a correlation time,
     the AR(1) version; and the error model the simulated system has (the detector's measured bias, drift and
     white rest, its catalog and pointing errors), whatever model the filter was told."""
@@ -394,7 +392,7 @@ def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_
                                    acceleration_time_s=float(nav.acceleration_time_s),
                                    acceleration_axes=nav.acceleration_axes)  # fmt: skip
         bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_field")], axis=1)
-    if fit or landmark_sigma_m or common_sigma_px or rotation_sigma_rad:
+    if fit or landmark_sigma_m or common_sigma_px or turn_sigma_rad:
         tau_g = fit.get("common_time_s")
         constant = float(np.hypot(common_sigma_px, fit.get("common_offset_px", 0.0)))  # pointing + detector offset
         B = crater_state_bound(mc, fit.get("drift_white_sigma_px", sigma_true), fit.get("drift_bias_sigma_px", 0.0),
@@ -402,7 +400,7 @@ def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_
                                fit.get("common_sigma_px", 0.0), tau_g if tau_g and np.isfinite(tau_g) else None,
                                transitions=Phi,
                                common_drift_sigma_pxps=fit.get("drift_common_sigma_pxps", 0.0),
-                               rotation_sigma_rad=rotation_sigma_rad)  # fmt: skip
+                               rotation_sigma_rad=turn_sigma_rad)  # fmt: skip
         bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_corr")], axis=1)
     return bound
 
@@ -475,13 +473,8 @@ def acceleration_model(trajectory_cfg, arcs: list[pd.DataFrame] | None, kw: dict
     mu = float(trajectory_cfg.get("mu", GM_MOON))
     filter_degree = int(kw.get("gravity_degree") or 0)
     own = sh.truth_gravity(filter_degree, kw.get("gravity_file")) if filter_degree >= 2 else None
-    series = []
-    for frames in arcs:
-        r, v = frames[["x", "y", "z"]].to_numpy(), frames[["vx", "vy", "vz"]].to_numpy()
-        unmodelled = sh.unmodelled_acceleration(r, field, mu)
-        if own is not None:  # the filter's own field: the states carry what the truth has beyond it
-            unmodelled = unmodelled - sh.non_central(r, own)
-        series.append(np.einsum("nij,nj->ni", local_axes(v, r), unmodelled))  # up, along track, cross track
+    # the filter's own field, when it has one: the states carry what the truth has beyond it
+    series = [sh.left_out_along_local_axes(frames, field, mu, own) for frames in arcs]  # up, along, cross track
     fit = sh.gauss_markov_fit(series, _time_step(arcs[0]))
     out = {"acceleration_sigma": kw["acceleration_sigma"], "acceleration_time_s": kw["acceleration_time_s"]}
     if out["acceleration_sigma"] == "auto":  # per local axis: mostly radial at orbit height
@@ -508,6 +501,12 @@ def consider_sigma_m(model: TruthModel, views: list) -> float:
         return 0.0
     h = float(np.median([np.median(np.linalg.norm(v[0][:, 3:], axis=1)) for v in views])) - R_MOON
     return float(h * model.attitude.misalignment_arcsec * ARCSEC)
+
+
+def rotation_sigma_rad(model: TruthModel) -> float:
+    """The misalignment's 1 sigma about the boresight (rad): the image's turn (the filter's rotation state, the
+    correlated bound's)."""
+    return float(model.attitude.misalignment_arcsec * ARCSEC) if model.attitude else 0.0
 
 
 def pointing_sigma_px(model: TruthModel, views: list, camera) -> float:
