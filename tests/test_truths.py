@@ -163,3 +163,23 @@ def test_a_truths_cached_detections_split_into_frames_keep_empty_frames_and_dtyp
     np.testing.assert_array_equal(frames[0]["x"], [2.0, 3.0])  # in the table's order within a frame
     np.testing.assert_array_equal(frames[2]["y"], [5.0, 8.0])
     assert set(frames[1]) == {"x", "y", "score"} and frames[1]["score"].dtype == np.float32
+
+
+def test_the_truths_bounds_from_workers_equal_the_serial_ones_and_are_kept_for_a_rerun(tmp_path):
+    from trn.sim.setup import PARALLEL_BOUNDS, build_monte_carlo, setup_of
+
+    cfg = _compose(tmp_path, "measurement=simulated")  # no images: the truths' set-up costs little
+    setup = {**setup_of(cfg.task), "frames": 6, "realizations": PARALLEL_BOUNDS}
+    folder = tmp_path / "bounds"
+    _, pooled = build_monte_carlo(cfg, **setup, progress=False, bound_folder=folder, workers=2)
+    kept = sorted(folder.glob("bound_*.parquet"))
+    assert len(kept) == PARALLEL_BOUNDS
+    _, serial = build_monte_carlo(cfg, **setup, progress=False, workers=1)
+    assert list(pooled.columns) == list(serial.columns) and len(pooled) == 6
+    np.testing.assert_allclose(pooled.to_numpy(), serial.to_numpy(), rtol=1e-9)
+    stamps = [p.stat().st_mtime_ns for p in kept]
+    kept[3].unlink()  # one lost: only it is computed again
+    _, again = build_monte_carlo(cfg, **setup, progress=False, bound_folder=folder, workers=2)
+    assert [p.stat().st_mtime_ns for i, p in enumerate(kept) if i != 3] == stamps[:3] + stamps[4:]
+    assert kept[3].exists()
+    np.testing.assert_allclose(again.to_numpy(), serial.to_numpy(), rtol=1e-9)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
@@ -174,12 +175,12 @@ def _local_parts(x: np.ndarray, P: np.ndarray, xt: np.ndarray, healthy: bool) ->
 
 
 # -- running many trials ------------------------------------------------------------------------------
-_WORKER: MonteCarlo | None = None
+_STATE: object = None  # in a pool's worker: what every item's work reads (the Monte Carlo), sent once
 
 
-def _init_worker(mc: MonteCarlo) -> None:
-    global _WORKER
-    _WORKER = mc
+def _init_worker(state: object) -> None:
+    global _STATE
+    _STATE = state
 
 
 #: The thread pools of the numerical libraries, read once when each is imported.
@@ -206,9 +207,34 @@ def one_thread_per_worker():
                 os.environ[k] = v
 
 
-def _work(trial: int) -> pd.DataFrame:
-    assert _WORKER is not None
-    return _WORKER.run_trial(trial)
+def _apply(work: Callable, item):
+    return work(_STATE, item)
+
+
+def pool_map(work: Callable, state: object, items: list, workers: int, keep: Callable) -> None:
+    """`keep(item, work(state, item))` for every item, as each finishes: in `workers` spawned processes (each
+    sent `state` once, its BLAS on one thread), or here for one. `work` is a module-level function (it is
+    pickled by name). Interrupted: what `keep` already kept stays, the queued items are dropped."""
+    items = list(items)
+    workers = min(max(1, int(workers)), len(items)) if items else 1
+    if workers == 1:
+        for item in items:
+            keep(item, work(state, item))
+        return
+    with one_thread_per_worker():
+        pool = ProcessPoolExecutor(workers, mp_context=spawn_context(), initializer=_init_worker, initargs=(state,))
+        futures = {pool.submit(_apply, work, item): item for item in items}
+    try:
+        for fut in as_completed(futures):
+            keep(futures[fut], fut.result())
+    except BaseException:  # interrupted: do not wait for the queued items
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+
+
+def _trial(mc: MonteCarlo, trial: int) -> pd.DataFrame:
+    return mc.run_trial(trial)
 
 
 def spawn_context():
@@ -240,27 +266,15 @@ def run_trials(
     if len(todo) < n_trials:
         log.info("Monte Carlo: %d of %d trials already done in %s", n_trials - len(todo), n_trials, folder)
     workers = (os.cpu_count() or 1) if n_jobs in (None, -1) else max(1, int(n_jobs))
-    workers = min(workers, len(todo)) if todo else 1
     bar = tqdm(total=n_trials, initial=n_trials - len(todo), desc="trials", unit="trial", disable=not progress,
                mininterval=1)  # fmt: skip
+
+    def keep(_trial: int, df: pd.DataFrame) -> None:  # saved as it comes: an interrupted run keeps it
+        _save(folder, df)
+        bar.update()
+
     try:
-        if workers == 1:
-            for i in todo:
-                _save(folder, mc.run_trial(i))
-                bar.update()
-        elif todo:
-            with one_thread_per_worker():
-                pool = ProcessPoolExecutor(workers, mp_context=spawn_context(), initializer=_init_worker,
-                                           initargs=(mc,))  # fmt: skip
-                futures = [pool.submit(_work, i) for i in todo]
-            try:
-                for fut in as_completed(futures):
-                    _save(folder, fut.result())
-                    bar.update()
-            except BaseException:  # interrupted: keep what is saved, do not wait for the queued trials
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
-            pool.shutdown()
+        pool_map(_trial, mc, todo, workers, keep)
     finally:
         bar.close()
     table = pd.concat([pd.read_parquet(trial_path(folder, i)) for i in range(n_trials)], ignore_index=True)

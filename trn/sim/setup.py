@@ -28,7 +28,7 @@ from trn.geo.constants import GM_MOON, OMEGA_MOON, R_MOON
 from trn.nav import dynamics
 from trn.sim import summary
 from trn.sim.bound import crater_state_bound, simulated_system_bound
-from trn.sim.montecarlo import InitialError, MonteCarlo, Truth
+from trn.sim.montecarlo import InitialError, MonteCarlo, Truth, pool_map
 from trn.sim.sources import truth_in_view
 from trn.sim.truths import (
     ARCSEC,
@@ -269,6 +269,8 @@ def build_monte_carlo(
     error_correlation_time_s: float | None = None,
     progress: bool = True,
     bounds: bool = True,
+    bound_folder: Path | None = None,
+    workers: int | None = None,
 ) -> tuple[MonteCarlo, pd.DataFrame | None]:
     """Everything a Monte Carlo needs from the config groups and the task's set-up: `realizations` truths
     (each its own trajectory drawn from `dispersions`, its own attitude, catalog and intrinsics errors;
@@ -277,7 +279,8 @@ def build_monte_carlo(
     the generator seeded [seed, i]; only the first `frames` frames; the altimeter (None: none). Returns
     (monte_carlo, the Cramer-Rao bound curves per frame, pooled over the truths -- the root mean square over them
     of each truth's bound, as the trials' RMS error pools them; error_correlation_time_s adds the AR(1)-error
-    bound; `bounds=False`: None, for callers that report none -- each truth's bound costs seconds)."""
+    bound; `bounds=False`: None, for callers that report none -- each truth's bound costs seconds: they are
+    computed in `workers` processes (None: one per core) and kept per truth in `bound_folder` when given)."""
     camera = instantiate(cfg.camera)
     source = instantiate(cfg.measurement)
     model = TruthModel.from_config(dispersions, attitude_error, catalog_error, intrinsics_error, spread)
@@ -358,15 +361,48 @@ def build_monte_carlo(
     # per truth, pooled over the truths (what the trials' RMS over those truths is set against).
     fit = _fitted(errors)
     common_sigma_px = pointing_sigma_px(model, views, camera)
-    truth_cfg = cfg.data.datasets.trajectory
-    curves = [
-        _truth_bound(mc.on_truth(j), truth_cfg, dt, float(source.sigma_px), error_correlation_time_s, tau,
-                     frames_tracked, fit, model.catalog.position_sigma_m if model.catalog else 0.0, common_sigma_px,
-                     rotation_sigma_rad(model))
-        for j in tqdm(range(mc.realizations), desc="bounds", unit="truth", disable=not progress or K == 1)
-    ]  # fmt: skip
-    bound = summary.pooled_bound_curves(curves)
-    return mc, bound
+    args = (_pick(cfg.data.datasets.trajectory), dt, float(source.sigma_px), error_correlation_time_s, tau,
+            frames_tracked, fit, model.catalog.position_sigma_m if model.catalog else 0.0, common_sigma_px,
+            rotation_sigma_rad(model))  # fmt: skip
+    curves = truth_bounds(mc, args, bound_folder, workers, progress)
+    return mc, summary.pooled_bound_curves(curves)
+
+
+#: Fewer truths' bounds than this are computed in the calling process (a worker's start costs seconds).
+PARALLEL_BOUNDS = 8
+
+
+def truth_bounds(mc: MonteCarlo, args: tuple, folder: Path | None = None, workers: int | None = None,
+                 progress: bool = True) -> list[pd.DataFrame]:  # fmt: skip
+    """Each truth's bound curves (`_truth_bound(mc.on_truth(j), *args)`), in `workers` processes (None: one per
+    core) and kept in `folder` (`bound_00007.parquet`; None: not kept), so a run interrupted after its bounds, or
+    rerun on the same set-up, reads them: 500 truths cost ~15 min on one core."""
+    K = mc.realizations
+    paths = [folder / f"bound_{j:05d}.parquet" if folder else None for j in range(K)]
+    todo = [j for j, p in enumerate(paths) if p is None or not p.exists()]
+    if folder and todo:
+        folder.mkdir(parents=True, exist_ok=True)
+    curves: dict[int, pd.DataFrame] = {}
+    bar = tqdm(total=K, initial=K - len(todo), desc="bounds", unit="truth", disable=not progress or K == 1)
+
+    def keep(j: int, curve: pd.DataFrame) -> None:
+        if paths[j] is not None:
+            with atomic_write(paths[j]) as tmp:
+                curve.to_parquet(tmp)
+        curves[j] = curve
+        bar.update()
+
+    n = max(1, int(workers or os.cpu_count() or 1)) if len(todo) >= PARALLEL_BOUNDS else 1
+    try:
+        pool_map(_bound_of_truth, (mc, args), todo, n, keep)
+    finally:
+        bar.close()
+    return [curves[j] if j in curves else pd.read_parquet(paths[j]) for j in range(K)]
+
+
+def _bound_of_truth(state: tuple[MonteCarlo, tuple], j: int) -> pd.DataFrame:
+    mc, args = state
+    return _truth_bound(mc.on_truth(j), *args)
 
 
 def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_correlation_time_s: float | None,

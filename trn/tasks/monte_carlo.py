@@ -78,9 +78,13 @@ def run(cfg: DictConfig, tracker, n_trials: int, n_jobs: int, seed: int, frames:
              "realizations": int(realizations or n_trials), "dispersions": dispersions,
              "attitude_error": attitude_error, "catalog_error": catalog_error,
              "intrinsics_error": intrinsics_error, "spread": spread}  # fmt: skip
-    mc, bound = build_monte_carlo(cfg, **setup, error_correlation_time_s=error_correlation_time_s, progress=progress)
-    source, matcher, traj_frames = mc.source, mc.navigator.matcher, len(mc.x_true)
     folder_trials = trial_folder(cfg, setup, name)
+    # the bounds are kept beside the trials they are set against (the same key), per AR(1) time asked for
+    bounds_at = folder_trials / (f"bounds-ar1-{error_correlation_time_s:g}s" if error_correlation_time_s else "bounds")
+    workers = None if n_jobs in (None, -1) else int(n_jobs)
+    mc, bound = build_monte_carlo(cfg, **setup, error_correlation_time_s=error_correlation_time_s, progress=progress,
+                                  bound_folder=bounds_at, workers=workers)  # fmt: skip
+    source, matcher, traj_frames = mc.source, mc.navigator.matcher, len(mc.x_true)
     start = time.perf_counter()
     table, ran = run_trials(mc, int(n_trials), folder_trials, n_jobs, progress)
     seconds = time.perf_counter() - start
