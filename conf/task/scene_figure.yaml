@@ -6,4 +6,6 @@ scene_bank: {n: 3000, seed: 0, size: 256, workers: 2, folder: null}
 n: 4
 crop: 256
 seed: 0
-output: null  # default: experiments/world/real_vs_synthetic.png
+output: null  # default: experiments/world/real_vs_synthetic.png (and _stats.png, image_stats.csv beside it)
+world_patches: 30  # the configured map's nadir patches (the default world's) in the statistics
+stats_crops: 60    # real crops in the statistics
