@@ -153,3 +153,27 @@ def test_heatmap_width_is_capped_for_large_craters(tmp_path):
     _make_one((tmp_path, 0, 128))
     with pytest.raises(ValueError, match=r"task.scene_targets: unknown key\(s\) \['sigma'\]"):
         SceneDataset(tmp_path, targets={"sigma": 2.0})
+
+
+def test_render_time_texture_and_a_sharper_sensor_add_fine_texture_and_leave_the_default_as_it_was(tmp_path):
+    from trn.detect.scenes import SceneDataset, _make_one
+    from trn.eval.image_stats import image_stats
+
+    for seed in (0, 1, 2):
+        _make_one((tmp_path, seed, 128))
+    default = SceneDataset(tmp_path, fresh_probability=0.0)
+    explicit = SceneDataset(tmp_path, fresh_probability=0.0, texture=(0.0, 0.0), psf_sigma_px=(0.3, 1.1))
+    rough = SceneDataset(tmp_path, fresh_probability=0.0, texture=(0.3, 0.3), psf_sigma_px=(0.0, 0.2))
+    fine = {}
+    for name, ds in (("default", default), ("explicit", explicit), ("rough", rough)):
+        images = [ds.render(i, np.random.default_rng([7, i]))[0] for i in range(len(ds))]
+        fine[name] = np.mean([image_stats(im)["fine_power_fraction"] for im in images])
+        if name == "default":
+            first = images
+        if name == "explicit":  # the options at their defaults draw nothing more: the same renderings
+            assert all(np.array_equal(a, b) for a, b in zip(first, images, strict=True))
+    assert fine["rough"] > 1.5 * fine["default"], fine
+    with pytest.raises(ValueError, match=r"texture=\[0.3, 0.1\]"):
+        SceneDataset(tmp_path, texture=(0.3, 0.1))
+    with pytest.raises(ValueError, match=r"psf_sigma_px=\[-1.0, 0.5\]"):
+        SceneDataset(tmp_path, psf_sigma_px=(-1.0, 0.5))

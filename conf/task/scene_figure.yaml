@@ -8,4 +8,5 @@ crop: 256
 seed: 0
 output: null  # default: experiments/world/real_vs_synthetic.png (and _stats.png, image_stats.csv beside it)
 world_patches: 30  # the configured map's nadir patches (the default world's) in the statistics
-stats_crops: 60    # real crops in the statistics
+stats_crops: 120   # real crops in the statistics
+scene_render: null  # the scenes' rendering draws, as train_detector_real's task.scene_render (e.g. texture: [0.1, 0.3])

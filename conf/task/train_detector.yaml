@@ -14,6 +14,7 @@ scene_bank: {}  # with data_source=scenes: n, seed, size, workers, folder (null:
 select_on_images: null  # a folder of labelled images: checkpoint on their F1 (real_f1) instead of val_loss
 select_every_n_epochs: 1
 select_extraction: null  # extraction settings used for that scoring (e.g. {center_threshold: 0.3})
-scene_render: null  # with data_source=scenes: elevation_deg [lo, hi], elevation_power, fill [lo, hi], fresh_probability
+scene_render: null  # with data_source=scenes: elevation_deg [lo, hi], elevation_power, fill [lo, hi], fresh_probability,
+                    # texture [lo, hi] (RMS slope), texture_hurst, psf_sigma_px [lo, hi]
 scene_targets: null  # with data_source=scenes: the heatmap's widths, sigma = clip(sigma_frac r, min_sigma, max_sigma)
 keep_epochs: false  # also keep every epoch's weights (checkpoints/epoch000.ckpt, ...)

@@ -28,7 +28,7 @@ from tqdm import tqdm
 
 from trn.data.maps import normalize_percentile
 from trn.detect.datasets import to_tensors
-from trn.world.scene import Scene, add_fresh_small_craters, make_scene, shade_scene
+from trn.world.scene import Scene, add_fresh_small_craters, make_scene, self_affine_surface, shade_scene
 from trn.world.sensor import expose, random_sensor
 
 
@@ -139,7 +139,8 @@ class SceneDataset(Dataset):
     def __init__(self, folder: str | Path, files: list[str] | None = None, elevation_deg: tuple = (5.0, 55.0),
                  min_relief: float = 0.35, ignore_relief: float = 0.15, seed: int = 0,
                  fixed: bool = False, fresh_probability: float = 0.8, elevation_power: float = 1.3,
-                 fill: tuple = (0.01, 0.12), targets: dict | None = None):  # fmt: skip
+                 fill: tuple = (0.01, 0.12), targets: dict | None = None, texture: tuple = (0.0, 0.0),
+                 texture_hurst: float = 0.3, psf_sigma_px: tuple = (0.3, 1.1)):  # fmt: skip
         self.folder = Path(folder)
         unknown = sorted(set(targets or {}) - TARGET_KEYS)
         if unknown:
@@ -157,6 +158,17 @@ class SceneDataset(Dataset):
         self.seed, self.fixed, self.fresh_probability = seed, fixed, fresh_probability
         # elevation = low + (high - low) u^power: power > 1 draws low suns (long shadows) more often
         self.elevation_power, self.fill = float(elevation_power), (float(fill[0]), float(fill[1]))
+        # texture: the RMS slope range (px/px) of a self-affine roughness of Hurst exponent texture_hurst added to
+        # the height field at each rendering -- the texture under a few pixels (sub-resolution craters, regolith)
+        # that the bank's height fields lack (experiments/world/README.md measures it); (0, 0): none
+        self.texture, self.texture_hurst = (float(texture[0]), float(texture[1])), float(texture_hurst)
+        if not 0 <= self.texture[0] <= self.texture[1]:
+            raise ValueError(f"texture={list(texture)}: expected 0 <= low <= high (RMS slope, px/px)")
+        if not 0 < self.texture_hurst < 1:
+            raise ValueError(f"texture_hurst={texture_hurst}: expected a Hurst exponent in (0, 1)")
+        self.psf_sigma_px = (float(psf_sigma_px[0]), float(psf_sigma_px[1]))  # the sensor's blur range (px)
+        if not 0 <= self.psf_sigma_px[0] <= self.psf_sigma_px[1]:
+            raise ValueError(f"psf_sigma_px={list(psf_sigma_px)}: expected 0 <= low <= high (px)")
 
     def __len__(self) -> int:
         return len(self.files)
@@ -169,11 +181,14 @@ class SceneDataset(Dataset):
                    if len(craters) else 100.0)  # fmt: skip
         if rng.uniform() < self.fresh_probability:  # young small craters, drawn anew at each rendering
             sc = add_fresh_small_craters(sc, rng, density=float(np.exp(rng.uniform(np.log(0.5), np.log(4.0)))))
+        if self.texture[1] > 0:  # drawn only when asked: the default renderings stay as they were
+            rough = self_affine_surface(rng, sc.height.shape[0], self.texture_hurst, rng.uniform(*self.texture))
+            sc = Scene(sc.height + rough.astype(sc.height.dtype), sc.albedo, sc.craters, sc.scale_m)
         lo, hi = self.elevation_deg
         el = lo + (hi - lo) * rng.uniform() ** self.elevation_power  # low sun more often: the strongest cue
         radiance, shadow = shade_scene(sc, rng.uniform(0, 360), el, fill=rng.uniform(*self.fill),
                                        penumbra_px=rng.uniform(0.3, 1.2), return_shadow=True)  # fmt: skip
-        counts = expose(radiance, rng, **random_sensor(rng))
+        counts = expose(radiance, rng, **random_sensor(rng, self.psf_sigma_px))
         craters = craters.assign(shadowed=shadowed_fraction(shadow, craters))
         return normalize_percentile(counts.astype(np.float32)), craters
 
@@ -195,7 +210,18 @@ class SceneDataset(Dataset):
         return out
 
 
-RENDER_KEYS = {"elevation_deg", "elevation_power", "fill", "fresh_probability"}
+RENDER_KEYS = {"elevation_deg", "elevation_power", "fill", "fresh_probability", "texture", "texture_hurst",
+               "psf_sigma_px"}  # fmt: skip
+
+
+def check_render_keys(render: dict | None) -> dict:
+    """`task.scene_render` as SceneDataset keywords; an unknown key is named."""
+    unknown = sorted(set(render or {}) - RENDER_KEYS)
+    if unknown:
+        raise ValueError(f"task.scene_render: unknown key(s) {unknown}; expected some of {sorted(RENDER_KEYS)}")
+    return dict(render or {})
+
+
 TARGET_KEYS = {"sigma_frac", "min_sigma", "max_sigma"}
 
 
@@ -209,11 +235,8 @@ class SceneDataModule(pl.LightningDataModule):
         super().__init__()
         self.folder, self.val_fraction, self.batch_size = Path(folder), val_fraction, batch_size
         self.num_workers, self.seed = num_workers, seed
-        unknown = sorted(set(render or {}) - RENDER_KEYS)
-        if unknown:
-            raise ValueError(f"task.scene_render: unknown key(s) {unknown}; expected some of {sorted(RENDER_KEYS)}")
-        # render: the sun and shadow draws (SceneDataset's elevation_deg, elevation_power, fill, fresh_probability)
-        self.relief = {"min_relief": min_relief, "ignore_relief": ignore_relief, **dict(render or {})}
+        # render: the sun, shadow, texture and blur draws (SceneDataset's keywords in RENDER_KEYS)
+        self.relief = {"min_relief": min_relief, "ignore_relief": ignore_relief, **check_render_keys(render)}
         if targets:  # the heatmap's widths (scene_targets: sigma_frac, min_sigma, max_sigma)
             self.relief["targets"] = dict(targets)
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
-from trn.detect.scenes import SceneDataset, scene_bank_folder
+from trn.detect.scenes import SceneDataset, check_render_keys, scene_bank_folder
 from trn.eval.image_stats import image_stats, power_spectrum
 from trn.eval.labelled import labelled_images, radius, read_labels
 
@@ -20,14 +20,14 @@ STATS = ("spectral_slope", "fine_power_fraction", "dark_fraction", "relative_con
 
 def run(cfg: DictConfig, tracker, images: str | None = None, scene_bank: dict | None = None, n: int = 4,
         crop: int = 256, seed: int = 0, output: str | None = None, world_patches: int = 30,
-        stats_crops: int = 60) -> dict[str, float]:  # fmt: skip
+        stats_crops: int = 60, scene_render: dict | None = None) -> dict[str, float]:  # fmt: skip
     import cv2
     import matplotlib.pyplot as plt
 
     if not images or not Path(images).is_dir():
         raise FileNotFoundError(f"task.images={images}: no such folder of labelled images")
     rng = np.random.default_rng(seed)
-    bank = SceneDataset(scene_bank_folder(cfg, dict(scene_bank or {})))
+    bank = SceneDataset(scene_bank_folder(cfg, dict(scene_bank or {})), **check_render_keys(scene_render))
     pool = rng.choice(len(bank), size=min(len(bank), 60), replace=False)
     rendered = [bank.render(int(i), np.random.default_rng([seed, int(i)])) for i in pool]
     scene_r = np.array([np.median(c[c.relief >= 0.35].r) if (c.relief >= 0.35).any() else 0 for _, c in rendered])
@@ -63,8 +63,9 @@ def run(cfg: DictConfig, tracker, images: str | None = None, scene_bank: dict | 
                "median_r_synthetic_px": float(np.mean([b for _, b in medians]))}  # fmt: skip
     kinds = {
         "training scenes": [img for img, _ in rendered],
-        "default world patches": _world_patches(cfg, world_patches, rng),
-        "real NAC crops": _real_crops(pairs, stats_crops, crop, rng),
+        # their own streams: the real crops are the same whatever the other kinds' counts
+        "default world patches": _world_patches(cfg, world_patches, np.random.default_rng([seed, 2])),
+        "real NAC crops": _real_crops(pairs, stats_crops, crop, np.random.default_rng([seed, 1])),
     }
     metrics.update(_stats_figure(kinds, out.with_name(out.stem + "_stats.png"), tracker))
     return metrics

@@ -38,10 +38,11 @@ def expose(radiance: np.ndarray, rng: np.random.Generator, full_well_e: float = 
     return out.astype(np.uint8 if bits <= 8 else np.uint16)
 
 
-def random_sensor(rng: np.random.Generator) -> dict:
-    """Domain-randomised sensor settings: blur, well depth, read noise, offset, gamma."""
+def random_sensor(rng: np.random.Generator, psf_sigma_px: tuple[float, float] = (0.3, 1.1)) -> dict:
+    """Domain-randomised sensor settings: blur (uniform over `psf_sigma_px`, px), well depth, read noise,
+    offset, gamma."""
     return {
-        "psf_sigma_px": float(rng.uniform(0.3, 1.1)),
+        "psf_sigma_px": float(rng.uniform(*psf_sigma_px)),
         "full_well_e": float(np.exp(rng.uniform(np.log(2000), np.log(60000)))),
         "fill_fraction": float(rng.uniform(0.3, 0.95)),
         "read_noise_e": float(rng.uniform(2.0, 40.0)),
