@@ -11,6 +11,9 @@ defaults:
 name: mc_1km_500_guarded
 
 task:
+  # a truth per trial (issue 17's independent realizations): 250,000 frames to render and detect, cached per truth
+  # (an interrupted run resumes); the bare mc_1km_500 shares these truths' first 50 (task.realizations: 50)
+  realizations: 500
   publish_dir: ${paths.root_dir}/experiments/mc_1km_500_guarded
 
 matcher:

@@ -407,11 +407,22 @@ RADIAL_PULL_NOTES = (
 
 #: Session 15's two changes on the 1 km descent (mc_1km_500_guarded).
 GUARDED_SESSION15_NOTES = (
-    " On mc_1km_500_guarded (pinhole camera, no altimeter) both changes together: NEES in band with one trial "
-    "per truth 0.538 -> 0.778 (the rows above), over all 500 trials 0.270 -> 0.462. Ten trials share each truth "
-    "here (task.realizations: 50), so the band of their mean is narrower than their independence warrants; the "
-    "run issue 17 asks for, a truth per trial (`python -m trn.run +experiment=mc_1km_500_guarded "
-    "task.realizations=500`: 250,000 frames to render and detect, about 2 h on 2 cores), is not made yet."
+    " On mc_1km_500_guarded (pinhole camera, no altimeter) both changes together, then 500 trials on 50 truths "
+    "(ten trials each): NEES in band with one trial per truth 0.538 -> 0.778, over all 500 trials 0.270 -> 0.462, "
+    "steady-state NEES 6.07, inside 3 sigma 0.9992, RMS 1.21x the correlated bound, lock lost 0.002 (published at "
+    "git 495f6bd). **A truth per trial (2026-12-18, session 16; task.realizations: 500, the run issue 17 asks for: "
+    "250,000 frames rendered and detected, 1 h 41 min on 2 cores, then 9 min of bounds and 8 of trials)** -- the "
+    "rows above: NEES in its band on no frame. The band of a mean over 500 independent trials is narrow (5.70-6.31 "
+    "for 6 states) and the steady-state NEES is 6.65, 11 % over: the filter is a little overconfident, and 50 "
+    "truths could not show it (their band, 5.08-7.00, held 6.07). Most of the excess is across track (NEES of the "
+    "cross-track position 1.19, velocity 1.29; the other axes 0.90-1.11), where the detector's common offset, "
+    "pooled over the two image axes in the filter, is larger along image x (session 15's patch with an offset per "
+    "image axis: cross-track velocity NEES 1.39 -> 1.09 on mc_5km) -- the next model change. 6.43 on trial-frames "
+    "with no wrong match in the last 60 frames, 7.77 on the others. The trials share a radial velocity error of -0.056 "
+    "m/s (9 standard errors over the truths; 50 truths had shown -0.033 +- 0.017) and +0.026 along track (3): with no "
+    "altimeter the radius is held only by the craters' scale. Still met: inside 3 sigma 0.999, RMS 1.24x the "
+    "correlated bound. Lock lost on 0.038 (19 of 500), where 50 truths had lost 1 of 500 trials: the wider sample "
+    "of truths finds more of the places where the guarded quadrant spread fails; not looked into yet."
 )
 
 REPORTS = [
