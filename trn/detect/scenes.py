@@ -16,6 +16,7 @@ at each crater's heatmap support, and a loss weight that is 0 around ambiguous c
 from __future__ import annotations
 
 import multiprocessing as mp
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -29,7 +30,7 @@ from tqdm import tqdm
 from trn.data.maps import normalize_percentile
 from trn.detect.datasets import to_tensors
 from trn.world.scene import Scene, add_fresh_small_craters, make_scene, self_affine_surface, shade_scene
-from trn.world.sensor import expose, random_sensor
+from trn.world.sensor import PSF_SIGMA_RANGE_PX, expose, random_sensor
 
 
 def _make_one(args) -> None:
@@ -140,7 +141,7 @@ class SceneDataset(Dataset):
                  min_relief: float = 0.35, ignore_relief: float = 0.15, seed: int = 0,
                  fixed: bool = False, fresh_probability: float = 0.8, elevation_power: float = 1.3,
                  fill: tuple = (0.01, 0.12), targets: dict | None = None, texture: tuple = (0.0, 0.0),
-                 texture_hurst: float = 0.3, psf_sigma_px: tuple = (0.3, 1.1)):  # fmt: skip
+                 texture_hurst: float = 0.3, psf_sigma_px: tuple = PSF_SIGMA_RANGE_PX):  # fmt: skip
         self.folder = Path(folder)
         unknown = sorted(set(targets or {}) - TARGET_KEYS)
         if unknown:
@@ -183,7 +184,7 @@ class SceneDataset(Dataset):
             sc = add_fresh_small_craters(sc, rng, density=float(np.exp(rng.uniform(np.log(0.5), np.log(4.0)))))
         if self.texture[1] > 0:  # drawn only when asked: the default renderings stay as they were
             rough = self_affine_surface(rng, sc.height.shape[0], self.texture_hurst, rng.uniform(*self.texture))
-            sc = Scene(sc.height + rough.astype(sc.height.dtype), sc.albedo, sc.craters, sc.scale_m)
+            sc = replace(sc, height=sc.height + rough.astype(sc.height.dtype))
         lo, hi = self.elevation_deg
         el = lo + (hi - lo) * rng.uniform() ** self.elevation_power  # low sun more often: the strongest cue
         radiance, shadow = shade_scene(sc, rng.uniform(0, 360), el, fill=rng.uniform(*self.fill),

@@ -38,7 +38,11 @@ def expose(radiance: np.ndarray, rng: np.random.Generator, full_well_e: float = 
     return out.astype(np.uint8 if bits <= 8 else np.uint16)
 
 
-def random_sensor(rng: np.random.Generator, psf_sigma_px: tuple[float, float] = (0.3, 1.1)) -> dict:
+#: The blur range (Gaussian PSF sigma, px) a domain-randomised sensor draws from by default.
+PSF_SIGMA_RANGE_PX = (0.3, 1.1)
+
+
+def random_sensor(rng: np.random.Generator, psf_sigma_px: tuple[float, float] = PSF_SIGMA_RANGE_PX) -> dict:
     """Domain-randomised sensor settings: blur (uniform over `psf_sigma_px`, px), well depth, read noise,
     offset, gamma."""
     return {
