@@ -257,3 +257,39 @@ def test_ring_refinement_stops_only_at_a_fixed_point():
     np.testing.assert_allclose(np.hstack([again[0], again[1], again[2]]), np.hstack([fit[0], fit[1], fit[2]]))
     longer = refine_ring(pts, start, iterations=50)
     np.testing.assert_allclose(np.hstack([longer[0], longer[1], longer[2]]), np.hstack([fit[0], fit[1], fit[2]]))
+
+
+def test_catalog_targets_put_each_craters_peak_and_radius_where_the_labels_say(tiny_dataset, tmp_path):
+    """The centernet targets of a dataset folder (task.data_source=scenes+dataset): a heat peak of 1 at every
+    labelled crater's centre, its log-radius there; mixed with a scene bank, the folder's hold-out joins the
+    validation set; a crater table without its radius column is named."""
+    from trn.detect.catalog_targets import CatalogTargetsDataset, MixedDataModule
+    from trn.detect.scenes import SceneDataModule, _make_one
+
+    ds = CatalogTargetsDataset(tiny_dataset)
+    craters = pd.read_parquet(tiny_dataset / "craters.parquet")
+    for i in range(len(ds)):
+        heat, logr = ds[i]["mask"][1].numpy(), ds[i]["mask"][2].numpy()
+        here = craters[(craters["frame"] == ds.frames["frame"].iloc[i]) & (craters["a"] >= 2.5)]
+        inside = here[(here["x"].between(1, 254)) & (here["y"].between(1, 254))]
+        assert len(inside), "the fixture's frames show craters"
+        for c in inside.itertuples():
+            px, py = int(round(c.x)), int(round(c.y))
+            assert heat[py, px] > 0.6  # the Gaussian's value at the nearest pixel (or a larger neighbour's)
+        big = inside.loc[inside["a"].idxmax()]
+        assert logr[int(round(big.y)), int(round(big.x))] == pytest.approx(np.log(big.a), abs=0.3)
+    bank = tmp_path / "bank"
+    bank.mkdir()
+    for seed in (0, 1, 2):
+        _make_one((bank, seed, 256))
+    mixed = MixedDataModule(SceneDataModule(bank, val_fraction=0.34, batch_size=2), tiny_dataset, val_fraction=0.34)
+    mixed.setup()
+    assert (len(mixed.train_set), len(mixed.val_set)) == (2 + 4, 1 + 2)
+    batch = next(iter(mixed.train_dataloader()))
+    assert batch["image"].shape == (2, 3, 256, 256) and batch["mask"].shape == (2, 4, 256, 256)
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    pd.read_parquet(tiny_dataset / "frames.parquet").to_parquet(broken / "frames.parquet")
+    craters.drop(columns="a").to_parquet(broken / "craters.parquet")
+    with pytest.raises(ValueError, match=r"craters.parquet: missing column\(s\) \['a'\]"):
+        CatalogTargetsDataset(broken)

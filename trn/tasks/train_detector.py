@@ -14,6 +14,7 @@ from pytorch_lightning.callbacks import ModelCheckpoint
 
 from trn.config import job_dir
 from trn.data.splits import dataset_folder
+from trn.detect.catalog_targets import MixedDataModule
 from trn.detect.datamodule import CraterDataModule
 from trn.detect.model import export_detector, load_detector
 from trn.detect.scenes import SceneDataModule, scene_bank_folder
@@ -41,19 +42,22 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
     if threads:
         torch.set_num_threads(int(threads))
     model = instantiate(cfg.model)
-    if data_source == "scenes":  # domain-randomised local scenes (trn.detect.scenes), for real images
+    if data_source in ("scenes", "scenes+dataset"):  # domain-randomised local scenes (trn.detect.scenes)
         if model.head != "centernet":
-            raise ValueError(f"task.data_source=scenes trains the centernet head; model.head={model.head!r}")
+            raise ValueError(f"task.data_source={data_source} trains the centernet head; model.head={model.head!r}")
         bank = scene_bank_folder(cfg, scene_bank or {})
         render, targets = (OmegaConf.to_container(d, resolve=True) if isinstance(d, DictConfig) else dict(d or {})
                            for d in (scene_render, scene_targets))  # fmt: skip
         data = SceneDataModule(bank, val_fraction, batch_size, num_workers, render=render, targets=targets)
+        if data_source == "scenes+dataset":  # and the world's `train` patches, centernet targets from its catalog
+            folder, _ = dataset_folder(cfg, "train")
+            data = MixedDataModule(data, folder, val_fraction, min_relief=float(cfg.data.labels.min_relief))
     elif data_source == "dataset":
         folder, _ = dataset_folder(cfg, "train")
         data = CraterDataModule(folder, val_fraction, batch_size, crop, num_workers, seed=0,
                                 center_target=model.hparams.get("center_target", "disk"))  # fmt: skip
     else:
-        raise ValueError(f"task.data_source={data_source!r}: expected 'dataset' or 'scenes'")
+        raise ValueError(f"task.data_source={data_source!r}: expected 'dataset', 'scenes' or 'scenes+dataset'")
     if init_from:  # fine-tune: start from a detector's weights (same architecture), e.g. full-size images last
         start_from = load_detector(init_from)
         if dict(start_from.hparams)["encoder"] != model.hparams.encoder:
