@@ -4,6 +4,7 @@ the misalignment's consider term (and its velocity sensitivity), the catalog err
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from tests.test_nav import _monte_carlo, _state
@@ -235,6 +236,27 @@ def test_a_sigma_per_local_axis_follows_the_state_and_equals_the_isotropic_one_w
         local.initial_covariance(P0)
     with pytest.raises(ValueError, match="filter.acceleration_sigma"):
         CraterNavigator(**base, acceleration_sigma=[1e-4, 2e-4])
+
+
+def test_a_first_frame_with_no_match_and_no_altimeter_leaves_the_filter_healthy():
+    """The local-axis prior T' diag T is symmetric only up to round-off; a trial whose first frame matched
+    nothing, with no altimeter, kept that P unsymmetrised and the health check stopped it at frame 0 (8 of
+    mc_1km_500_guarded's 500 trials until 2026-12-18). For many states, the prior is exactly symmetric and such
+    a frame leaves the filter healthy and unchanged."""
+    from trn.nav.ekf import is_spd
+    from trn.nav.navigator import CraterNavigator, Frame
+
+    mc = _monte_carlo(sigma_px=0.5, n=2)
+    nav = CraterNavigator(mc.navigator.camera, mc.navigator.index, mc.navigator.matcher, dt=1.0, sigma_acc=1e-5,
+                          acceleration_sigma=[3.6e-4, 1.8e-4, 1.9e-4], acceleration_time_s=320.0)  # fmt: skip
+    rng = np.random.default_rng(0)
+    empty = pd.DataFrame(columns=["x", "y", "a", "b", "theta_deg"])
+    for _ in range(50):
+        x = nav.initial_state(_state() + np.concatenate([rng.normal(0, 10, 3), rng.normal(0, 1e3, 3)]))
+        P = nav.initial_covariance(np.diag([100.0] * 3 + [1e6] * 3), x)
+        assert np.array_equal(P, P.T) and is_spd(P)
+        x1, P1, info = nav.update(x, P, Frame(detections=empty, C=None), 0)
+        assert info.healthy and info.matched == 0 and np.array_equal(P1, P)
 
 
 def test_the_field_bound_with_sigmas_per_local_axis():

@@ -254,7 +254,11 @@ def local_acceleration_covariance(x: np.ndarray, sigma_local: np.ndarray) -> np.
     What a field leaves out of another is not isotropic -- at orbit height mostly radial -- and the local
     axes turn with the orbit, so its covariance in the Moon-fixed frame follows the state."""
     T = local_axes(x[:3], x[3:6])
-    return T.T @ np.diag(np.asarray(sigma_local, dtype=float) ** 2) @ T
+    A = T.T @ np.diag(np.asarray(sigma_local, dtype=float) ** 2) @ T
+    # symmetric to the last bit: the product's round-off is not, and the filter's health check (a Cholesky
+    # factor of a symmetric P) refused a trial whose first frame had no match to symmetrise P (8 of
+    # mc_1km_500_guarded's 500 trials stopped at frame 0 so, until 2026-12-18)
+    return 0.5 * (A + A.T)
 
 
 def _initial_state(altitude_km, inclination_deg, raan_deg, arg_lat0_deg, perilune_altitude_km, mu):
