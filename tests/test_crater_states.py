@@ -54,22 +54,24 @@ def test_crater_states_make_the_filter_consistent_with_catalog_errors_that_white
     assert 4.5 < stats["nees"].iloc[20:].mean() < 7.5
 
 
-@pytest.mark.parametrize("rotation", [0.0, 2e-3])
-def test_the_crater_state_bound_is_the_filters_covariance_on_an_exact_linear_case(rotation):
+@pytest.mark.parametrize("rotation,axes", [(0.0, "pooled"), (2e-3, "pooled"), (0.0, "per_axis")])
+def test_the_crater_state_bound_is_the_filters_covariance_on_an_exact_linear_case(rotation, axes):
     """Perfect detections and the filter's own dynamics, started at the truth: the EKF stays on the truth, so
     its covariance is the covariance recursion of the linear system the bound computes (with and without the
-    camera's turn about its boresight as a state)."""
+    camera's turn about its boresight as a state; the common shading offset the same on both image axes or
+    its own sigma and time on each)."""
     mc = _monte_carlo(sigma_px=0.0, filter_sigma_px=0.3, sigma_acc=1e-12, adaptive=False, n=60)
     nav = mc.navigator
     nav.crater_bias_sigma, nav.crater_drift_sigma, nav.crater_white_sigma = 0.25, 0.004, 0.2
     nav.landmark_sigma_m, nav.Q = 150.0, np.zeros((6, 6))
-    nav.common_blocks = [(0.1, 1.0), (0.05, float(np.exp(-1.0 / 200.0)))]  # pointing offset; shading, tau 200 s
+    shading, tau = (0.05, 200.0) if axes == "pooled" else (np.array([0.08, 0.02]), np.array([150.0, 30.0]))
+    nav.common_blocks = [(0.1, 1.0), (shading, np.exp(-1.0 / tau))]  # pointing offset; shading, Gauss-Markov
     nav.common_drift_sigma = 0.002  # a drift every crater's bias shares
     nav.rotation_sigma = rotation
     Phi = np.stack([nav.F(x) for x in mc.x_true[:-1]])
-    B = crater_state_bound(mc, 0.2, 0.25, 0.004, landmark_sigma_m=150.0, common_sigma_px=0.1, shading_sigma_px=0.05,
-                           shading_time_s=200.0, transitions=Phi, common_drift_sigma_pxps=0.002,
-                           rotation_sigma_rad=rotation)  # fmt: skip
+    B = crater_state_bound(mc, 0.2, 0.25, 0.004, landmark_sigma_m=150.0, common_sigma_px=0.1,
+                           shading_sigma_px=shading, shading_time_s=tau, transitions=Phi,
+                           common_drift_sigma_pxps=0.002, rotation_sigma_rad=rotation)  # fmt: skip
     x, P = nav.initial_state(mc.x_true[0]), nav.initial_covariance(mc.initial.P0())
     rng = np.random.default_rng(0)
     for k in range(len(mc.x_true)):
@@ -130,3 +132,47 @@ def test_auto_crater_keys_are_dropped_when_the_crater_states_are_off():
     assert (full["crater_bias_sigma_px"], full["crater_drift_sigma_pxps"]) == (0.3, 0.004)
     white = crater_state_model(None, {**kw, "crater_bias_sigma_px": "auto", "landmark_sigma_m": 0.0})
     assert white["crater_bias_sigma_px"] is None  # white errors, exact catalog: nothing per crater to carry
+
+
+def test_common_offsets_take_a_sigma_and_time_per_image_axis():
+    """filter.common_*: one number for both image axes or [u, v]; an axis of no correlation time is constant;
+    a wrong length or a negative sigma is named."""
+    from trn.nav.ekf import is_spd
+    from trn.nav.navigator import per_axis
+
+    mc = _monte_carlo(sigma_px=0.2, sigma_acc=1e-5, n=5,
+                      nav={"common_offset_sigma_px": [0.03, 0.0], "common_bias_sigma_px": [0.07, 0.03],
+                           "common_bias_time_s": [140.0, 0.0]})  # fmt: skip
+    nav = mc.navigator
+    (offset, phi0), (bias, phi) = nav.common_blocks
+    np.testing.assert_allclose(offset, [0.03, 1e-3])  # an axis fitted at zero: the floor (a Cholesky factor)
+    np.testing.assert_allclose(phi0, [1.0, 1.0])
+    np.testing.assert_allclose(bias, [0.07, 0.03])
+    np.testing.assert_allclose(phi, [np.exp(-nav.dt / 140.0), 1.0])
+    x, P = nav.initial_state(mc.x_true[0]), nav.initial_covariance(mc.initial.P0())
+    j = nav.n_dynamic
+    np.testing.assert_allclose(np.diag(P)[j : j + 4], [0.03**2, 1e-6, 0.07**2, 0.03**2])
+    assert is_spd(P)
+    _, P1 = nav.predict(x, P)
+    np.testing.assert_allclose(np.diag(P1)[j + 2 : j + 4], [0.07**2, 0.03**2], rtol=1e-9)  # stationary
+    np.testing.assert_allclose(per_axis(0.05, "k"), [0.05, 0.05])
+    np.testing.assert_allclose(per_axis(None, "k"), [0.0, 0.0])
+    with pytest.raises(ValueError, match="filter.common_bias_sigma_px"):
+        per_axis([0.1, 0.2, 0.3], "filter.common_bias_sigma_px")
+    with pytest.raises(ValueError, match="non-negative"):
+        per_axis([0.1, -0.2], "k")
+
+
+def test_the_auto_common_offsets_are_the_fit_per_image_axis():
+    from trn.sim.setup import crater_state_model
+
+    errors = ({"drift_tracks": 10.0, "drift_bias_sigma_px": 0.3, "drift_sigma_pxps": 0.002,
+               "drift_white_sigma_px": 0.2, "common_offset_px": 0.02, "common_sigma_px": 0.05, "common_time_s": 80.0,
+               "common_offset_x_px": 0.03, "common_offset_y_px": 0.0, "common_sigma_x_px": 0.07,
+               "common_sigma_y_px": 0.033, "common_time_x_s": 142.0,
+               "common_time_y_s": float("nan")}, None)  # fmt: skip
+    kw = {"crater_bias_sigma_px": "auto", "common_offset_sigma_px": "auto", "common_bias_sigma_px": "auto",
+          "common_bias_time_s": "auto"}  # fmt: skip
+    out = crater_state_model(errors, kw)
+    assert out["common_offset_sigma_px"] == [0.03, 0.0] and out["common_bias_sigma_px"] == [0.07, 0.033]
+    assert out["common_bias_time_s"] == [142.0, 0.0]  # not measured on v: constant there

@@ -134,6 +134,32 @@ def test_common_mode_fit_finds_the_offset_shared_by_every_crater_of_a_frame():
     assert np.hypot(none["common_offset_px"], none["common_sigma_px"]) < 0.03
 
 
+def test_common_mode_fit_per_image_axis_recovers_each_axis_own_offset():
+    """The shading shift along the sun (x: 0.08 px, tau 300 s) and across it (y: 0.03 px, tau 20 s): each axis's
+    fit finds its own sigma and time, the pooled fit their mean covariance."""
+    from trn.eval.correlation import common_mode_fit
+
+    rng = np.random.default_rng(6)
+    rows, n_frames = [], 500
+    sigma, tau = np.array([0.08, 0.03]), np.array([300.0, 20.0])
+    phi = np.exp(-1.0 / tau)
+    for r in range(40):
+        g = np.zeros((n_frames, 2))
+        g[0] = rng.normal(0, sigma)
+        for k in range(1, n_frames):
+            g[k] = phi * g[k - 1] + rng.normal(0, sigma * np.sqrt(1 - phi**2))
+        for c in range(n_frames // 3):
+            k = np.arange(3 * c, min(3 * c + 60, n_frames))
+            e = rng.normal(0, 0.3, 2) + g[k] + rng.normal(0, 0.2, (len(k), 2))
+            rows.append(pd.DataFrame({"realization": r, "frame": k, "crater": c, "ex": e[:, 0], "ey": e[:, 1]}))
+    fit = common_mode_fit(pd.concat(rows, ignore_index=True), gate_px=5.0)
+    assert np.hypot(fit["common_offset_x_px"], fit["common_sigma_x_px"]) == pytest.approx(0.08, rel=0.2)
+    assert np.hypot(fit["common_offset_y_px"], fit["common_sigma_y_px"]) == pytest.approx(0.03, rel=0.25)
+    assert fit["common_time_x_s"] > 100.0 and fit["common_time_y_s"] < 60.0
+    pooled = fit["common_offset_px"] ** 2 + fit["common_sigma_px"] ** 2
+    assert pooled == pytest.approx((0.08**2 + 0.03**2) / 2, rel=0.2)
+
+
 def test_autocorrelation_by_search_equals_the_join_on_tracks_with_gaps():
     from trn.eval.correlation import _autocorrelation_merge, autocorrelation
 

@@ -182,24 +182,37 @@ def common_mode_fit(
     (sum of errors at k)(sum at k + lag) minus the same-crater products, over the number of different-crater
     pairs. Fitted as C(lag) = offset^2 + sigma^2 exp(-lag dt / tau): a constant offset (not de-meaned: the
     filter starts it at zero) and a first-order Gauss-Markov part (tau on a grid, offset^2 and sigma^2 >= 0
-    by least squares). Returns both sigmas (px, per axis), tau (s) and the covariances measured."""
+    by least squares). Returns both sigmas (px), tau (s) and the covariances measured, pooled over the two
+    image axes (`common_offset_px`, ...) and per axis (`common_offset_x_px`, ..., `common_time_y_s`): the
+    sun's direction is fixed in the image, so the shading shift need not be the same along and across it."""
     keys = [k for k in keys if k in tracks]
     t = tracks[np.hypot(tracks["ex"], tracks["ey"]) <= gate_px]
     per_frame = t.groupby([*keys, "frame"]).agg(sx=("ex", "sum"), sy=("ey", "sum"), n=("ex", "size")).reset_index()
     crater_keys = [*keys, "crater"]
-    cov = []
+    cov = []  # (lag, covariance in x, in y)
     for lag in lags:
         f = per_frame.merge(per_frame.assign(frame=per_frame["frame"] - lag), on=[*keys, "frame"], suffixes=("", "_l"))
         same = t.merge(t.assign(frame=t["frame"] - lag), on=[*crater_keys, "frame"], suffixes=("", "_l"))
-        products = float((f["sx"] * f["sx_l"] + f["sy"] * f["sy_l"]).sum())
-        own = float((same["ex"] * same["ex_l"] + same["ey"] * same["ey_l"]).sum())
         pairs = float((f["n"] * f["n_l"]).sum()) - len(same)
         if pairs > 0:
-            cov.append((lag, (products - own) / (2.0 * pairs)))
-    out = {f"common_cov_lag{lag}": float(c) for lag, c in cov}
+            cx = float((f["sx"] * f["sx_l"]).sum() - (same["ex"] * same["ex_l"]).sum()) / pairs
+            cy = float((f["sy"] * f["sy_l"]).sum() - (same["ey"] * same["ey_l"]).sum()) / pairs
+            cov.append((lag, cx, cy))
+    out = {f"common_cov_lag{lag}": 0.5 * (cx + cy) for lag, cx, cy in cov}
     if len(cov) < 3:
-        return {"common_offset_px": 0.0, "common_sigma_px": 0.0, "common_time_s": 0.0, **out}
-    lag, c = (np.array(v, dtype=float) for v in zip(*cov, strict=True))
+        names = (("offset", "px"), ("sigma", "px"), ("time", "s"))
+        return {**{f"common_{q}{a}_{u}": 0.0 for q, u in names for a in ("", "_x", "_y")}, **out}
+    lag, cx, cy = (np.array(v, dtype=float) for v in zip(*cov, strict=True))
+    fits = {"": offset_gauss_markov_fit(lag, 0.5 * (cx + cy), dt), "_x": offset_gauss_markov_fit(lag, cx, dt),
+            "_y": offset_gauss_markov_fit(lag, cy, dt)}  # fmt: skip
+    for axis, (offset, sigma, tau) in fits.items():
+        out.update({f"common_offset{axis}_px": offset, f"common_sigma{axis}_px": sigma, f"common_time{axis}_s": tau})
+    return out
+
+
+def offset_gauss_markov_fit(lag: np.ndarray, c: np.ndarray, dt: float = 1.0) -> tuple[float, float, float]:
+    """(offset, sigma, tau) of C(lag) = offset^2 + sigma^2 exp(-lag dt / tau) fitted to covariances c: tau on a
+    grid of 2-2000 s, offset^2 and sigma^2 >= 0 by least squares at each."""
     best = None
     for tau in np.geomspace(2.0, 2000.0, 61):
         A = np.stack([np.ones_like(lag), np.exp(-lag * dt / tau)], axis=1)
@@ -208,8 +221,7 @@ def common_mode_fit(
         if best is None or err < best[0]:
             best = (err, tau, coef)
     _, tau, (offset2, sigma2) = best
-    return {"common_offset_px": float(np.sqrt(offset2)), "common_sigma_px": float(np.sqrt(sigma2)),
-            "common_time_s": float(tau), **out}  # fmt: skip
+    return float(np.sqrt(offset2)), float(np.sqrt(sigma2)), float(tau)
 
 
 def error_statistics(tracks: pd.DataFrame, acf: pd.DataFrame, dt: float = 1.0) -> dict[str, float]:

@@ -199,14 +199,21 @@ class CraterNavigator:
             common_bias_time_s=common_bias_time_s,
             common_drift_sigma_pxps=common_drift_sigma_pxps,
         )
-        # (sigma, phi) of each common image-plane offset in x, in order: the pointing offset, the detector's
-        # constant offset, its Gauss-Markov part g.
-        self.common_blocks = [(self.pointing_sigma_px, 1.0)] if self.pointing_sigma_px else []
-        if common_offset_sigma_px:
-            self.common_blocks.append((float(common_offset_sigma_px), 1.0))
-        if common_bias_sigma_px:
-            phi = 1.0 if not common_bias_time_s else float(np.exp(-self.dt / float(common_bias_time_s)))
-            self.common_blocks.append((float(common_bias_sigma_px), phi))
+        # (sigma, phi) of each common image-plane offset in x, per image axis (u, v), in order: the pointing
+        # offset, the detector's constant offset, its Gauss-Markov part g. Each sigma and time is one number or
+        # one per axis: the sun's direction is fixed in the image, and the shading shift along it is larger and
+        # longer-lived than across it (experiments/mc_5km/README.md).
+        # An axis fitted at zero keeps a floor of COMMON_SIGMA_FLOOR_PX: a state of no variance has no Cholesky
+        # factor (the health check), and 1e-3 px moves no fix.
+        self.common_blocks = [(np.full(2, self.pointing_sigma_px), np.ones(2))] if self.pointing_sigma_px else []
+        offset = per_axis(common_offset_sigma_px, "filter.common_offset_sigma_px")
+        if offset.any():
+            self.common_blocks.append((np.maximum(offset, COMMON_SIGMA_FLOOR_PX), np.ones(2)))
+        bias = per_axis(common_bias_sigma_px, "filter.common_bias_sigma_px")
+        if bias.any():
+            tau = per_axis(common_bias_time_s, "filter.common_bias_time_s")
+            phi = np.where(tau > 0, np.exp(-self.dt / np.where(tau > 0, tau, 1.0)), 1.0)  # no time: constant
+            self.common_blocks.append((np.maximum(bias, COMMON_SIGMA_FLOOR_PX), phi))
         # A drift every crater's bias shares (px/s; the detector's error changing alike as every crater crosses
         # the image): two constant states D after the offsets, b_i <- b_i + (d_i + D) dt. Needs crater states.
         self.common_drift_sigma = float(common_drift_sigma_pxps or 0.0)
@@ -261,7 +268,7 @@ class CraterNavigator:
             P[6:9, 6:9] = self.acceleration_covariance(x)
         for i, (sigma, _phi) in enumerate(self.common_blocks):
             j = self.n_dynamic + 2 * i
-            P[j : j + 2, j : j + 2] = sigma**2 * np.eye(2)
+            P[j : j + 2, j : j + 2] = np.diag(np.broadcast_to(sigma, 2) ** 2)
         if self.rotation_sigma:
             P[self.rotation_index, self.rotation_index] = self.rotation_sigma**2
         if self.common_drift_sigma:
@@ -338,8 +345,9 @@ class CraterNavigator:
         Q[:nd, :nd] = self.process_noise(x[:nd])
         for i, (sigma, phi) in enumerate(self.common_blocks):  # the common offsets: Gauss-Markov (phi 1: constant)
             j = nd + 2 * i
-            F[j : j + 2, j : j + 2] *= phi
-            Q[j : j + 2, j : j + 2] = sigma**2 * (1.0 - phi**2) * np.eye(2)
+            sigma, phi = np.broadcast_to(sigma, 2), np.broadcast_to(phi, 2)
+            F[j : j + 2, j : j + 2] = np.diag(phi)
+            Q[j : j + 2, j : j + 2] = np.diag(sigma**2 * (1.0 - phi**2))
         return predict(x, P, lambda s: np.concatenate([self.f(s[:nd]), F[nd:, nd:] @ s[nd:]]), F, Q)
 
     # -- crater states ---------------------------------------------------------------------------------
@@ -486,3 +494,14 @@ def _refuse_auto(measured_by: str, **settings) -> None:
         if isinstance(value, str):
             raise ValueError(f"filter.{key}={value!r}: 'auto' is measured by the Monte Carlo set-up "
                              f"({measured_by}); give a number here")  # fmt: skip
+
+
+COMMON_SIGMA_FLOOR_PX = 1e-3
+
+
+def per_axis(value, key: str) -> np.ndarray:
+    """A setting given as one number (both image axes) or two ([u, v]) as two non-negative floats; null -> 0."""
+    v = np.array([float(x) for x in value] if hasattr(value, "__len__") else [float(value or 0.0)] * 2)
+    if v.size != 2 or not np.all(np.isfinite(v)) or np.any(v < 0):
+        raise ValueError(f"{key}={value!r}: expected null, a number or two non-negative numbers [u, v]")
+    return v

@@ -118,26 +118,29 @@ def simulated_system_bound(mc, sigma_px: float, omega: float, rho: float = 0.0, 
 
 
 def crater_state_bound(mc, white_sigma_px: float, bias_sigma_px: float, drift_sigma_pxps: float = 0.0,
-                       landmark_sigma_m: float = 0.0, common_sigma_px: float = 0.0, shading_sigma_px: float = 0.0,
-                       shading_time_s: float | None = None, transitions: np.ndarray | None = None,
+                       landmark_sigma_m: float = 0.0, common_sigma_px=0.0, shading_sigma_px=0.0,
+                       shading_time_s=None, transitions: np.ndarray | None = None,
                        omega: float = 0.0, mu: float | None = None, common_drift_sigma_pxps: float = 0.0,
                        rotation_sigma_rad: float = 0.0) -> np.ndarray:  # fmt: skip
     """Bound covariances (N, 6, 6) with per-crater biases and drifts, catalog errors, a constant common
     pointing offset and a Gauss-Markov common detector offset (`shading_*`: the same sun moves every centre of
     a frame alike) and a drift every crater's bias shares (`common_drift_sigma_pxps`), and the camera's constant
     turn about its boresight (`rotation_sigma_rad`: the misalignment's third axis) -- the module docstring's
-    last model -- along truth 0 of `mc`."""
+    last model -- along truth 0 of `mc`. The common offsets' sigmas and time: one number or one per image axis
+    (a time of None or 0: constant)."""
     nav, source, x_true = mc.navigator, mc.source, mc.x_true
     dt = float(np.median(np.diff(mc.t))) if len(mc.t) > 1 else 1.0
     if transitions is None:
         transitions = dynamics.truth_transition(x_true, dt, nav.mu if mu is None else mu, omega)
     per = 4 if drift_sigma_pxps else 2  # bias (u, v), drift (u, v)
     base = 13  # [v, r], the common pointing offset, the common detector offset, the common drift, the turn
-    phi_g = 1.0 if not shading_time_s else float(np.exp(-dt / float(shading_time_s)))
+    tau_g = np.broadcast_to(np.asarray(0.0 if shading_time_s is None else shading_time_s, float), 2)
+    phi_g = np.where(tau_g > 0, np.exp(-dt / np.where(tau_g > 0, tau_g, 1.0)), 1.0)
+    common, shading = (np.broadcast_to(np.asarray(v, float), 2) for v in (common_sigma_px, shading_sigma_px))
     P = np.zeros((base, base))
     P[:6, :6] = mc.initial.P0()
-    P[6:8, 6:8] = common_sigma_px**2 * np.eye(2)
-    P[8:10, 8:10] = shading_sigma_px**2 * np.eye(2)
+    P[6:8, 6:8] = np.diag(common**2)
+    P[8:10, 8:10] = np.diag(shading**2)
     P[10:12, 10:12] = common_drift_sigma_pxps**2 * np.eye(2)
     P[12, 12] = rotation_sigma_rad**2
     rows = np.zeros(0, dtype=np.int64)
@@ -185,13 +188,13 @@ def crater_state_bound(mc, white_sigma_px: float, bias_sigma_px: float, drift_si
         if k + 1 < len(x_true):
             F = np.eye(len(P))
             F[:6, :6] = transitions[k]
-            F[8:10, 8:10] *= phi_g
+            F[8:10, 8:10] = np.diag(phi_g)
             b = np.arange(base, len(P), per)
             if per == 4:
                 F[b, b + 2] = F[b + 1, b + 3] = dt
             F[b, 10], F[b + 1, 11] = dt, dt
             P = F @ P @ F.T
-            P[8:10, 8:10] += shading_sigma_px**2 * (1.0 - phi_g**2) * np.eye(2)
+            P[8:10, 8:10] += np.diag(shading**2 * (1.0 - phi_g**2))
             P = 0.5 * (P + P.T)
     return out
 

@@ -429,11 +429,13 @@ def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_
                                    acceleration_axes=nav.acceleration_axes)  # fmt: skip
         bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_field")], axis=1)
     if fit or landmark_sigma_m or common_sigma_px or turn_sigma_rad:
-        tau_g = fit.get("common_time_s")
-        constant = float(np.hypot(common_sigma_px, fit.get("common_offset_px", 0.0)))  # pointing + detector offset
+        # the offsets common to a frame's craters per image axis (as the filter's auto model has them)
+        offset, shading, tau_g = (np.asarray(_fitted_value(fit, k, 0.0), float)
+                                  for k in ("common_offset_px", "common_sigma_px", "common_time_s"))  # fmt: skip
+        constant = np.hypot(common_sigma_px, offset)  # pointing + detector offset
         B = crater_state_bound(mc, fit.get("drift_white_sigma_px", sigma_true), fit.get("drift_bias_sigma_px", 0.0),
                                fit.get("drift_sigma_pxps", 0.0), landmark_sigma_m, constant,
-                               fit.get("common_sigma_px", 0.0), tau_g if tau_g and np.isfinite(tau_g) else None,
+                               shading, np.where(np.isfinite(tau_g), tau_g, 0.0),
                                transitions=Phi,
                                common_drift_sigma_pxps=fit.get("drift_common_sigma_pxps", 0.0),
                                rotation_sigma_rad=turn_sigma_rad)  # fmt: skip
@@ -475,9 +477,12 @@ def crater_state_model(errors: tuple[dict, pd.DataFrame] | None, kw: dict) -> di
              "common_offset_sigma_px": 0.0, "common_bias_sigma_px": 0.0, "common_bias_time_s": None,
              "common_drift_sigma_pxps": 0.0}  # fmt: skip
     stats = _fitted(errors) or None
-    out = {k: (stats.get(v, white[k]) if stats else white[k]) if kw.get(k) == "auto" else kw.get(k)
+    out = {k: (_fitted_value(stats, v, white[k]) if stats else white[k]) if kw.get(k) == "auto" else kw.get(k)
            for k, v in keys.items()}  # fmt: skip
-    if out["common_bias_time_s"] is not None and not np.isfinite(out["common_bias_time_s"]):
+    tau = out["common_bias_time_s"]
+    if isinstance(tau, list):  # per image axis: a time not measured is a constant offset there
+        out["common_bias_time_s"] = [t if np.isfinite(t) else 0.0 for t in tau]
+    elif tau is not None and not np.isfinite(tau):
         out["common_bias_time_s"] = None  # constant over the lags measured
     if not out["crater_bias_sigma_px"] and not out["crater_drift_sigma_pxps"] and not kw.get("landmark_sigma_m"):
         out["crater_bias_sigma_px"] = None  # nothing persistent per crater: no crater states
@@ -489,6 +494,17 @@ def crater_state_model(errors: tuple[dict, pd.DataFrame] | None, kw: dict) -> di
              "Gauss-Markov of %s s, common drift %s px/s (%s)",
              *(out[k] for k in keys), "fitted along the truths' frames" if stats else "white errors")  # fmt: skip
     return out
+
+
+def _fitted_value(stats: dict, key: str, default):
+    """A fitted statistic; for the offsets common to a frame's craters, per image axis ([u, v]) where the fit
+    has them (`common_mode_fit`: common_offset_x_px, ...)."""
+    if key.startswith("common_"):
+        unit = key.rsplit("_", 1)[1]
+        x, y = (key.replace(f"_{unit}", f"_{a}_{unit}") for a in "xy")
+        if x in stats and y in stats:
+            return [float(stats[x]), float(stats[y])]
+    return stats.get(key, default)
 
 
 def acceleration_model(trajectory_cfg, arcs: list[pd.DataFrame] | None, kw: dict) -> dict:

@@ -156,16 +156,25 @@ MC_STAT_ROWS = [
         fmt="{:.4f}",
     ),
     Row(
-        "detector error common to a frame's craters: constant offset, 1 sigma per axis (px)",
+        "detector error common to a frame's craters: constant offset, 1 sigma per axis, pooled (px)",
         "common_offset_px",
         fmt="{:.3f}",
     ),
     Row(
-        "detector error common to a frame's craters: Gauss-Markov part, 1 sigma per axis (px)",
+        "detector error common to a frame's craters: Gauss-Markov part, 1 sigma per axis, pooled (px)",
         "common_sigma_px",
         fmt="{:.3f}",
     ),
-    Row("detector error common to a frame's craters: correlation time (s)", "common_time_s", fmt="{:.0f}"),
+    Row("detector error common to a frame's craters: correlation time, pooled (s)", "common_time_s", fmt="{:.0f}"),
+    *[
+        Row(f"the same along image {a} alone (the filter's model): {what}", f"common_{key}_{a}_{unit}", fmt=fmt)
+        for a in "xy"
+        for what, key, unit, fmt in [
+            ("constant offset (px)", "offset", "px", "{:.3f}"),
+            ("Gauss-Markov sigma (px)", "sigma", "px", "{:.3f}"),
+            ("correlation time (s)", "time", "s", "{:.0f}"),
+        ]  # fmt: skip
+    ],
 ]
 
 #: The 1 km descent Monte Carlo's table: the paper's form and trn's guarded variant side by side.
