@@ -416,22 +416,44 @@ RADIAL_PULL_NOTES = (
 
 #: Session 15's two changes on the 1 km descent (mc_1km_500_guarded).
 GUARDED_SESSION15_NOTES = (
-    " On mc_1km_500_guarded (pinhole camera, no altimeter) both changes together, then 500 trials on 50 truths "
-    "(ten trials each): NEES in band with one trial per truth 0.538 -> 0.778, over all 500 trials 0.270 -> 0.462, "
+    " On mc_1km_500_guarded (pinhole camera, no altimeter) both changes together, then 500 trials on 50 truths (ten"
+    " trials each): NEES in band with one trial per truth 0.538 -> 0.778, over all 500 trials 0.270 -> 0.462, "
     "steady-state NEES 6.07, inside 3 sigma 0.9992, RMS 1.21x the correlated bound, lock lost 0.002 (published at "
     "git 495f6bd). **A truth per trial (2026-12-18, session 16; task.realizations: 500, the run issue 17 asks for: "
-    "250,000 frames rendered and detected, 1 h 41 min on 2 cores, then 9 min of bounds and 8 of trials)** -- the "
-    "rows above: NEES in its band on no frame. The band of a mean over 500 independent trials is narrow (5.70-6.31 "
-    "for 6 states) and the steady-state NEES is 6.65, 11 % over: the filter is a little overconfident, and 50 "
-    "truths could not show it (their band, 5.08-7.00, held 6.07). Most of the excess is across track (NEES of the "
-    "cross-track position 1.19, velocity 1.29; the other axes 0.90-1.11), where the detector's common offset, "
-    "pooled over the two image axes in the filter, is larger along image x (session 15's patch with an offset per "
-    "image axis: cross-track velocity NEES 1.39 -> 1.09 on mc_5km) -- the next model change. 6.43 on trial-frames "
-    "with no wrong match in the last 60 frames, 7.77 on the others. The trials share a radial velocity error of -0.056 "
-    "m/s (9 standard errors over the truths; 50 truths had shown -0.033 +- 0.017) and +0.026 along track (3): with no "
-    "altimeter the radius is held only by the craters' scale. Still met: inside 3 sigma 0.999, RMS 1.24x the "
-    "correlated bound. Lock lost on 0.038 (19 of 500), where 50 truths had lost 1 of 500 trials: the wider sample "
-    "of truths finds more of the places where the guarded quadrant spread fails; not looked into yet."
+    "250,000 frames rendered and detected, 1 h 41 min on 2 cores, then 9 min of bounds and 8 of trials)** -- "
+    "published at git d5709bd: NEES in its band on no frame. The band of a mean over 500 independent trials is "
+    "narrow (5.70-6.31 for 6 states) and the steady-state NEES is 6.65, 11 % over: the filter is a little "
+    "overconfident, and 50 truths could not show it (their band, 5.08-7.00, held 6.07). Most of the excess is "
+    "across track (NEES of the cross-track position 1.19, velocity 1.29; the other axes 0.90-1.11), where the "
+    "detector's common offset, pooled over the two image axes in the filter, is larger along image x (session 15's "
+    "patch with an offset per image axis: cross-track velocity NEES 1.39 -> 1.09 on mc_5km) -- the next model "
+    "change. 6.43 on trial-frames with no wrong match in the last 60 frames, 7.77 on the others. The trials share a"
+    " radial velocity error of -0.056 m/s (9 standard errors over the truths; 50 truths had shown -0.033 +- 0.017) "
+    "and +0.026 along track (3): with no altimeter the radius is held only by the craters' scale. Still met: inside"
+    " 3 sigma 0.999, RMS 1.24x the correlated bound. Lock lost on 0.038 (19 of 500), where 50 truths had lost 1 of "
+    "500 trials: the wider sample of truths finds more of the places where the guarded quadrant spread fails -- and"
+    " 8 of the 19 were a round-off stop at frame 0 (below)."
+)
+
+#: Session 17's two changes (mc_5km and mc_1km_500_guarded): the common offset per image axis, the frame-0 stop.
+SESSION17_NOTES = (
+    " **The common offset per image axis (2026-12-18, session 17).** The detector's offset common to a frame's "
+    "craters is anisotropic -- along image x (the sun's axis in the world) a Gauss-Markov part of 0.070 px with "
+    "a 142 s correlation time on mc_5km's truths (0.073 px, 126 s on mc_1km_500_guarded's), along y 0.033 px and "
+    "32 s (0.032, 36 s), where the pooled fit had 0.051 px and 80 s -- and the filter now takes a sigma and time "
+    "per axis (filter.common_*: one number or [u, v]; auto: trn.eval.correlation.common_mode_fit per axis; the "
+    "correlated bound the same). Against the pooled model on the same truths: mc_5km NEES in band 0.900 -> 0.898, "
+    "steady-state NEES 5.85 -> 5.73, cross-track NEES (position / velocity) 1.57 / 1.12 -> 1.35 / 0.88, along "
+    "track 0.84 / 1.00 -> 0.91 / 1.15; mc_1km_500_guarded steady-state NEES 6.65 -> 6.62, cross track 1.19 / "
+    "1.29 -> 1.06 / 1.09, along track 1.03 / 1.11 -> 1.15 / 1.25. So the per-axis model moves the excess from "
+    "across to along track and removes little of it: mc_1km_500_guarded's NEES stays out of its 500-trial band "
+    "(5.70-6.31) on every frame. Kept because it is what the measurement shows, not for the score. **A trial "
+    "stopped at frame 0 for round-off**: the local-axis acceleration prior T' diag T was symmetric only to the last "
+    "bit, and a trial whose first frame matched nothing, with no altimeter (the 1 km descent's pinhole camera), "
+    "kept it unsymmetrised until the health check's Cholesky test stopped it -- 8 of mc_1km_500_guarded's 500 "
+    "trials (3 km from the truth at the start, no catalog crater matched in the first frame), which the lock-lost "
+    "fraction counted; the prior is now symmetrised. Lock lost 0.038 -> 0.020 there (11 trials end above 200 m, "
+    "most after many frames with a wrong match), final RMS over all trials 314 -> 97.6 m."
 )
 
 REPORTS = [
@@ -460,7 +482,7 @@ REPORTS = [
             Row("correct matches (fraction)", "correct_match_fraction", fmt="{:.3f}")],
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
-           + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES),
+           + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES + SESSION17_NOTES),
     Report("mc_5km_white", "The filter on white pixel errors: consistency and the bound (mc_5km's truths)",
            "Not in the paper (issue 17's check): mc_5km's set-up, its GRGM900C truths spread over the band, with "
            "the simulated detector's independent white errors of the characterised sigma and no attitude, catalog "
@@ -511,7 +533,7 @@ REPORTS = [
            MC_1KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES
-           + GUARDED_SESSION15_NOTES),
+           + GUARDED_SESSION15_NOTES + SESSION17_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
