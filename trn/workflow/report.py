@@ -517,13 +517,18 @@ REPORTS = [
            "14; experiments/mc_5km_white has why) the bare quadrant spread lost lock on 0.318 of the trials, "
            "where it lost 0.182 with every truth on one pass (git 54b194f): more of the band's terrain to "
            "mismatch on, or the filter; not analysed. Since session 15 (the Gauss-Markov sigma per local axis, the "
-           "boresight turn as a state: experiments/mc_5km) it loses lock on 0.530 (the row above): the sigma per "
-           "axis does it -- with the isotropic sigma and its tau (`python -m trn.run +experiment=mc_1km_500 "
+           "boresight turn as a state: experiments/mc_5km) it lost lock on 0.530 (published at git d5709bd): the sigma "
+           "per axis did it -- with the isotropic sigma and its tau (`python -m trn.run +experiment=mc_1km_500 "
            "filter.acceleration_sigma=2.592e-4 filter.acceleration_time_s=278 filter.rotation_state=false "
            "task.publish=false`) 0.318 again; without the turn alone (`filter.rotation_state=false`) or with the "
-           "old tau alone (`filter.acceleration_time_s=278`) 0.530. On this descent there is no altimeter, and "
-           "the larger radial sigma (3.6e-4 m/s^2, was 2.6e-4 on every axis) loosens the radius the bare "
-           "quadrant spread matches from; the guarded variant (mc_1km_500_guarded) loses lock on 0.002."),
+           "old tau alone (`filter.acceleration_time_s=278`) 0.530. Not, as written then, by loosening the radius: "
+           "the local-axis prior T' diag T was symmetric only to round-off, and the filter's health check (a "
+           "Cholesky factor of a symmetric P) stopped at frame 0 every trial whose first frame matched nothing -- "
+           "204 of the 500 here, with no altimeter to symmetrise P first. Symmetrised (2026-12-18, session 17) the "
+           "bare form loses lock on 0.318 again (the row above), and its lost trials now fly to the end instead of "
+           "stopping, so the steady-state rows are over all 500 trials (steady-state mean error 1,472 m, NEES 81; "
+           "at git d5709bd over the 296 still flying: 538 m, 33); the converged runs' final RMS is 126 m (127 "
+           "then). The guarded variant (mc_1km_500_guarded) loses lock on 0.020."),
     Report("mc_1km_500_guarded", "The 1 km descent Monte Carlo with trn's guards on the quadrant spread",
            "As mc_1km_500 (the paper's Sec. IV-D set-up) with the quadrant spread's guards: a pre-shift by the "
            "dominant offset for the first 10 frames, anchors walking to the nearest detection with a catalog crater "
