@@ -545,7 +545,10 @@ REPORTS = [
            "of issue 16 (dispersed starts, GRGM900C, attitude and catalog errors) and mc_1km_500's int8 detector, "
            "the bare quadrant spread gets few fixes a frame here and most trials lose lock (rows below, and "
            "errors.png); before them (one truth, no attitude or catalog errors, published until 2026-12-17): final "
-           "horizontal error 6.3 m, altitude 731 m, 0.17 converged.",
+           "horizontal error 6.3 m, altitude 731 m, 0.17 converged. Until 2026-12-18 (git d5709bd) 38 of the 100 "
+           "trials stopped at frame 0 on a round-off asymmetry of the filter's prior (experiments/mc_1km_500 has "
+           "it); they now fly on: lock lost 0.94 -> 0.92, and the means are over all 100 trials (final 3D error "
+           "1,771 m over the 62 flying then, 2,577 m over all now).",
            "python -m trn.run +experiment=mc_ortho_no_altimeter",
            [Row("initial 3D position error (m, mean)", "initial_pos_mean_m"),
             Row("final horizontal error (m, mean)", "final_horiz_mean_m"),
