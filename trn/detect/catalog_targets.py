@@ -20,8 +20,7 @@ import torch
 from torch.utils.data import ConcatDataset, DataLoader, Dataset
 
 from trn.detect.datamodule import holdout_split
-from trn.detect.datasets import to_tensors
-from trn.detect.scenes import SceneDataModule, scene_targets
+from trn.detect.scenes import SceneDataModule, centernet_sample, scene_targets
 
 
 class CatalogTargetsDataset(Dataset):
@@ -60,16 +59,8 @@ class CatalogTargetsDataset(Dataset):
             raise FileNotFoundError(f"{self.folder / row['image']}: unreadable image (frame {row['frame']})")
         craters = self.craters.get(int(row["frame"]), pd.DataFrame(columns=["x", "y", "r", "relief"]))
         t = scene_targets(craters, image.shape, self.min_relief, 0.5 * self.min_relief, **self.targets)
-        target = np.stack([t["rim"], t["heat"], t["logr"], t["weight"]])
-        if self.augment:
-            rng = np.random.default_rng([self.seed, i, torch.randint(0, 2**31 - 1, ()).item()])
-            if rng.uniform() < 0.5:
-                image, target = image[:, ::-1], target[:, :, ::-1]
-            if rng.uniform() < 0.5:
-                image, target = image[::-1], target[:, ::-1]
-        out = to_tensors(np.ascontiguousarray(image))
-        out["mask"] = torch.from_numpy(np.ascontiguousarray(target))
-        return out
+        rng = np.random.default_rng([self.seed, i, torch.randint(0, 2**31 - 1, ()).item()]) if self.augment else None
+        return centernet_sample(image, t, rng)
 
 
 class MixedDataModule(pl.LightningDataModule):

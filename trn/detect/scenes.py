@@ -200,15 +200,21 @@ class SceneDataset(Dataset):
             rng = np.random.default_rng([self.seed, i, torch.randint(0, 2**31 - 1, ()).item()])
         image, craters = self.render(i, rng)
         t = scene_targets(craters, image.shape, self.min_relief, self.ignore_relief, **self.targets)
-        target = np.stack([t["rim"], t["heat"], t["logr"], t["weight"]])
-        if not self.fixed:
-            if rng.uniform() < 0.5:
-                image, target = image[:, ::-1], target[:, :, ::-1]
-            if rng.uniform() < 0.5:
-                image, target = image[::-1], target[:, ::-1]
-        out = to_tensors(np.ascontiguousarray(image))
-        out["mask"] = torch.from_numpy(np.ascontiguousarray(target))
-        return out
+        return centernet_sample(image, t, None if self.fixed else rng)
+
+
+def centernet_sample(image: np.ndarray, targets: dict[str, np.ndarray], rng: np.random.Generator | None = None) -> dict:
+    """{image (3, H, W), mask (4, H, W): rim, heat, logr, weight} from an image and its `scene_targets`; with rng,
+    mirrored left-right and up-down, each with probability 1/2 (image and targets alike)."""
+    target = np.stack([targets["rim"], targets["heat"], targets["logr"], targets["weight"]])
+    if rng is not None:
+        if rng.uniform() < 0.5:
+            image, target = image[:, ::-1], target[:, :, ::-1]
+        if rng.uniform() < 0.5:
+            image, target = image[::-1], target[:, ::-1]
+    out = to_tensors(np.ascontiguousarray(image))
+    out["mask"] = torch.from_numpy(np.ascontiguousarray(target))
+    return out
 
 
 RENDER_KEYS = {"elevation_deg", "elevation_power", "fill", "fresh_probability", "texture", "texture_hurst",
