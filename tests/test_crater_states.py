@@ -54,12 +54,13 @@ def test_crater_states_make_the_filter_consistent_with_catalog_errors_that_white
     assert 4.5 < stats["nees"].iloc[20:].mean() < 7.5
 
 
-@pytest.mark.parametrize("rotation,axes", [(0.0, "pooled"), (2e-3, "pooled"), (0.0, "per_axis")])
-def test_the_crater_state_bound_is_the_filters_covariance_on_an_exact_linear_case(rotation, axes):
+@pytest.mark.parametrize("rotation,axes,scale", [(0.0, "pooled", 0.0), (2e-3, "pooled", 0.0), (0.0, "per_axis", 0.0),
+                                                 (2e-3, "pooled", 1e-3)])  # fmt: skip
+def test_the_crater_state_bound_is_the_filters_covariance_on_an_exact_linear_case(rotation, axes, scale):
     """Perfect detections and the filter's own dynamics, started at the truth: the EKF stays on the truth, so
     its covariance is the covariance recursion of the linear system the bound computes (with and without the
-    camera's turn about its boresight as a state; the common shading offset the same on both image axes or
-    its own sigma and time on each)."""
+    camera's turn about its boresight and its scale error as states; the common shading offset the same on
+    both image axes or its own sigma and time on each)."""
     mc = _monte_carlo(sigma_px=0.0, filter_sigma_px=0.3, sigma_acc=1e-12, adaptive=False, n=60)
     nav = mc.navigator
     nav.crater_bias_sigma, nav.crater_drift_sigma, nav.crater_white_sigma = 0.25, 0.004, 0.2
@@ -67,11 +68,11 @@ def test_the_crater_state_bound_is_the_filters_covariance_on_an_exact_linear_cas
     shading, tau = (0.05, 200.0) if axes == "pooled" else (np.array([0.08, 0.02]), np.array([150.0, 30.0]))
     nav.common_blocks = [(0.1, 1.0), (shading, np.exp(-1.0 / tau))]  # pointing offset; shading, Gauss-Markov
     nav.common_drift_sigma = 0.002  # a drift every crater's bias shares
-    nav.rotation_sigma = rotation
+    nav.rotation_sigma, nav.scale_sigma = rotation, scale
     Phi = np.stack([nav.F(x) for x in mc.x_true[:-1]])
     B = crater_state_bound(mc, 0.2, 0.25, 0.004, landmark_sigma_m=150.0, common_sigma_px=0.1,
                            shading_sigma_px=shading, shading_time_s=tau, transitions=Phi,
-                           common_drift_sigma_pxps=0.002, rotation_sigma_rad=rotation)  # fmt: skip
+                           common_drift_sigma_pxps=0.002, rotation_sigma_rad=rotation, scale_sigma=scale)  # fmt: skip
     x, P = nav.initial_state(mc.x_true[0]), nav.initial_covariance(mc.initial.P0())
     rng = np.random.default_rng(0)
     for k in range(len(mc.x_true)):
@@ -81,7 +82,8 @@ def test_the_crater_state_bound_is_the_filters_covariance_on_an_exact_linear_cas
         assert info.used == info.matched > 0
         np.testing.assert_allclose(P[:6, :6], B[k], rtol=2e-3, atol=1e-9)
         assert np.linalg.norm(x[3:6] - mc.x_true[k, 3:]) < 1e-3
-        assert len(x) == 12 + (rotation > 0) + 4 * len(nav.bias_rows)  # states only for the craters in view
+        # states only for the craters in view
+        assert len(x) == 12 + (rotation > 0) + (scale > 0) + 4 * len(nav.bias_rows)
         if k + 1 < len(mc.x_true):
             x, P = nav.predict(x, P)
 

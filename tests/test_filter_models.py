@@ -343,3 +343,33 @@ def test_the_boresight_rotation_state_recovers_a_turned_image():
         assert info.used == len(seen["x"])
     sigma = float(np.sqrt(P[6, 6]))
     assert abs(x[6] - psi) < 3 * sigma and sigma < 0.1 * 4e-3
+
+
+def test_the_camera_scale_state_recovers_a_scaled_image():
+    """filter.scale_state: detections of the true craters scaled by 1 + s (s = 2e-3) about the image centre,
+    with the altitude fixed by the altimeter (else a scale is an altitude); the filter at the true state
+    estimates s (one constant state after the turn) within its own 3 sigma and inside a tenth of its prior, and
+    with no scale error it stays within 3 sigma of zero."""
+    from trn.nav.navigator import CraterNavigator, Frame
+
+    mc = _monte_carlo(sigma_px=0.2, n=2)
+    base = {"camera": mc.navigator.camera, "index": mc.navigator.index, "matcher": mc.navigator.matcher, "dt": 1.0,
+            "sigma_px": 0.2, "adaptive_r": False, "altimeter_sigma_m": 1.0}  # fmt: skip
+    x_true = mc.x_true[0]
+    altitude = float(np.linalg.norm(x_true[3:6]) - mc.navigator.radius)
+    for s_true in (2e-3, 0.0):
+        nav = CraterNavigator(**base, rotation_state=True, rotation_sigma_rad=4e-3, scale_state=True,
+                              scale_sigma=1e-2)  # fmt: skip
+        assert nav.n_states == 8 and (nav.rotation_index, nav.scale_index) == (6, 7)
+        seen = nav.predicted_craters(x_true)
+        (cx, cy), rng = nav.camera.center, np.random.default_rng(2)
+        x, P = nav.initial_state(x_true), nav.initial_covariance(np.diag([1.0] * 3 + [50.0**2] * 3))
+        assert P[7, 7] == pytest.approx(1e-2**2)
+        for k in range(30):
+            det = {"x": cx + (1 + s_true) * (seen["x"] - cx) + rng.normal(0, 0.2, len(seen["x"])),
+                   "y": cy + (1 + s_true) * (seen["y"] - cy) + rng.normal(0, 0.2, len(seen["x"])),
+                   "a": seen["a"], "catalog_row": seen["catalog_row"]}  # fmt: skip
+            x, P, info = nav.update(x, P, Frame(detections=det, altitude_m=altitude), k)
+            assert info.used == len(seen["x"])
+        sigma = float(np.sqrt(P[7, 7]))
+        assert abs(x[7] - s_true) < 3 * sigma and sigma < 0.1 * 1e-2

@@ -62,3 +62,7 @@ pointing_states: false
 # track, psi v / gsd, which the consider term above does not hold (with the simulated detector on mc_5km's truths:
 # cross-track velocity NEES 3.4 without it, 0.87 with it; experiments/mc_5km/README.md).
 rotation_state: true
+# Estimate the camera model's scale error (focal length, or an orthographic patch's pixel scale; one constant state,
+# prior sigma the truth model's task.intrinsics_error; none without one). Off: not modelled -- it scales the craters'
+# flow across the image by 1 + s, s v of ground speed every frame alike (1e-4: 0.16 m/s at 1.6 km/s).
+scale_state: false

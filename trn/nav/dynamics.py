@@ -221,6 +221,16 @@ def truth_transition(x_true: np.ndarray, dt: float, mu: float = GM_MOON, omega: 
     return sol.y[:, -1].reshape(N, 42)[:, 6:].reshape(N, 6, 6)
 
 
+def markov_phi(dt: float, tau_s) -> np.ndarray | float:
+    """exp(-dt / tau) of a first-order Gauss-Markov state over one step, per element of `tau_s`; 1 where the time
+    is None, zero or negative (no correlation time: a constant state)."""
+    if tau_s is None:
+        return 1.0
+    tau = np.asarray(tau_s, dtype=float)
+    phi = np.where(tau > 0, np.exp(-float(dt) / np.where(tau > 0, tau, 1.0)), 1.0)
+    return float(phi) if phi.ndim == 0 else phi
+
+
 def process_noise(dt: float, sigma_acc: float) -> np.ndarray:
     """Q of a white acceleration of spectral density sigma_acc^2 ((m/s^2)^2 / Hz), [v, r] ordering."""
     q = sigma_acc**2

@@ -85,6 +85,8 @@ class CraterNavigator:
         pointing_sigma_px: float | None = None,
         rotation_state: bool = False,
         rotation_sigma_rad: float | None = None,
+        scale_state: bool = False,
+        scale_sigma: float | None = None,
         common_offset_sigma_px: float | str | None = None,
         common_bias_sigma_px: float | str | None = None,
         common_bias_time_s: float | str | None = None,
@@ -187,6 +189,12 @@ class CraterNavigator:
         # `rotation_state`, psi is one constant state (prior sigma from the truth model's misalignment), after the
         # common offsets: the rotation is seen in the spread of each frame's craters, as an offset is not.
         self.rotation_sigma = float(rotation_sigma_rad or 0.0) if rotation_state else 0.0
+        # The camera's scale (focal length, or an orthographic patch's pixel scale) known to a relative error s:
+        # every crater sits (1 + s) times as far from the image centre as the model puts it. To the fixes that
+        # is mostly altitude (s h: 10 m at 100 km for 1e-4), but it also scales the craters' flow across the
+        # image -- s v of ground speed, 0.16 m/s at 1.6 km/s, every frame alike, which no crater or drift state
+        # holds. With `scale_state`, s is one constant state after the turn (prior sigma: the truth model's).
+        self.scale_sigma = float(scale_sigma or 0.0) if scale_state else 0.0
         # The detector's error common to every crater of a frame (the same sun, the same terrain type: shading
         # moves every centre the same way), varying slowly along the orbit: two more image-plane states g,
         # first-order Gauss-Markov of `common_bias_sigma_px` and `common_bias_time_s`. Invisible in the
@@ -212,7 +220,7 @@ class CraterNavigator:
         bias = per_axis(common_bias_sigma_px, "filter.common_bias_sigma_px")
         if bias.any():
             tau = per_axis(common_bias_time_s, "filter.common_bias_time_s")
-            phi = np.where(tau > 0, np.exp(-self.dt / np.where(tau > 0, tau, 1.0)), 1.0)  # no time: constant
+            phi = dynamics.markov_phi(self.dt, tau)  # an axis with no time: constant
             self.common_blocks.append((np.maximum(bias, COMMON_SIGMA_FLOOR_PX), phi))
         # A drift every crater's bias shares (px/s; the detector's error changing alike as every crater crosses
         # the image): two constant states D after the offsets, b_i <- b_i + (d_i + D) dt. Needs crater states.
@@ -237,12 +245,17 @@ class CraterNavigator:
     def n_states(self) -> int:
         """The states every flight has: the dynamic ones, then the pointing offset c when estimated (the
         crater states follow while craters are in view)."""
-        return self.rotation_index + (1 if self.rotation_sigma else 0) + (2 if self.common_drift_sigma else 0)
+        return self.scale_index + (1 if self.scale_sigma else 0) + (2 if self.common_drift_sigma else 0)
 
     @property
     def rotation_index(self) -> int:
         """Where the boresight rotation psi sits in x (when estimated): after the common offsets."""
         return self.n_dynamic + 2 * len(self.common_blocks)
+
+    @property
+    def scale_index(self) -> int:
+        """Where the camera's scale error s sits in x (when estimated): after the turn."""
+        return self.rotation_index + (1 if self.rotation_sigma else 0)
 
     @property
     def crater_biases(self) -> bool:
@@ -271,6 +284,8 @@ class CraterNavigator:
             P[j : j + 2, j : j + 2] = np.diag(np.broadcast_to(sigma, 2) ** 2)
         if self.rotation_sigma:
             P[self.rotation_index, self.rotation_index] = self.rotation_sigma**2
+        if self.scale_sigma:
+            P[self.scale_index, self.scale_index] = self.scale_sigma**2
         if self.common_drift_sigma:
             P[self.n_states - 2 :, self.n_states - 2 :] = self.common_drift_sigma**2 * np.eye(2)
         return P
@@ -421,11 +436,14 @@ class CraterNavigator:
                 x, P = self.with_crater_states(x, P, rows, self.crater_bias_variance(landmarks, frame.C, x))
             hx = self.model.h(x, landmarks, frame.C)
             H = self.model.H(x, landmarks, frame.C)
-            if self.rotation_sigma:  # the image turned by psi about its centre (before any offset moves it)
-                rel = hx.reshape(-1, 2) - np.asarray(self.camera.center, dtype=float)
+            rel = hx.reshape(-1, 2) - np.asarray(self.camera.center, dtype=float)  # before any offset moves it
+            if self.rotation_sigma:  # the image turned by psi about its centre
                 turn = np.stack([-rel[:, 1], rel[:, 0]], axis=1).reshape(-1)
                 H[:, self.rotation_index] = turn
                 hx = hx + x[self.rotation_index] * turn
+            if self.scale_sigma:  # ... and scaled by 1 + s about it
+                H[:, self.scale_index] = rel.reshape(-1)
+                hx = hx + x[self.scale_index] * rel.reshape(-1)
             if self.crater_biases:  # each measurement is its crater's projection plus its crater states
                 cols = self.crater_state_columns(rows)
                 idx = np.arange(len(rows))

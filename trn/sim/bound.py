@@ -96,7 +96,7 @@ def simulated_system_bound(mc, sigma_px: float, omega: float, rho: float = 0.0, 
     Q, P0_aug, info = np.zeros((n, dim, dim)), np.zeros((dim, dim)), np.zeros((len(mc.x_true), dim, dim))
     P0_aug[:6, :6] = P0
     if nb:
-        phi = 1.0 if bias_time_s is None else float(np.exp(-dt / float(bias_time_s)))
+        phi = dynamics.markov_phi(dt, bias_time_s)
         F[:, 6:8, 6:8] = phi * np.eye(2)
         Q[:, 6:8, 6:8] = bias_sigma_px**2 * (1.0 - phi**2) * np.eye(2)
         P0_aug[6:8, 6:8] = bias_sigma_px**2 * np.eye(2)
@@ -105,7 +105,7 @@ def simulated_system_bound(mc, sigma_px: float, omega: float, rho: float = 0.0, 
         info[:, :6, :6] = crater_information(mc, sigma_px, decorrelation_factor(rho, track_frames))
     if na:
         a = slice(6 + nb, dim)
-        phi = 1.0 if acceleration_time_s is None else float(np.exp(-dt / float(acceleration_time_s)))
+        phi = dynamics.markov_phi(dt, acceleration_time_s)
         F[:, :3, a], F[:, 3:6, a] = dt * np.eye(3), 0.5 * dt * dt * np.eye(3)
         F[:, a, a] = phi * np.eye(3)
         if acceleration_axes == "local":  # the truth's local axes, frame by frame
@@ -121,11 +121,12 @@ def crater_state_bound(mc, white_sigma_px: float, bias_sigma_px: float, drift_si
                        landmark_sigma_m: float = 0.0, common_sigma_px=0.0, shading_sigma_px=0.0,
                        shading_time_s=None, transitions: np.ndarray | None = None,
                        omega: float = 0.0, mu: float | None = None, common_drift_sigma_pxps: float = 0.0,
-                       rotation_sigma_rad: float = 0.0) -> np.ndarray:  # fmt: skip
+                       rotation_sigma_rad: float = 0.0, scale_sigma: float = 0.0) -> np.ndarray:  # fmt: skip
     """Bound covariances (N, 6, 6) with per-crater biases and drifts, catalog errors, a constant common
     pointing offset and a Gauss-Markov common detector offset (`shading_*`: the same sun moves every centre of
     a frame alike) and a drift every crater's bias shares (`common_drift_sigma_pxps`), and the camera's constant
-    turn about its boresight (`rotation_sigma_rad`: the misalignment's third axis) -- the module docstring's
+    turn about its boresight (`rotation_sigma_rad`: the misalignment's third axis) and its scale error
+    (`scale_sigma`: the focal length's or pixel scale's, relative) -- the module docstring's
     last model -- along truth 0 of `mc`. The common offsets' sigmas and time: one number or one per image axis
     (a time of None or 0: constant)."""
     nav, source, x_true = mc.navigator, mc.source, mc.x_true
@@ -133,9 +134,8 @@ def crater_state_bound(mc, white_sigma_px: float, bias_sigma_px: float, drift_si
     if transitions is None:
         transitions = dynamics.truth_transition(x_true, dt, nav.mu if mu is None else mu, omega)
     per = 4 if drift_sigma_pxps else 2  # bias (u, v), drift (u, v)
-    base = 13  # [v, r], the common pointing offset, the common detector offset, the common drift, the turn
-    tau_g = np.broadcast_to(np.asarray(0.0 if shading_time_s is None else shading_time_s, float), 2)
-    phi_g = np.where(tau_g > 0, np.exp(-dt / np.where(tau_g > 0, tau_g, 1.0)), 1.0)
+    base = 14  # [v, r], the common pointing offset, the common detector offset, the common drift, the turn, the scale
+    phi_g = np.broadcast_to(dynamics.markov_phi(dt, shading_time_s), 2)
     common, shading = (np.broadcast_to(np.asarray(v, float), 2) for v in (common_sigma_px, shading_sigma_px))
     P = np.zeros((base, base))
     P[:6, :6] = mc.initial.P0()
@@ -143,6 +143,7 @@ def crater_state_bound(mc, white_sigma_px: float, bias_sigma_px: float, drift_si
     P[8:10, 8:10] = np.diag(shading**2)
     P[10:12, 10:12] = common_drift_sigma_pxps**2 * np.eye(2)
     P[12, 12] = rotation_sigma_rad**2
+    P[13, 13] = scale_sigma**2
     rows = np.zeros(0, dtype=np.int64)
     p_detect = float(getattr(source, "detection_probability", 1.0))
     out = np.empty((len(x_true), 6, 6))
@@ -172,10 +173,11 @@ def crater_state_bound(mc, white_sigma_px: float, bias_sigma_px: float, drift_si
             H = np.zeros((2 * len(here), len(P)))
             H[:, :6] = nav.model.H(x, nav.index.unit[here] * nav.index.radius, mc.C[k])[:, :6]
             H[:, 6:10] = np.tile(np.hstack([np.eye(2), np.eye(2)]), (len(here), 1))
-            if rotation_sigma_rad:  # the image turned about its centre: (-(y - c_y), x - c_x) per crater
+            if rotation_sigma_rad or scale_sigma:  # the image turned about its centre, and scaled about it
                 rel = nav.model.h(x, nav.index.unit[here] * nav.index.radius, mc.C[k]).reshape(-1, 2)
                 rel = rel - np.asarray(nav.camera.center, dtype=float)
-                H[:, 12] = np.stack([-rel[:, 1], rel[:, 0]], axis=1).reshape(-1)
+                H[:, 12] = np.stack([-rel[:, 1], rel[:, 0]], axis=1).reshape(-1)  # (-(y - c_y), x - c_x)
+                H[:, 13] = rel.reshape(-1)  # (x - c_x, y - c_y)
             idx = np.arange(len(here))
             H[2 * idx, cols], H[2 * idx + 1, cols + 1] = 1.0, 1.0
             # a source that misses craters at random: the expected information, i.e. R / p_detect

@@ -338,6 +338,8 @@ def build_monte_carlo(
         kw["landmark_track_frames"] = landmark_track_frames(sources)
     if kw.get("rotation_state"):  # the misalignment about the boresight, estimated
         kw["rotation_sigma_rad"] = rotation_sigma_rad(model)
+    if kw.get("scale_state"):  # the camera's scale error, estimated
+        kw["scale_sigma"] = scale_sigma(model)
     if kw.get("pointing_states"):  # estimated: not considered as well
         kw["pointing_sigma_px"] = pointing_sigma_px(model, views, camera)
     elif kw.get("consider_biases"):
@@ -363,7 +365,7 @@ def build_monte_carlo(
     common_sigma_px = pointing_sigma_px(model, views, camera)
     args = (_pick(cfg.data.datasets.trajectory), dt, float(source.sigma_px), error_correlation_time_s, tau,
             frames_tracked, fit, model.catalog.position_sigma_m if model.catalog else 0.0, common_sigma_px,
-            rotation_sigma_rad(model))  # fmt: skip
+            rotation_sigma_rad(model), scale_sigma(model))  # fmt: skip
     curves = truth_bounds(mc, args, bound_folder, workers, progress)
     return mc, summary.pooled_bound_curves(curves)
 
@@ -407,10 +409,11 @@ def _bound_of_truth(state: tuple[MonteCarlo, tuple], j: int) -> pd.DataFrame:
 
 def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_correlation_time_s: float | None,
                  tau: float | None, frames_tracked: float | None, fit: dict, landmark_sigma_m: float,
-                 common_sigma_px: float, turn_sigma_rad: float = 0.0) -> pd.DataFrame:  # fmt: skip
+                 common_sigma_px: float, turn_sigma_rad: float = 0.0,
+                 scale_sigma_rel: float = 0.0) -> pd.DataFrame:  # fmt: skip
     """The bound curves along one truth (`mc` on it): white errors of the source's sigma; with a correlation time,
     the AR(1) version; and the error model the simulated system has (the detector's measured bias, drift and
-    white rest, its catalog and pointing errors), whatever model the filter was told."""
+    white rest, its catalog, pointing and camera-scale errors), whatever model the filter was told."""
     omega = OMEGA_MOON if truth_cfg.get("moon_rotation", True) else 0.0
     mu = float(truth_cfg.get("mu", GM_MOON))
     Phi = dynamics.truth_transition(mc.x_true, dt, mu, omega, gravity_degree=truth_cfg.get("gravity_degree"),
@@ -428,7 +431,7 @@ def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_
                                    acceleration_time_s=float(nav.acceleration_time_s),
                                    acceleration_axes=nav.acceleration_axes)  # fmt: skip
         bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_field")], axis=1)
-    if fit or landmark_sigma_m or common_sigma_px or turn_sigma_rad:
+    if fit or landmark_sigma_m or common_sigma_px or turn_sigma_rad or scale_sigma_rel:
         # the offsets common to a frame's craters per image axis (as the filter's auto model has them)
         offset, shading, tau_g = (np.asarray(_fitted_value(fit, k, 0.0), float)
                                   for k in ("common_offset_px", "common_sigma_px", "common_time_s"))  # fmt: skip
@@ -438,7 +441,7 @@ def _truth_bound(mc: MonteCarlo, truth_cfg, dt: float, sigma_true: float, error_
                                shading, np.where(np.isfinite(tau_g), tau_g, 0.0),
                                transitions=Phi,
                                common_drift_sigma_pxps=fit.get("drift_common_sigma_pxps", 0.0),
-                               rotation_sigma_rad=turn_sigma_rad)  # fmt: skip
+                               rotation_sigma_rad=turn_sigma_rad, scale_sigma=scale_sigma_rel)  # fmt: skip
         bound = pd.concat([bound, summary.bound_curves(B, mc.x_true, prefix="pcrb_corr")], axis=1)
     return bound
 
@@ -500,8 +503,8 @@ def _fitted_value(stats: dict, key: str, default):
     """A fitted statistic; for the offsets common to a frame's craters, per image axis ([u, v]) where the fit
     has them (`common_mode_fit`: common_offset_x_px, ...)."""
     if key.startswith("common_"):
-        unit = key.rsplit("_", 1)[1]
-        x, y = (key.replace(f"_{unit}", f"_{a}_{unit}") for a in "xy")
+        stem, unit = key.rsplit("_", 1)  # common_offset_px -> common_offset_x_px, common_offset_y_px
+        x, y = (f"{stem}_{a}_{unit}" for a in "xy")
         if x in stats and y in stats:
             return [float(stats[x]), float(stats[y])]
     return stats.get(key, default)
@@ -553,6 +556,11 @@ def consider_sigma_m(model: TruthModel, views: list) -> float:
         return 0.0
     h = float(np.median([np.median(np.linalg.norm(v[0][:, 3:], axis=1)) for v in views])) - R_MOON
     return float(h * model.attitude.misalignment_arcsec * ARCSEC)
+
+
+def scale_sigma(model: TruthModel) -> float:
+    """The camera model's relative scale error, 1 sigma (the filter's scale state, the correlated bound's)."""
+    return float(model.intrinsics.scale_sigma) if model.intrinsics else 0.0
 
 
 def rotation_sigma_rad(model: TruthModel) -> float:
