@@ -456,6 +456,34 @@ SESSION17_NOTES = (
     "most after many frames with a wrong match), final RMS over all trials 314 -> 97.6 m."
 )
 
+SESSION18_NOTES = (
+    " **The camera's scale error (2026-12-18, session 18).** The along-track excess is not the CNN's. With the "
+    "simulated detector's white 0.4285 px errors and nothing else (`python -m trn.run +experiment=mc_1km_500_guarded "
+    "measurement=simulated task.attitude_error=null task.catalog_error=null task.intrinsics_error=null "
+    "filter.crater_bias_sigma_px=null filter.crater_drift_sigma_pxps=null filter.crater_white_sigma_px=null "
+    "filter.common_offset_sigma_px=null filter.common_bias_sigma_px=null filter.common_bias_time_s=null "
+    "filter.common_drift_sigma_pxps=null task.publish=false`, 500 truths) the descent is consistent: NEES in band "
+    "on 0.976 of frames, steady-state NEES 5.78, and the radial velocity bias of the CNN runs is there too (-0.051 "
+    "m/s, 13 standard errors: the field's mean radial pull, which the filter's covariance holds). With the truth's "
+    "attitude, catalog and camera errors kept (`... measurement=simulated task.realizations=250 task.n_trials=250 "
+    "task.publish=false`) the trials with no wrong match had a NEES of 6.89, along track 1.19 (position) / 1.15 "
+    "(velocity): the CNN runs' pattern, with no CNN. The camera model's scale error (task.intrinsics_error, 1e-4) "
+    "was measured but not modelled; on the first 100 truths (`task.realizations=100 task.n_trials=100`) it is "
+    "most of the excess: unmodelled, NEES in band 0.618 (steady state 0.280), steady-state NEES 6.74, radial "
+    "position NEES 1.25 -- the altitude RMS 37.2 m against 33.7 m with no scale error (`task.intrinsics_error=null`"
+    ": 0.920, 6.36, 1.03). The filter can now carry it as a state (filter.scale_state: one constant state, prior "
+    "the truth model's sigma; the correlated bound has it always, as the truth does): 0.942 (steady state 1.000), "
+    "6.38, radial 1.14 -- its 3-sigma altitude 99.6 -> 104.3 m, the error the same 37.2 m: with no altimeter the "
+    "scale is not told apart from the altitude, so the state makes the filter honest, not better. On mc_5km's "
+    "truths (orthographic, the altimeter; `python -m trn.run +experiment=mc_5km measurement=simulated "
+    "task.publish=false`, then `filter.scale_state=true`): along-track velocity NEES 1.42 -> 1.20, steady-state "
+    "NEES 5.66 -> 5.43, NEES in band 0.990 -> 0.924. Not turned on in the published experiments yet: "
+    "mc_1km_500_guarded's 250,000 frames take ~5.5 h to render and detect on session 18's machine (12.6 "
+    "frames/s, the network 80 % of it; its CPU has AVX-512 but no VNNI, and the int8 network ran 5.7 images/s on "
+    "one thread there against the float one's 7.0), so its 500-truth "
+    "run with `filter.scale_state=true` is left to the next session with the time or the cache."
+)
+
 REPORTS = [
     Report("mc_5km", "Monte Carlo from a 5 km initial error (50 trials)",
            "Sec. IV-A/B of the paper: orthographic 100 km patches along a 100 km orbit, the CNN detector, linear "
@@ -482,7 +510,8 @@ REPORTS = [
             Row("correct matches (fraction)", "correct_match_fraction", fmt="{:.3f}")],
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
-           + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES + SESSION17_NOTES),
+           + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES + SESSION17_NOTES
+           + SESSION18_NOTES),
     Report("mc_5km_white", "The filter on white pixel errors: consistency and the bound (mc_5km's truths)",
            "Not in the paper (issue 17's check): mc_5km's set-up, its GRGM900C truths spread over the band, with "
            "the simulated detector's independent white errors of the characterised sigma and no attitude, catalog "
@@ -538,7 +567,7 @@ REPORTS = [
            MC_1KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES
-           + GUARDED_SESSION15_NOTES + SESSION17_NOTES),
+           + GUARDED_SESSION15_NOTES + SESSION17_NOTES + SESSION18_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
