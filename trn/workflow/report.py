@@ -481,7 +481,10 @@ SESSION18_NOTES = (
     "mc_1km_500_guarded's 250,000 frames take ~5.5 h to render and detect on session 18's machine (12.6 "
     "frames/s, the network 80 % of it; its CPU has AVX-512 but no VNNI, and the int8 network ran 5.7 images/s on "
     "one thread there against the float one's 7.0), so its 500-truth "
-    "run with `filter.scale_state=true` is left to the next session with the time or the cache."
+    "run with `filter.scale_state=true` is left to the next session with the time or the cache. With the CNN on "
+    "mc_5km's truths (`python -m trn.run +experiment=mc_5km filter.scale_state=true task.publish=false`) it moves "
+    "nothing: NEES in band 0.896, steady-state NEES 5.73, along-track velocity NEES 1.21, cross-track position "
+    "1.28, inside 3 sigma 1.000 (the published run's 0.898, 5.73, 1.15, 1.35, 0.9998)."
 )
 
 REPORTS = [
