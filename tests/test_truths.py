@@ -117,6 +117,23 @@ def test_catalog_errors_move_centres_and_diameters_by_their_sigmas():
     assert (np.radians(moved["lat"] - cat["lat"]) * R_MOON).std() == pytest.approx(10.0, rel=0.05)
 
 
+def test_catalog_errors_of_a_subset_do_not_depend_on_the_other_craters():
+    # truth j's catalog errors are drawn over its own craters: adding other truths' craters must not change them
+    rng = np.random.default_rng(5)
+    n = 300
+    big = pd.DataFrame({"lat": rng.uniform(-5, 5, n), "lon": rng.uniform(0, 10, n), "diameter_km": np.full(n, 4.0)})
+    mine = np.zeros(300, bool)
+    mine[::3] = True
+    err = CatalogError(position_sigma_m=150.0, diameter_sigma_m=80.0)
+    in_big = err.perturb(big, rng_for(0, 3, 7), R_MOON, rows=mine)
+    alone = err.perturb(big[mine].reset_index(drop=True), rng_for(0, 3, 7), R_MOON)
+    np.testing.assert_array_equal(in_big[mine].reset_index(drop=True)[["lat", "lon", "diameter_km"]], alone)
+    pd.testing.assert_frame_equal(in_big[~mine], big[~mine])  # the others keep their true values
+    assert (in_big.loc[mine, "lat"] != big.loc[mine, "lat"]).all()
+    with pytest.raises(ValueError, match="mask of 300"):
+        err.perturb(big, rng_for(0, 3, 7), R_MOON, rows=mine[:10])
+
+
 def test_intrinsics_error_scales_the_filters_camera_only():
     cam = PinholeCamera()
     out = IntrinsicsError(scale_sigma=1e-3).perturb(cam, rng_for(0, 4, 0))
@@ -151,6 +168,22 @@ def test_two_trials_on_different_truths_get_different_detections_and_reuse_them(
     assert np.allclose(mc2.truths[1].source.frames[3]["x"], b.source.frames[3]["x"])
     # trial i flies truth i mod K, and says so
     assert [int(mc.run_trial(i)["realization"].iloc[0]) for i in range(3)] == [0, 1, 0]
+
+
+def test_a_truths_catalog_errors_do_not_depend_on_how_many_truths_share_the_run(tmp_path):
+    # truth 1 with 2 truths and with 3: the same erroneous craters (the third truth only adds craters of its own)
+    from trn.sim.setup import build_monte_carlo, setup_of
+
+    cfg = _compose(tmp_path, "measurement=simulated")
+    setup = {**setup_of(cfg.task), "frames": 6}
+
+    def told(K):
+        mc, _ = build_monte_carlo(cfg, **{**setup, "realizations": K}, progress=False, bounds=False)
+        cat = mc.truths[1].navigator.index.catalog
+        return set(map(tuple, cat[["lat", "lon", "diameter_km"]].to_numpy().round(12).tolist()))
+
+    two, three = told(2), told(3)
+    assert len(two) > 50 and two <= three and len(three) > len(two)
 
 
 def test_a_truths_cached_detections_split_into_frames_keep_empty_frames_and_dtypes():

@@ -77,9 +77,21 @@ def truth_states(frames: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return np.hstack([v, r]), frames["t"].to_numpy(float), C
 
 
-def restrict_catalog(index: CraterIndex, camera, r: np.ndarray, min_diameter_px: float, margin: float = 1.6):
-    """The craters a filter could ever look for along this trajectory (a wide cone around every frame,
-    large enough to be seen): a small catalog to ship to the worker processes."""
+def restrict_catalog(
+    index: CraterIndex, camera, tracks: list[np.ndarray], min_diameter_px: float, margin: float = 1.6
+) -> tuple[CraterIndex, list[np.ndarray]]:
+    """The craters a filter could ever look for along these trajectories (positions r, one array per truth: a
+    wide cone around every frame, large enough to be seen): a small catalog to ship to the worker processes,
+    and per truth the mask over it of the craters near its own track. Each track is sampled on its own: one
+    sampling of the tracks end to end left whole truths unsampled when there are many (500 truths: 5 % of a
+    truth's craters missing on average, 42 % at worst)."""
+    near = [near_trajectory(index, camera, r, min_diameter_px, margin) for r in tracks]
+    keep = np.logical_or.reduce(near)
+    return CraterIndex(index.catalog[keep].reset_index(drop=True), index.radius), [m[keep] for m in near]
+
+
+def near_trajectory(index: CraterIndex, camera, r: np.ndarray, min_diameter_px: float, margin: float = 1.6):
+    """A boolean mask over `index`: the craters `restrict_catalog` keeps for the positions r."""
     keep = np.zeros(len(index), bool)
     ppm = 0.0
     for rk in r[:: max(1, len(r) // 200)].tolist() + [r[-1].tolist()]:
@@ -87,8 +99,7 @@ def restrict_catalog(index: CraterIndex, camera, r: np.ndarray, min_diameter_px:
         center, angle = camera.footprint_radius(pose)
         keep[index.query_cone(center, angle * margin)] = True
         ppm = max(ppm, float(camera.pixels_per_metre(pose, (center * index.radius)[None])[0]))
-    keep &= index.diameter_m * ppm >= 0.5 * min_diameter_px
-    return CraterIndex(index.catalog[keep].reset_index(drop=True), index.radius)
+    return keep & (index.diameter_m * ppm >= 0.5 * min_diameter_px)
 
 
 def render_key(map_cfg) -> object:
@@ -297,7 +308,7 @@ def build_monte_carlo(
 
     full = CraterIndex(instantiate(cfg.catalog))
     min_d = float(min(cfg.filter.min_diameter_px, source.min_diameter_px))
-    index = restrict_catalog(full, camera, np.concatenate([truth_states(t)[0][:, 3:] for t in trajectories]), min_d)
+    index, near = restrict_catalog(full, camera, [truth_states(t)[0][:, 3:] for t in trajectories], min_d)
     log.info("catalog: %d craters, %d near the %d true trajectories", len(full), len(index), K)
 
     jobs, views = [], []
@@ -348,7 +359,10 @@ def build_monte_carlo(
                                        altimeter_sigma_m=altimeter_sigma_m)  # fmt: skip
     realized = []
     for j, ((x_true, t, C_told, _poses), src) in enumerate(zip(views, sources, strict=True)):
-        idx = (CraterIndex(model.catalog.perturb(index.catalog, rng_for(seed, CATALOG_STREAM, j), index.radius),
+        # Truth j's catalog errors are drawn over the craters near its own trajectory alone, so they are the same
+        # whatever other truths share the catalog (runs with different task.realizations stay paired).
+        idx = (CraterIndex(model.catalog.perturb(index.catalog, rng_for(seed, CATALOG_STREAM, j), index.radius,
+                                                 rows=near[j]),
                            index.radius) if model.catalog else index)  # fmt: skip
         cam = model.intrinsics.perturb(camera, rng_for(seed, INTRINSICS_STREAM, j)) if model.intrinsics else camera
         realized.append(Truth(x_true=x_true, t=t, C=C_told, source=src, navigator=nav.with_view(idx, cam)))

@@ -183,7 +183,19 @@ class CatalogError:
         if self.position_sigma_m < 0 or self.diameter_sigma_m < 0:
             raise ValueError(f"task.catalog_error: sigmas must be >= 0, got {self}")
 
-    def perturb(self, catalog: pd.DataFrame, rng: np.random.Generator, radius: float) -> pd.DataFrame:
+    def perturb(self, catalog: pd.DataFrame, rng: np.random.Generator, radius: float, rows=None) -> pd.DataFrame:
+        """The catalog with its errors drawn. rows: a boolean mask of the craters to move (default all); the
+        draws depend on those rows alone, the others keep their true values."""
+        if rows is not None:
+            rows = np.asarray(rows, bool)
+            if rows.shape != (len(catalog),):
+                raise ValueError(
+                    f"CatalogError.perturb: rows must be a mask of {len(catalog)} craters, not {rows.shape}"
+                )
+            out, moved = catalog.copy(), self.perturb(catalog[rows], rng, radius)
+            for col in ("lat", "lon", "diameter_km"):
+                out.loc[rows, col] = moved[col].to_numpy()
+            return out
         n = len(catalog)
         pos = (
             catalog["position_sd_m"].to_numpy(float)
