@@ -37,3 +37,8 @@ filter:
   common_bias_sigma_px: auto
   common_bias_time_s: auto
   common_drift_sigma_pxps: auto
+  # The camera's scale error (task.intrinsics_error) as a state: with no altimeter the pinhole descent reads a
+  # focal-length error as altitude. On its first 100 truths with the simulated detector (white errors, the truth's
+  # attitude, catalog and camera errors kept; session 18) NEES in band 0.618 -> 0.942, radial NEES 1.25 -> 1.14;
+  # mc_5km (orthographic, altimeter) showed no change with it in CNN mode, so it stays off there.
+  scale_state: true
