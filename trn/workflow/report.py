@@ -456,6 +456,36 @@ SESSION17_NOTES = (
     "most after many frames with a wrong match), final RMS over all trials 314 -> 97.6 m."
 )
 
+SESSION19_CATALOG_NOTES = (
+    " **The catalog near the tracks (2026-12-21, session 19).** Each worker gets the catalog craters near the "
+    "truths' tracks. Until this session they were found by sampling the tracks laid end to end at 200 points, "
+    "which with many truths left whole truths unsampled: with mc_1km_500_guarded's 500 truths 5.1 % of a truth's "
+    "nearby craters (a cone 1.6x the footprint) were missing from its catalog on average, 42 % at worst; on "
+    "mc_5km's 50 truths, 10 truths had craters of >= 8 px in view missing (1.2 % of their craters in view on "
+    "average, 11 % at worst) -- detected, never matched. Each track is now sampled on its own "
+    "(trn.sim.setup.restrict_catalog), and each truth's catalog errors are drawn over its own craters, so truth j "
+    "is the same world whatever task.realizations is (mc_1km_500's 50 truths are the first 50 of "
+    "mc_1km_500_guarded's 500, catalog errors included). Experiments published before 2026-12-21 ran with the "
+    "old catalog."
+)
+
+SESSION19_GUARDED_NOTES = (
+    " **The scale state on the descent (2026-12-21, session 19).** filter.scale_state is on here since this run "
+    "(conf/experiment/mc_1km_500_guarded.yaml; session 18's simulated check above), which also has the catalog "
+    "fix: 500 truths, rendered and detected in 1 h 20 min on 2 cores (52 frames/s; this machine's CPU has VNNI). "
+    "NEES in band on no frame, as before. The steady-state NEES over all 500 trials is 13.7 (the row above), "
+    "most of it one trial: trial 137 starts 3.6 km from its truth and from its fifth frame fixes on wrong craters, "
+    "one or two a frame (a lone fix gives the consensus check nothing to compare), its 3-sigma shrinking from 6.5 "
+    "to 0.65 km while its error grows to 8.8 km (steady NEES 3,614; one of the 3 lost, 0.006 against 0.020 "
+    "published). Without that trial (the cache's trial parquet files) 6.52 against the "
+    "published 6.62: radial position NEES 0.92 (0.95), along track position / velocity 1.19 / 1.22 (1.15 / "
+    "1.25), cross track 1.14 / 1.14 (1.06 / 1.09), radial velocity 0.98 (0.92); the radial velocity bias the "
+    "same (-0.053 m/s, 9 standard errors over the truths); steady-state mean error 83.5 m (86.4). So in CNN "
+    "mode the scale state moves the descent as little as it moved mc_5km: what is left is 15-20 % per "
+    "horizontal axis, and the 500-trial band (5.70-6.31) is still missed. Not separated in this run: how much "
+    "of the lock-loss change is the catalog's and how much the scale state's."
+)
+
 SESSION18_NOTES = (
     " **The camera's scale error (2026-12-18, session 18).** The along-track excess is not the CNN's. With the "
     "simulated detector's white 0.4285 px errors and nothing else (`python -m trn.run +experiment=mc_1km_500_guarded "
@@ -514,7 +544,7 @@ REPORTS = [
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
            + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES + SESSION17_NOTES
-           + SESSION18_NOTES),
+           + SESSION18_NOTES + SESSION19_CATALOG_NOTES),
     Report("mc_5km_white", "The filter on white pixel errors: consistency and the bound (mc_5km's truths)",
            "Not in the paper (issue 17's check): mc_5km's set-up, its GRGM900C truths spread over the band, with "
            "the simulated detector's independent white errors of the characterised sigma and no attitude, catalog "
@@ -570,7 +600,8 @@ REPORTS = [
            MC_1KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES
-           + GUARDED_SESSION15_NOTES + SESSION17_NOTES + SESSION18_NOTES),
+           + GUARDED_SESSION15_NOTES + SESSION17_NOTES + SESSION18_NOTES + SESSION19_CATALOG_NOTES
+           + SESSION19_GUARDED_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
