@@ -469,6 +469,13 @@ SESSION19_CATALOG_NOTES = (
     "old catalog."
 )
 
+SESSION19_MC5KM_NOTES = (
+    " mc_5km rerun with it (`python -m trn.run +experiment=mc_5km`, 2026-12-21; its truths' catalog errors are "
+    "new draws as well, over each truth's own craters): NEES in band 0.898 -> 0.844, steady-state NEES 5.73 -> "
+    "5.81, along-track position NEES 0.91 -> 1.22, cross track 1.35 -> 1.15, inside 3 sigma 1.000, RMS 1.14x "
+    "the correlated bound (1.14)."
+)
+
 SESSION19_GUARDED_NOTES = (
     " **The scale state on the descent (2026-12-21, session 19).** filter.scale_state is on here since this run "
     "(conf/experiment/mc_1km_500_guarded.yaml; session 18's simulated check above), which also has the catalog "
@@ -544,7 +551,7 @@ REPORTS = [
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
            + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES + SESSION17_NOTES
-           + SESSION18_NOTES + SESSION19_CATALOG_NOTES),
+           + SESSION18_NOTES + SESSION19_CATALOG_NOTES + SESSION19_MC5KM_NOTES),
     Report("mc_5km_white", "The filter on white pixel errors: consistency and the bound (mc_5km's truths)",
            "Not in the paper (issue 17's check): mc_5km's set-up, its GRGM900C truths spread over the band, with "
            "the simulated detector's independent white errors of the characterised sigma and no attitude, catalog "
