@@ -476,6 +476,11 @@ SESSION19_MC5KM_NOTES = (
     "the correlated bound (1.14)."
 )
 
+SESSION19_BARE_NOTES = (
+    " Rerun with it (2026-12-21; new catalog error draws as well): lock lost 0.318 -> 0.342, steady-state NEES "
+    "81 -> 84, the converged runs' final mean error 118 m (118)."
+)
+
 SESSION19_GUARDED_NOTES = (
     " **The scale state on the descent (2026-12-21, session 19).** filter.scale_state is on here since this run "
     "(conf/experiment/mc_1km_500_guarded.yaml; session 18's simulated check above), which also has the catalog "
@@ -487,7 +492,9 @@ SESSION19_GUARDED_NOTES = (
     "published). Without that trial (the cache's trial parquet files) 6.52 against the "
     "published 6.62: radial position NEES 0.92 (0.95), along track position / velocity 1.19 / 1.22 (1.15 / "
     "1.25), cross track 1.14 / 1.14 (1.06 / 1.09), radial velocity 0.98 (0.92); the radial velocity bias the "
-    "same (-0.053 m/s, 9 standard errors over the truths); steady-state mean error 83.5 m (86.4). So in CNN "
+    "same (-0.053 m/s, 9 standard errors over the truths); steady-state mean error 83.5 m (86.4), its RMS 1.25x "
+    "the correlated bound (1.24) -- with trial 137, 5.46x: issue 17's 2x is met without the lost trial, not with "
+    "it. So in CNN "
     "mode the scale state moves the descent as little as it moved mc_5km: what is left is 15-20 % per "
     "horizontal axis, and the 500-trial band (5.70-6.31) is still missed. Not separated in this run: how much "
     "of the lock-loss change is the catalog's and how much the scale state's."
@@ -597,7 +604,8 @@ REPORTS = [
            "bare form loses lock on 0.318 again (the row above), and its lost trials now fly to the end instead of "
            "stopping, so the steady-state rows are over all 500 trials (steady-state mean error 1,472 m, NEES 81; "
            "at git d5709bd over the 296 still flying: 538 m, 33); the converged runs' final RMS is 126 m (127 "
-           "then). The guarded variant (mc_1km_500_guarded) loses lock on 0.020."),
+           "then). The guarded variant (mc_1km_500_guarded) loses lock on 0.020." + SESSION19_CATALOG_NOTES
+           + SESSION19_BARE_NOTES),
     Report("mc_1km_500_guarded", "The 1 km descent Monte Carlo with trn's guards on the quadrant spread",
            "As mc_1km_500 (the paper's Sec. IV-D set-up) with the quadrant spread's guards: a pre-shift by the "
            "dominant offset for the first 10 frames, anchors walking to the nearest detection with a catalog crater "
