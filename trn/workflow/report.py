@@ -496,8 +496,11 @@ SESSION19_GUARDED_NOTES = (
     "the correlated bound (1.24) -- with trial 137, 5.46x: issue 17's 2x is met without the lost trial, not with "
     "it. So in CNN "
     "mode the scale state moves the descent as little as it moved mc_5km: what is left is 15-20 % per "
-    "horizontal axis, and the 500-trial band (5.70-6.31) is still missed. Not separated in this run: how much "
-    "of the lock-loss change is the catalog's and how much the scale state's."
+    "horizontal axis, and the 500-trial band (5.70-6.31) is still missed. Beside it, the same truths with the "
+    "scale state off (`python -m trn.run +experiment=mc_1km_500_guarded filter.scale_state=false "
+    "task.publish=false`): lock lost 0.006 as well, trial 137 lost the same way -- the lock-loss change is the "
+    "catalog fix's -- and without trial 137 a NEES of 6.72, radial position 1.00, along and cross track as "
+    "above: the scale state takes 0.2 off the NEES, in the radial position."
 )
 
 SESSION18_NOTES = (
