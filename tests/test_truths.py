@@ -122,7 +122,7 @@ def test_catalog_errors_of_a_subset_do_not_depend_on_the_other_craters():
     rng = np.random.default_rng(5)
     n = 300
     big = pd.DataFrame({"lat": rng.uniform(-5, 5, n), "lon": rng.uniform(0, 10, n), "diameter_km": np.full(n, 4.0)})
-    mine = np.zeros(300, bool)
+    mine = np.zeros(n, bool)
     mine[::3] = True
     err = CatalogError(position_sigma_m=150.0, diameter_sigma_m=80.0)
     in_big = err.perturb(big, rng_for(0, 3, 7), R_MOON, rows=mine)
