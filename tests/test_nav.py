@@ -302,6 +302,29 @@ def test_without_adaptive_r_an_inconsistent_update_is_refused():
     np.testing.assert_array_equal(x_new, x)
 
 
+def test_a_lone_pair_that_fails_the_gate_is_refused_not_regated():
+    # The same overconfident frame with one or two of its detections: no agreement among the pairs to trust,
+    # so the gate's refusal stands (one regated wrong pair a frame walked a trial of mc_1km_500_guarded off).
+    from trn.nav.navigator import REGATE_MIN_PAIRS, Frame
+
+    mc = _monte_carlo(sigma_px=0.3, adaptive=True, n=3)
+    full = mc.source.true_detections(0)
+    r = mc.x_true[0, 3:]
+    east = np.cross([0.0, 0.0, 1.0], r)
+    x = mc.x_true[0] + np.concatenate([np.zeros(3), 2e3 * east / np.linalg.norm(east)])
+    P = np.diag([1.0] * 6)
+    for n in range(1, REGATE_MIN_PAIRS + 1):
+        det = {k: v[:n].copy() for k, v in full.items()}
+        x_new, P_new, info = mc.navigator.update(x, P, Frame(detections=det, C=mc.C[0]), 0)
+        assert info.matched == n
+        if n < REGATE_MIN_PAIRS:
+            assert not info.regated and info.used == 0
+            np.testing.assert_array_equal(x_new, x)
+            np.testing.assert_array_equal(P_new, P)
+        else:  # from three pairs on, the common residual is trusted as before
+            assert info.regated and info.used == n
+
+
 def _trial_table(errors: dict[int, list[float]], n: int) -> pd.DataFrame:
     """Monte Carlo rows as `MonteCarlo.run_trial` writes them: a trial that stopped has NaN rows after."""
     from trn.sim.montecarlo import COLUMNS

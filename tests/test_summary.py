@@ -134,6 +134,15 @@ def test_nees_after_a_wrong_match_is_told_apart_from_the_clean_frames():
     assert m["steady_nees_clean_mean"] == pytest.approx(6.0)
     assert m["steady_nees_after_wrong_mean"] == pytest.approx(20.0)
     assert m["steady_clean_fraction"] == pytest.approx((200 - 60) / 200)
+    assert m["steady_unfed_fraction"] == 0.0
+    # Trial 0 uses no fix from frame 100 on and its error grows: from frame 159 (60 frames without one) it is
+    # neither clean nor after a wrong match, and its unfed frames leave the clean mean at 6.
+    table.loc[(table["trial"] == 0) & (table["frame"] >= 100), ["used", "correct"]] = 0
+    table.loc[(table["trial"] == 0) & (table["frame"] >= 159), "nees"] = 500.0
+    m = nees_after_clean_matches(table, first_frame=100, window=60)
+    assert m["steady_nees_clean_mean"] == pytest.approx(6.0)
+    assert m["steady_unfed_fraction"] == pytest.approx(41 / 200)
+    assert m["steady_clean_fraction"] == pytest.approx((59 + 40) / 200)  # trial 0 to frame 158, trial 1 as above
 
 
 def test_local_axes_split_a_known_error_and_find_a_shared_bias():

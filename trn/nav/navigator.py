@@ -462,10 +462,11 @@ class CraterNavigator:
             S_blocks += r2[:, None, None] * np.eye(2)
             d2 = np.einsum("ia,iab,ib->i", y, np.linalg.inv(S_blocks), y)
             keep = d2 <= self.gate2
-            if keep.sum() < 0.5 * len(keep):
+            if keep.sum() < 0.5 * len(keep) and len(keep) >= REGATE_MIN_PAIRS:
                 # Most pairs fail: either the pairs are wrong or P is overconfident. The matcher's pairs agree
                 # with each other, so trust that: gate against their common residual instead (adaptive R
                 # then absorbs the surprise) -- a filter that refuses every measurement never recovers.
+                # One or two pairs carry no such agreement (a lone pair is its own median): refused.
                 rel = y - np.median(y, axis=0)
                 keep = np.einsum("ia,ia->i", rel, rel) <= self.gate2 * r2
                 info.regated = True
@@ -489,6 +490,11 @@ class CraterNavigator:
             x, P, _ = self.kalman_update(x, P, z_alt, h_alt, altitude_H(x), np.array([[self.alt_sigma**2]]), False)
         info.healthy = bool(np.isfinite(x).all() and is_spd(P))
         return x, P, info
+
+
+#: Pairs a frame needs before the gate may be bypassed for their common residual: the matcher's consensus check
+#: (trn.match.base.consensus) runs from three; with one or two, nothing says the pairs are right and P wrong.
+REGATE_MIN_PAIRS = 3
 
 
 def _acceleration_sigma(value) -> tuple[np.ndarray | None, str]:

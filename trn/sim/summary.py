@@ -207,22 +207,29 @@ def nees_in_band_one_per_truth(table: pd.DataFrame) -> float:
 
 def nees_after_clean_matches(table: pd.DataFrame, first_frame: int, window: int = 60) -> dict[str, float]:
     """Where the NEES excess comes from, when the simulation knows each match's true crater: the steady-state
-    NEES over the trial-frames with no wrong association in their last `window` frames
-    (`steady_nees_clean_mean`), over the rest (`steady_nees_after_wrong_mean`), and the share of trial-frames
-    that are clean. A filter consistent but for its wrong matches has ~6 in the first."""
+    NEES over the trial-frames whose last `window` frames used right associations only, and at least one
+    (`steady_nees_clean_mean`), over those with a wrong one among them (`steady_nees_after_wrong_mean`), the
+    share of trial-frames that are clean, and the share with no association used at all in the window
+    (`steady_unfed_fraction`: a trial that lost every fix is neither clean nor after a wrong match). A filter
+    consistent but for its wrong matches has ~6 in the first."""
     if not {"used", "correct", "nees"} <= set(table.columns):
         return {}
     t = table.sort_values(["trial", "frame"])
-    wrong = (t["used"] - t["correct"].clip(lower=0)).clip(lower=0)
-    recent = wrong.groupby(t["trial"]).transform(lambda s: s.rolling(window, min_periods=1).sum())
+    used = t["used"].clip(lower=0)
+    wrong = (used - t["correct"].clip(lower=0)).clip(lower=0)
+    in_window = lambda s: s.groupby(t["trial"]).transform(lambda v: v.rolling(window, min_periods=1).sum())  # noqa: E731
+    recent_wrong, recent_used = in_window(wrong), in_window(used)
     steady = (t["frame"] >= first_frame) & t["nees"].notna()
-    clean = steady & (recent == 0)
-    rest = steady & ~clean
+    clean = steady & (recent_wrong == 0) & (recent_used > 0)
+    after_wrong = steady & (recent_wrong > 0)
+    unfed = steady & (recent_used == 0)
     nan = float("nan")
+    share = lambda mask: float(mask.sum() / steady.sum()) if steady.any() else nan  # noqa: E731
     return {
         "steady_nees_clean_mean": float(t.loc[clean, "nees"].mean()) if clean.any() else nan,
-        "steady_nees_after_wrong_mean": float(t.loc[rest, "nees"].mean()) if rest.any() else nan,
-        "steady_clean_fraction": float(clean.sum() / steady.sum()) if steady.any() else nan,
+        "steady_nees_after_wrong_mean": float(t.loc[after_wrong, "nees"].mean()) if after_wrong.any() else nan,
+        "steady_clean_fraction": share(clean),
+        "steady_unfed_fraction": share(unfed),
     }
 
 

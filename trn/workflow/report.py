@@ -55,14 +55,23 @@ NEES_PART_ROWS = [
         )
     ],
     Row(
-        "steady-state NEES, trial-frames with no wrong match in the last 60 frames (mean; 6 expected)",
+        "steady-state NEES, trial-frames whose last 60 frames used right matches only, and some (mean; 6 expected)",
         "steady_nees_clean_mean",
         fmt="{:.2f}",
     ),
-    Row("steady-state NEES, the other trial-frames (mean)", "steady_nees_after_wrong_mean", fmt="{:.2f}"),
     Row(
-        "trial-frames with no wrong match in the last 60 frames (fraction of the steady state)",
+        "steady-state NEES, trial-frames with a wrong match in the last 60 (mean)",
+        "steady_nees_after_wrong_mean",
+        fmt="{:.2f}",
+    ),
+    Row(
+        "trial-frames whose last 60 frames used right matches only, and some (fraction of the steady state)",
         "steady_clean_fraction",
+        fmt="{:.3f}",
+    ),
+    Row(
+        "trial-frames that used no match in the last 60 frames (fraction of the steady state)",
+        "steady_unfed_fraction",
         fmt="{:.3f}",
     ),
 ]
