@@ -325,6 +325,26 @@ def test_a_lone_pair_that_fails_the_gate_is_refused_not_regated():
             assert info.regated and info.used == n
 
 
+def test_few_fixes_are_refused_while_the_prediction_is_wider_than_the_matchers_reach():
+    # At the truth with a 3 km prior (~8 px in the image): one or two fixes are used by default and refused
+    # with few_fix_sigma_px = 3; a tight prior (10 m) uses them either way, and three fixes are never refused.
+    from trn.nav.navigator import Frame
+
+    mc = _monte_carlo(sigma_px=0.3, adaptive=True, n=3)
+    nav, full, x = mc.navigator, mc.source.true_detections(0), mc.x_true[0].copy()
+    wide, tight = np.diag([1.0] * 3 + [3e3**2] * 3), np.diag([1.0] * 3 + [10.0**2] * 3)
+    used = {}
+    for limit in (None, 3.0):
+        nav.few_fix_sigma_px = limit
+        for n in (1, 2, 3):
+            det = {k: v[:n].copy() for k, v in full.items()}
+            for name, P in (("wide", wide), ("tight", tight)):
+                used[limit, n, name] = nav.update(x, P, Frame(detections=det, C=mc.C[0]), 0)[2].used
+    assert all(used[None, n, name] == n for n in (1, 2, 3) for name in ("wide", "tight"))
+    assert used[3.0, 1, "wide"] == used[3.0, 2, "wide"] == 0 and used[3.0, 3, "wide"] == 3
+    assert used[3.0, 1, "tight"] == 1 and used[3.0, 2, "tight"] == 2
+
+
 def _trial_table(errors: dict[int, list[float]], n: int) -> pd.DataFrame:
     """Monte Carlo rows as `MonteCarlo.run_trial` writes them: a trial that stopped has NaN rows after."""
     from trn.sim.montecarlo import COLUMNS

@@ -42,3 +42,7 @@ filter:
   # attitude, catalog and camera errors kept; session 18) NEES in band 0.618 -> 0.942, radial NEES 1.25 -> 1.14;
   # mc_5km (orthographic, altimeter) showed no change with it in CNN mode, so it stays off there.
   scale_state: true
+  # One or two fixes in a frame are used only while the prediction's own 1-sigma in the image is within the
+  # matcher's reach (tau): wider, a wrong crater in reach is as likely as the right one and no consensus check
+  # runs on fewer than three (session 19's lost trial 137: wrong lone fixes collapsed a 7 km 3-sigma to 0.65 km).
+  few_fix_sigma_px: ${matcher.tau_px}

@@ -61,6 +61,7 @@ class CraterNavigator:
         attitude: str = "nadir",
         jacobian: str = "numerical",
         gate_probability: float = 0.9999,
+        few_fix_sigma_px: float | None = None,
         adaptive_r: bool = True,
         altimeter_sigma_m: float | None = None,
         min_diameter_px: float = 8.0,
@@ -144,6 +145,7 @@ class CraterNavigator:
         self.integrator = integrator
         self.mu, self.radius = float(mu), float(radius)
         self.gate_probability, self.adaptive = float(gate_probability), bool(adaptive_r)
+        self.few_fix_sigma_px = None if few_fix_sigma_px is None else float(few_fix_sigma_px)
         self.gate2 = chi2.ppf(self.gate_probability, 2)  # per-crater Mahalanobis gate (2 dof)
         self.alt_sigma = None if altimeter_sigma_m in (None, 0) else float(altimeter_sigma_m)
         self.min_diameter_px = float(min_diameter_px)
@@ -470,6 +472,14 @@ class CraterNavigator:
                 rel = y - np.median(y, axis=0)
                 keep = np.einsum("ia,ia->i", rel, rel) <= self.gate2 * r2
                 info.regated = True
+            if self.few_fix_sigma_px is not None and len(keep) < REGATE_MIN_PAIRS:
+                # One or two fixes while the prediction's own spread in the image (H P H', no R) is wider than
+                # this: a wrong crater within the matcher's reach is then about as likely as the right one, and
+                # nothing cross-checks them -- refused (mc_1km_500_guarded's lost trial: one or two wrong fixes a
+                # frame, 3 sigma 7 km, collapsed P to 0.65 km 7 km from the truth).
+                spread = np.sqrt(np.einsum("iaa->i", S_blocks - r2[:, None, None] * np.eye(2)) / 2)
+                if np.median(spread) > self.few_fix_sigma_px:
+                    keep[:] = False
             info.used = int(keep.sum())
             if "catalog_row" in det:
                 truth = np.asarray(det["catalog_row"])[pairs.det[keep]]
