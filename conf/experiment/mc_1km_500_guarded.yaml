@@ -42,7 +42,9 @@ filter:
   # attitude, catalog and camera errors kept; session 18) NEES in band 0.618 -> 0.942, radial NEES 1.25 -> 1.14;
   # mc_5km (orthographic, altimeter) showed no change with it in CNN mode, so it stays off there.
   scale_state: true
-  # One or two fixes in a frame are used only while the prediction's own 1-sigma in the image is within the
-  # matcher's reach (tau): wider, a wrong crater in reach is as likely as the right one and no consensus check
-  # runs on fewer than three (session 19's lost trial 137: wrong lone fixes collapsed a 7 km 3-sigma to 0.65 km).
-  few_fix_sigma_px: ${matcher.tau_px}
+  # One or two fixes in a frame are used only while the prediction's own 3-sigma in the image lies within the
+  # matcher's reach (tau, 3 px): wider, a wrong crater in reach can be nearer than the right one, and no consensus
+  # check runs on fewer than three. Session 19's lost trial 137 (3.6 km off at the start, 2.6 px of 1-sigma) took
+  # wrong lone fixes from frame 0 and later collapsed a 7 km 3-sigma to 0.65 km, 7 km from the truth; a limit of
+  # tau itself (1-sigma 3 px) refused the late ones only (session 20: trial 137's NEES 3,595 -> 426).
+  few_fix_sigma_px: 1.0
