@@ -512,6 +512,37 @@ SESSION19_GUARDED_NOTES = (
     "above: the scale state takes 0.2 off the NEES, in the radial position."
 )
 
+SESSION20_GUARDED_NOTES = (
+    " **Few fixes while the prediction is wide (2026-12-21, session 20).** Session 19's lost trial 137 (3.6 km "
+    "from its truth at the start, a 2.6 px 1-sigma in the image) was fed one or two wrong fixes a frame from frame "
+    "0: the consensus check runs on three or more, and the gate passes a wrong crater within the matcher's 3 px "
+    "when the prediction itself is that uncertain. Now one or two fixes are used only while the prediction's own "
+    "3-sigma in the image (H P H', no R) lies within the matcher's tau: `filter.few_fix_sigma_px: 1.0` "
+    "(conf/experiment/mc_1km_500_guarded.yaml; null, off, elsewhere). Replayed on trial 137 alone (its truth's "
+    "cached detections, the set-up of its first 138 truths): the session-19 code ended 9.4 km off with a "
+    "steady-state NEES of 3,595; a limit of tau itself (1-sigma 3 px) refused only the late wrong fixes (NEES 426, "
+    "still lost); at 1 px it took no wrong fix, used 1,882 right ones and ended 83 m off (NEES 6.93). The 1 px was "
+    "chosen after the 3 px limit was seen to fail on that one trial: the rows above are the whole 500 with it. "
+    "With it, the gate's bypass for the pairs' common residual (the regate) also needs three pairs now -- one or "
+    "two carry no agreement to trust (trial 137 regated 5 frames, 2 after the change; it made no difference "
+    "there). The 500 truths with both (`python -m trn.run +experiment=mc_1km_500_guarded`, the rows above): "
+    "steady-state NEES over all 500 trials 13.74 -> 6.53 (trial 137 now converges), still out of its 500-trial "
+    "band (5.70-6.31) on every frame; along-track position / velocity NEES 1.19 / 1.22, cross track 1.13 / 1.14, "
+    "radial 0.91 / 0.98 -- the 15-20 % per horizontal axis of session 19 is untouched. Lock lost 0.006 -> 0.008: "
+    "trials 5 and 135 now refuse the wrong lone fixes of their first frames and never find the right ones (final "
+    "4.0 and 5.2 km, but honest: steady NEES 10.9 and 9.0), 315 and 342 end at 214 and 216 m (the 200 m limit). "
+    "Those 4 trials keep the RMS at 3.9x the correlated bound (291.7 m against 74.0); without them 91.1 m, 1.23x, "
+    "and NEES 6.45. Inside 3 sigma 0.9993. The clean-frame NEES (now only trial-frames that used a match) 6.29, "
+    "after a wrong match 7.41. Measured beside it on the first 100 truths (`task.realizations=100 "
+    "task.n_trials=100 task.publish=false`, session-19 code): CNN mode NEES 6.32, in its 100-trial band on 0.644 "
+    "of frames, along-track velocity NEES 1.58, cross track 0.87; the simulated detector with the truth's "
+    "attitude, catalog and camera errors kept (`measurement=simulated`) 6.24, 0.958, along-track velocity 1.19 -- "
+    "the along-track velocity excess is there with no CNN. Tried and not kept: the drift every crater shares fitted "
+    "per image axis (as the common offset is): 0.00051 px/s along image x (east, the sun's axis), 0.00010 along y, "
+    "where the pooled fit gives 0.00037 to both -- on the same 100 truths NEES 6.32 -> 6.40, band 0.644 -> 0.624, "
+    "no axis closer to 1."
+)
+
 SESSION18_NOTES = (
     " **The camera's scale error (2026-12-18, session 18).** The along-track excess is not the CNN's. With the "
     "simulated detector's white 0.4285 px errors and nothing else (`python -m trn.run +experiment=mc_1km_500_guarded "
@@ -621,14 +652,16 @@ REPORTS = [
     Report("mc_1km_500_guarded", "The 1 km descent Monte Carlo with trn's guards on the quadrant spread",
            "As mc_1km_500 (the paper's Sec. IV-D set-up) with the quadrant spread's guards: a pre-shift by the "
            "dominant offset for the first 10 frames, anchors walking to the nearest detection with a catalog crater "
-           "in reach, a consensus check on the fixes (1.5 px from their median); and trn's error model in the filter "
+           "in reach, a consensus check on the fixes (1.5 px from their median), one or two fixes a frame refused "
+           "while the prediction's 1-sigma in the image exceeds 1 px (filter.few_fix_sigma_px); and trn's error "
+           "model in the filter "
            "(r_scale 1, crater and common-offset states) where the paper's form inflates a white R by 2.",
            "make mc-1km-guarded    # = python -m trn.run +experiment=mc_1km_500_guarded",
            MC_1KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES
            + GUARDED_SESSION15_NOTES + SESSION17_NOTES + SESSION18_NOTES + SESSION19_CATALOG_NOTES
-           + SESSION19_GUARDED_NOTES),
+           + SESSION19_GUARDED_NOTES + SESSION20_GUARDED_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
