@@ -460,6 +460,7 @@ class CraterNavigator:
             Hr = H.reshape(-1, 2, len(x))
             # H P first, as one matrix product: a three-operand einsum loops over every index at once
             S_blocks = np.einsum("iak,ibk->iab", (H @ P).reshape(Hr.shape), Hr)
+            predicted_var = np.einsum("iaa->i", S_blocks) / 2  # per axis, the prediction's own (no R)
             r2 = self.measurement_variance(landmarks, frame.C, x)
             S_blocks += r2[:, None, None] * np.eye(2)
             d2 = np.einsum("ia,iab,ib->i", y, np.linalg.inv(S_blocks), y)
@@ -472,14 +473,13 @@ class CraterNavigator:
                 rel = y - np.median(y, axis=0)
                 keep = np.einsum("ia,ia->i", rel, rel) <= self.gate2 * r2
                 info.regated = True
-            if self.few_fix_sigma_px is not None and len(keep) < REGATE_MIN_PAIRS:
-                # One or two fixes while the prediction's own spread in the image (H P H', no R) is wider than
-                # this: a wrong crater within the matcher's reach is then about as likely as the right one, and
-                # nothing cross-checks them -- refused (mc_1km_500_guarded's lost trial: one or two wrong fixes a
-                # frame, 3 sigma 7 km, collapsed P to 0.65 km 7 km from the truth).
-                spread = np.sqrt(np.einsum("iaa->i", S_blocks - r2[:, None, None] * np.eye(2)) / 2)
-                if np.median(spread) > self.few_fix_sigma_px:
-                    keep[:] = False
+            # One or two fixes while the prediction's own spread in the image (H P H', no R) is wider than
+            # few_fix_sigma_px: a wrong crater within the matcher's reach is then about as likely as the right one,
+            # and nothing cross-checks them -- refused (mc_1km_500_guarded's lost trial: one or two wrong fixes a
+            # frame, 3 sigma 7 km, collapsed P to 0.65 km 7 km from the truth).
+            few = self.few_fix_sigma_px is not None and len(keep) < REGATE_MIN_PAIRS
+            if few and np.sqrt(np.median(predicted_var)) > self.few_fix_sigma_px:
+                keep[:] = False
             info.used = int(keep.sum())
             if "catalog_row" in det:
                 truth = np.asarray(det["catalog_row"])[pairs.det[keep]]

@@ -217,14 +217,18 @@ def nees_after_clean_matches(table: pd.DataFrame, first_frame: int, window: int 
     t = table.sort_values(["trial", "frame"])
     used = t["used"].clip(lower=0)
     wrong = (used - t["correct"].clip(lower=0)).clip(lower=0)
-    in_window = lambda s: s.groupby(t["trial"]).transform(lambda v: v.rolling(window, min_periods=1).sum())  # noqa: E731
-    recent_wrong, recent_used = in_window(wrong), in_window(used)
+    recent_wrong, recent_used = (
+        s.groupby(t["trial"]).transform(lambda v: v.rolling(window, min_periods=1).sum()) for s in (wrong, used)
+    )
     steady = (t["frame"] >= first_frame) & t["nees"].notna()
     clean = steady & (recent_wrong == 0) & (recent_used > 0)
     after_wrong = steady & (recent_wrong > 0)
     unfed = steady & (recent_used == 0)
     nan = float("nan")
-    share = lambda mask: float(mask.sum() / steady.sum()) if steady.any() else nan  # noqa: E731
+
+    def share(mask: pd.Series) -> float:
+        return float(mask.sum() / steady.sum()) if steady.any() else nan
+
     return {
         "steady_nees_clean_mean": float(t.loc[clean, "nees"].mean()) if clean.any() else nan,
         "steady_nees_after_wrong_mean": float(t.loc[after_wrong, "nees"].mean()) if after_wrong.any() else nan,
