@@ -48,6 +48,30 @@ def test_large_peaks_move_to_their_rim_fit_and_small_or_unsupported_ones_stay():
     np.testing.assert_allclose(far.sort_values("x")["x"].to_numpy(), plain["x"].to_numpy())
 
 
+def test_the_circle_search_centres_a_faint_broken_rim_the_thresholded_fit_cannot_see():
+    # A large crater's rim as the real-image network draws it: faint (probability 0.3, under the ellipse fit's
+    # 0.5 threshold) and cut away on its sunward third; the broad heat peak 3 px off. The circle search reads
+    # the probabilities themselves and finds the centre; a rim twice the peak's size (another crater) is left.
+    heat, logr = _heatmap([(60.0, 64.0, 30.0)])
+    v, u = np.mgrid[0:128, 0:128]
+    rim = (0.3 * np.exp(-0.5 * ((np.hypot(u - 63.0, v - 62.0) - 30.0) / 1.5) ** 2)).astype(np.float32)
+    rim[(u - 63.0) > 12.0] = 0.0
+    plain = extract_peaks(heat, logr, center_threshold=0.3)
+    ellipse = extract_peaks(heat, logr, center_threshold=0.3, rim=rim, rim_refine_min_px=10.0)
+    circle = extract_peaks(heat, logr, center_threshold=0.3, rim=rim, rim_refine_min_px=10.0, rim_refine="circle")
+    assert len(plain) == len(ellipse) == len(circle) == 1
+    np.testing.assert_allclose(ellipse[["x", "y"]].to_numpy(float), plain[["x", "y"]].to_numpy(float))
+    np.testing.assert_allclose(circle[["x", "y"]].to_numpy(float)[0], [63.0, 62.0], atol=0.3)
+    assert circle["a"].iloc[0] == plain["a"].iloc[0]  # the centre alone moves
+    other = extract_peaks(heat, logr, center_threshold=0.3, rim=0.3 * _ring(60.0, 25.0, 60.0, 60.0, width=1.5),
+                          rim_refine_min_px=10.0, rim_refine="circle")  # fmt: skip
+    np.testing.assert_allclose(other[["x", "y"]].to_numpy(float), plain[["x", "y"]].to_numpy(float))
+    small = extract_peaks(heat, logr, center_threshold=0.3, rim=rim, rim_refine_min_px=40.0, rim_refine="circle")
+    np.testing.assert_allclose(small[["x", "y"]].to_numpy(float), plain[["x", "y"]].to_numpy(float))
+    with pytest.raises(ValueError, match="rim_refine='hough'"):
+        extract_peaks(heat, logr, rim=rim, rim_refine_min_px=10.0, rim_refine="hough")
+
+
 def test_peaks_give_sub_pixel_centres_and_radii():
     centres = [(30.3, 40.7, 6.0), (90.6, 30.2, 15.0), (64.1, 100.45, 4.0)]
     det = extract_peaks(*_heatmap(centres), center_threshold=0.3).sort_values("x").reset_index(drop=True)

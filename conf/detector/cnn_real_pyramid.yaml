@@ -17,3 +17,9 @@ detector:
     min_radius_px: 2.0
     nms_radius_frac: 0.6
     drop_border: false
+    # Peaks of radius >= 20 px moved to the circle along which the rim probabilities are highest
+    # (trn.detect.peaks.circle_on_rim): a large crater's broad heat peak is its worst centre. 20 px, not
+    # 10: from 10 px it pulled centres ~0.25 px sunward (chosen on the world's train-split images, not
+    # the scored band: experiments/eval_detector_real/README.md)
+    rim_refine: circle
+    rim_refine_min_px: 20.0
