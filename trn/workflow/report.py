@@ -543,6 +543,32 @@ SESSION20_GUARDED_NOTES = (
     "no axis closer to 1."
 )
 
+EVAL_DETECTOR_REAL_NOTES = (
+    "**Centres of the large craters from the rim map (2026-12-21, session 21).** Most of this detector's false "
+    "alarms here were its own detections of catalog craters with the centre more than 2 px off (367 of 519 in the "
+    "previous run), worst for the largest: the heat peak of a 50-100 px crater is drawn with sigma r/5 and sits "
+    "~10 px from the centre along the sun's axis. Re-reading the peak (a wider centroid or a Gaussian fit over "
+    "it; an ad hoc script, not in the repo) gained almost nothing (centres within 2 px 0.77 -> 0.78); the rim map "
+    "does better. `conf/detector/cnn_real_pyramid.yaml` (and `cnn_real`) now "
+    "move each peak of radius >= 20 px to the circle along which the rim *probabilities* are highest "
+    "(`trn.detect.peaks.circle_on_rim`: a grid search of centre and radius, no threshold -- the ellipse fit to rim "
+    "pixels above 0.5, tried 2026-12-17, made this band worse, since a large crater's rim probabilities are "
+    "mostly below 0.5). Chosen on 300 images of this world's **train** split (`python -m trn.run "
+    "+experiment=eval_detector_real task.split=train data.datasets.train.n=300 task.publish=false`, then with "
+    "`+detector.detector.extraction.rim_refine=circle +detector.detector.extraction.rim_refine_min_px=20` or `=10`; "
+    "the real-image detector never trained on this world, so that split is unseen terrain for it too, not the "
+    "scored band): off / from 20 px / from 10 px -- recall 0.856 / 0.869 / 0.866, centre std 0.451 / 0.416 / 0.410 px, "
+    "x bias -0.03 / +0.03 / +0.26 px. From 10 px the circles pull the 5-20 px craters' centres ~0.25 px toward the "
+    "sun (+x), so 20 px. On this band (the rows above) against the previous run: precision 0.793 -> 0.820, centre "
+    "std 0.435 -> 0.417 px, recall 0.875 -> 0.879, off-centre false alarms 367 -> 287, still short of issue 15's 0.90 "
+    "and 0.40. What is left (a look at this run's detections, not used to choose anything): the off-centre false "
+    "alarms are now mostly 10-20 px craters (138 of 276, median 3 px off), below the refinement's size, where the "
+    "heat peak is the centre. The train split scores a precision of only 0.50 (1,219 false alarms away from any "
+    "catalog crater, against 154 here): its low-contrast mare-like patches, stretched by the percentile "
+    "normalisation, show the network soft depressions the catalog does not list."
+)
+
+
 SESSION18_NOTES = (
     " **The camera's scale error (2026-12-18, session 18).** The along-track excess is not the CNN's. With the "
     "simulated detector's white 0.4285 px errors and nothing else (`python -m trn.run +experiment=mc_1km_500_guarded "
@@ -740,7 +766,13 @@ REPORTS = [
             Row("Hough baseline: F1", "hough_f1", "0.153 (../shared README)", "{:.3f}"),
             Row("previous detector: F1", "previous_f1", "0.079 (issue 15)", "{:.3f}"),
             Row("labels scored", "labels", "", "{:,.0f}")],
-           ["by_size.png", "overlay_0.png", "overlay_1.png"]),
+           ["by_size.png", "overlay_0.png", "overlay_1.png"],
+           notes="Since 2026-12-21 the pyramid (and `single_scale`) centre peaks of radius >= 20 px on the circle of "
+           "highest rim probability (`detector.extraction.rim_refine: circle`; why and how it was chosen: "
+           "experiments/eval_detector_real/README.md). Here, with the rule's 0.5 r centre tolerance, it changes "
+           "little: the run before it (`python -m trn.run +experiment=eval_real "
+           "detector.detector.extraction.rim_refine_min_px=null`, published 2026-12-17) scored F1 0.633, recall "
+           "0.557 / 0.733 / 0.681 by bin, centre error 2.19 px."),
     Report("calibrate_real", "The real-image detector's centre threshold and radius scale",
            "Not in the paper: the centre threshold and radius scale of detector=cnn_real_pyramid, chosen on the "
            "labelled NAC set that eval_real scores (../shared/data/real/nac_dev; model selection, no gradient "
@@ -803,9 +835,11 @@ REPORTS = [
             Row("false alarms", "cnn_real_pyramid_false_alarms", "", "{:,.0f}"),
             Row("of them off-centre: on a catalog crater, centre off by > 2 px (fraction)",
                 "cnn_real_pyramid_off_centre_fraction", "", "{:.3f}"),
+            Row("x bias of the matched centres (px; the sun is due east, +x)", "cnn_real_pyramid_dx_mean_px", "",
+                "{:+.3f}"),
             Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
             Row("Hough baseline: precision", "hough_precision", "", "{:.3f}")],
-           ["recall.png", "overlay.png"]),
+           ["recall.png", "overlay.png"], notes=EVAL_DETECTOR_REAL_NOTES),
     Report("characterize_6500", "Global sensor characterization (6,500 images)",
            "Sec. IV-C: the detector on 6,500 images uniform over the sphere, matched to the catalog within 2 px "
            "(craters >= 10 px scored). Its per-axis sigma (sigma.json here) is the navigation experiments' "
