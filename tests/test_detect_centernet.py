@@ -63,6 +63,12 @@ def test_the_circle_search_centres_a_faint_broken_rim_the_thresholded_fit_cannot
     np.testing.assert_allclose(ellipse[["x", "y"]].to_numpy(float), plain[["x", "y"]].to_numpy(float))
     np.testing.assert_allclose(circle[["x", "y"]].to_numpy(float)[0], [63.0, 62.0], atol=0.3)
     assert circle["a"].iloc[0] == plain["a"].iloc[0]  # the centre alone moves
+    # blended at blend_px = the radius: halfway between the peak's centre and the circle's
+    half = extract_peaks(heat, logr, center_threshold=0.3, rim=rim, rim_refine_min_px=10.0, rim_refine="circle",
+                         rim_blend_px=30.0)  # fmt: skip
+    np.testing.assert_allclose(half[["x", "y"]].to_numpy(float)[0],
+                               0.5 * (plain[["x", "y"]].to_numpy(float)[0] + circle[["x", "y"]].to_numpy(float)[0]),
+                               atol=1e-6)  # fmt: skip
     other = extract_peaks(heat, logr, center_threshold=0.3, rim=0.3 * _ring(60.0, 25.0, 60.0, 60.0, width=1.5),
                           rim_refine_min_px=10.0, rim_refine="circle")  # fmt: skip
     np.testing.assert_allclose(other[["x", "y"]].to_numpy(float), plain[["x", "y"]].to_numpy(float))

@@ -39,12 +39,13 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
                   min_radius_px: float = 2.0, nms_radius_frac: float = 0.6, drop_border: bool = False,
                   max_detections: int = 2000, rim: np.ndarray | None = None, rim_refine_min_px: float | None = None,
                   rim_threshold: float = 0.5, rim_refine_axes: bool = True,
-                  rim_refine: str = "ellipse") -> pd.DataFrame:  # fmt: skip
+                  rim_refine: str = "ellipse", rim_blend_px: float | None = None) -> pd.DataFrame:  # fmt: skip
     """Detections (x, y, a, b, theta_deg, score) from a heatmap in [0, 1] and a log-radius map (H, W).
     Circles: a = b = the radius at the peak, theta 0; score = the peak's heat. With `rim` (the head's rim
     probabilities) and `rim_refine_min_px`, peaks of at least that radius are refined on the rim map
     (rim_refine: "ellipse" -- `refine_on_rim`, rim_refine_axes: also take the fit's axes and angle, else the
-    centre alone -- or "circle" -- `circle_on_rim`, the centre alone)."""
+    centre alone -- or "circle" -- `circle_on_rim`, the centre alone, blended with the peak's by
+    rim_blend_px)."""
     if rim_refine not in RIM_REFINES:
         raise ValueError(f"detector.extraction.rim_refine={rim_refine!r}: expected one of {RIM_REFINES}")
     H, W = heat.shape
@@ -81,7 +82,7 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
                         "score": score[kept]})[COLUMNS]  # fmt: skip
     if rim is not None and rim_refine_min_px is not None:
         if rim_refine == "circle":
-            out = circle_on_rim(out, rim, rim_refine_min_px)
+            out = circle_on_rim(out, rim, rim_refine_min_px, blend_px=rim_blend_px)
         else:
             out = refine_on_rim(out, rim, rim_refine_min_px, rim_threshold, axes=rim_refine_axes)
     return out
@@ -147,9 +148,13 @@ def circle_fit_on_rim(rim: np.ndarray, x: float, y: float, r: float, search: flo
     return (*best, score)
 
 
-def circle_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, max_shift: float = 0.25) -> pd.DataFrame:
+def circle_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, max_shift: float = 0.25,
+                  blend_px: float | None = None) -> pd.DataFrame:  # fmt: skip
     """Detections of radius >= min_radius_px moved to the centre of `circle_fit_on_rim`'s circle, unless it lies
     more than `max_shift` x the radius from the peak (another crater's rim) or no circle is in the image.
+    With `blend_px`, to the mean of the circle's centre and the peak's weighted w = r^2 / (r^2 + blend_px^2)
+    and 1 - w: the peak's error grows with the radius (its heat is drawn with sigma r/5), the circle's does not,
+    so at radius blend_px the two count alike and the largest craters take the circle's alone.
 
     Measured on the synthetic Moon's train-split images (terrain the real-image detector never saw; 1,099
     peaks of radius >= 10 px on a catalog crater): centres within 2 px 0.77 -> 0.85, median error
@@ -164,5 +169,6 @@ def circle_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, max_
         cx, cy, _, support = circle_fit_on_rim(rim, x, y, r)
         if support < 0 or np.hypot(cx - x, cy - y) > max_shift * r:
             continue
-        out["x"][i], out["y"][i] = cx, cy
+        w = 1.0 if blend_px is None else r * r / (r * r + float(blend_px) ** 2)
+        out["x"][i], out["y"][i] = w * cx + (1.0 - w) * x, w * cy + (1.0 - w) * y
     return pd.DataFrame(out)[COLUMNS]
