@@ -7,9 +7,11 @@ extraction:  # the rest of trn.detect.peaks.extract_peaks
   min_radius_px: 2.0
   nms_radius_frac: 0.6
   drop_border: false
-  # Peaks of radius >= 20 px moved to the circle along which the rim probabilities are highest
-  # (trn.detect.peaks.circle_on_rim): a large crater's broad heat peak is its worst centre. 20 px, not
-  # 10: from 10 px it pulled centres ~0.25 px sunward (chosen on the world's train-split images, not
-  # the scored band: experiments/eval_detector_real/README.md)
+  # Peaks of radius >= 10 px moved toward the circle along which the rim probabilities are highest
+  # (trn.detect.peaks.circle_on_rim): a large crater's broad heat peak is its worst centre. The circle's
+  # centre weighs r^2 / (r^2 + 12^2) against the peak's (half at 12 px, 0.92 at 40 px). Chosen on the
+  # world's train-split images, not the scored band; it costs a ~0.2 px sunward bias
+  # (experiments/eval_detector_real/README.md)
   rim_refine: circle
-  rim_refine_min_px: 20.0
+  rim_refine_min_px: 10.0
+  rim_blend_px: 12.0
