@@ -575,6 +575,19 @@ EVAL_DETECTOR_REAL_NOTES = (
 )
 
 
+SESSION21_GUARDED_NOTES = (
+    " **Which truth error holds the along-track velocity excess (2026-12-21, session 21; simulated detector, the "
+    "first 100 truths, session-20 code).** `python -m trn.run +experiment=mc_1km_500_guarded measurement=simulated "
+    "task.realizations=100 task.n_trials=100 task.publish=false`, then with `task.attitude_error=null`, "
+    "`task.catalog_error=null`, `task.intrinsics_error=null`, and all three null: along-track velocity NEES 1.185 / "
+    "1.175 / 1.125 / 1.174 / 1.042; steady-state NEES 6.24 / 6.19 / 6.34 / 6.23 / 5.91; in the 100-trial band on "
+    "0.964 / 0.948 / 0.930 / 0.966 / 0.762 of frames (steady state 1.000 in all). No one error carries it: "
+    "dropping any one leaves 1.13-1.18, dropping all three gives 1.04 (a per-axis mean over 100 trials moves "
+    "~0.08 by chance, so this is a weak split). With the simulated detector this experiment is in its band; "
+    "in CNN mode (the rows above) it is not -- the 15-20 % horizontal excess there comes with the CNN's errors."
+)
+
+
 SESSION18_NOTES = (
     " **The camera's scale error (2026-12-18, session 18).** The along-track excess is not the CNN's. With the "
     "simulated detector's white 0.4285 px errors and nothing else (`python -m trn.run +experiment=mc_1km_500_guarded "
@@ -693,7 +706,7 @@ REPORTS = [
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES
            + GUARDED_SESSION15_NOTES + SESSION17_NOTES + SESSION18_NOTES + SESSION19_CATALOG_NOTES
-           + SESSION19_GUARDED_NOTES + SESSION20_GUARDED_NOTES),
+           + SESSION19_GUARDED_NOTES + SESSION20_GUARDED_NOTES + SESSION21_GUARDED_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
