@@ -76,6 +76,8 @@ def test_the_circle_search_centres_a_faint_broken_rim_the_thresholded_fit_cannot
     np.testing.assert_allclose(small[["x", "y"]].to_numpy(float), plain[["x", "y"]].to_numpy(float))
     with pytest.raises(ValueError, match="rim_refine='hough'"):
         extract_peaks(heat, logr, rim=rim, rim_refine_min_px=10.0, rim_refine="hough")
+    with pytest.raises(ValueError, match="rim_blend_px=12.0: applies to rim_refine=circle only"):
+        extract_peaks(heat, logr, rim=rim, rim_refine_min_px=10.0, rim_blend_px=12.0)
 
 
 def test_peaks_give_sub_pixel_centres_and_radii():

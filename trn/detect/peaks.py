@@ -48,6 +48,8 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
     rim_blend_px)."""
     if rim_refine not in RIM_REFINES:
         raise ValueError(f"detector.extraction.rim_refine={rim_refine!r}: expected one of {RIM_REFINES}")
+    if rim_blend_px is not None and rim_refine != "circle":
+        raise ValueError(f"detector.extraction.rim_blend_px={rim_blend_px}: applies to rim_refine=circle only")
     H, W = heat.shape
     local_max = heat >= cv2.dilate(heat, np.ones((3, 3), np.uint8))
     iy, ix = np.nonzero(local_max & (heat >= center_threshold))
@@ -156,9 +158,8 @@ def circle_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, max_
     and 1 - w: the peak's error grows with the radius (its heat is drawn with sigma r/5), the circle's does not,
     so at radius blend_px the two count alike and the largest craters take the circle's alone.
 
-    Measured on the synthetic Moon's train-split images (terrain the real-image detector never saw; 1,099
-    peaks of radius >= 10 px on a catalog crater): centres within 2 px 0.77 -> 0.85, median error
-    0.94 -> 0.57 px, the gain all in craters over 20 px (50-100 px: 0.17 -> 0.62)."""
+    How the defaults of `detector=cnn_real` were chosen, and what they do to its scores:
+    experiments/eval_detector_real/README.md."""
     big = np.flatnonzero(det["a"].to_numpy(float) >= min_radius_px)
     if not len(big):
         return det
