@@ -345,6 +345,37 @@ def test_few_fixes_are_refused_while_the_prediction_is_wider_than_the_matchers_r
     assert used[3.0, 1, "tight"] == 1 and used[3.0, 2, "tight"] == 2
 
 
+def test_frames_with_no_fix_hand_the_matcher_a_fresh_start_until_one_is_used():
+    # reacquire_frames = 3: after three frames in a row with no fix the matcher sees k = 0 (its acquisition mode)
+    # until a frame uses a fix; a trial's first frame (k = 0) starts the count afresh; null: k as it is.
+    from trn.nav.navigator import Frame
+
+    mc = _monte_carlo(sigma_px=0.3, adaptive=True, n=3)
+    nav, full, x = mc.navigator, mc.source.true_detections(0), mc.x_true[0].copy()
+    tight = np.diag([1.0] * 3 + [10.0**2] * 3)
+    none = {k: v[:0].copy() for k, v in full.items()}
+    seen, real = [], nav.matcher
+
+    class Spy:
+        def match(self, det, pred, k):
+            seen.append(k)
+            return real.match(det, pred, k)
+
+    nav.matcher = Spy()
+    plan = [none] * 5 + [full, full, none]  # frames 0-4 unfed, 5 and 6 fed, 7 unfed
+    for limit in (None, 3):
+        nav.reacquire_frames, seen[:] = limit, []
+        used = [nav.update(x, tight, Frame(detections=d, C=mc.C[0]), k)[2].used for k, d in enumerate(plan)]
+        assert used[5] > 0 and used[6] > 0 and used[7] == 0
+        expected = list(range(8)) if limit is None else [0, 1, 2, 0, 0, 0, 6, 7]
+        assert seen == expected, (limit, seen)
+    nav.update(x, tight, Frame(detections=none, C=mc.C[0]), 0)  # a new trial: its own count
+    nav.update(x, tight, Frame(detections=none, C=mc.C[0]), 1)
+    assert seen[-2:] == [0, 1]
+    with pytest.raises(ValueError, match="filter.reacquire_frames=0"):
+        _monte_carlo(sigma_px=0.3, n=3, nav={"reacquire_frames": 0})
+
+
 def _trial_table(errors: dict[int, list[float]], n: int) -> pd.DataFrame:
     """Monte Carlo rows as `MonteCarlo.run_trial` writes them: a trial that stopped has NaN rows after."""
     from trn.sim.montecarlo import COLUMNS

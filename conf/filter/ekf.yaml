@@ -26,6 +26,7 @@ attitude: nadir                    # nadir (of the estimate; the orthographic pa
 jacobian: numerical                # numerical (the paper's central differences) | analytic
 gate_probability: 0.9999           # per-crater image-plane gate (chi-square, 2 dof)
 few_fix_sigma_px: null             # px: 1-2 fixes refused while the prediction's 1-sigma in the image exceeds this
+reacquire_frames: null             # after this many frames in a row with no fix, the matcher's acquisition mode again
 adaptive_r: true                   # scale R by max(1, NIS/m) when innovations exceed their spread
 min_diameter_px: 8.0               # catalog craters smaller than this in the image are not predicted
 frame_rotation: true               # Coriolis + centrifugal terms of the rotating frame (false: the paper's)

@@ -62,6 +62,7 @@ class CraterNavigator:
         jacobian: str = "numerical",
         gate_probability: float = 0.9999,
         few_fix_sigma_px: float | None = None,
+        reacquire_frames: int | None = None,
         adaptive_r: bool = True,
         altimeter_sigma_m: float | None = None,
         min_diameter_px: float = 8.0,
@@ -146,6 +147,12 @@ class CraterNavigator:
         self.mu, self.radius = float(mu), float(radius)
         self.gate_probability, self.adaptive = float(gate_probability), bool(adaptive_r)
         self.few_fix_sigma_px = None if few_fix_sigma_px is None else float(few_fix_sigma_px)
+        # After this many frames in a row with no fix used, the matcher is handed the frame count of a fresh start
+        # (k = 0: its acquisition mode, e.g. the quadrant spread's pre-shift) until a fix is used again.
+        if reacquire_frames is not None and int(reacquire_frames) < 1:
+            raise ValueError(f"filter.reacquire_frames={reacquire_frames}: expected >= 1 or null")
+        self.reacquire_frames = None if reacquire_frames is None else int(reacquire_frames)
+        self._unfed = 0  # frames in a row with no fix used (reset at k = 0, a trial's first frame)
         self.gate2 = chi2.ppf(self.gate_probability, 2)  # per-crater Mahalanobis gate (2 dof)
         self.alt_sigma = None if altimeter_sigma_m in (None, 0) else float(altimeter_sigma_m)
         self.min_diameter_px = float(min_diameter_px)
@@ -424,11 +431,21 @@ class CraterNavigator:
         return self.camera.rim_centre_points(self.model.pose(x[3:6], C), centres, self.index.diameter_m[rows] / 2)
 
     # -- one frame -----------------------------------------------------------------------------------
+    def matcher_frame(self, k: int) -> int:
+        """The frame number the matcher sees: k, or 0 (a fresh start: its acquisition mode) once
+        `reacquire_frames` frames in a row used no fix -- a trial that starts too far off to lock in the
+        matcher's first frames, or that lost its fixes, tries again rather than coasting for good."""
+        if k == 0:
+            self._unfed = 0
+        if self.reacquire_frames is not None and self._unfed >= self.reacquire_frames:
+            return 0
+        return k
+
     def update(self, x: np.ndarray, P: np.ndarray, frame: Frame, k: int) -> tuple[np.ndarray, np.ndarray, StepInfo]:
         info = StepInfo()
         det = frame.detections
         pred = self.predicted_craters(x, frame.C)
-        pairs = self.matcher.match(det, pred, k)
+        pairs = self.matcher.match(det, pred, self.matcher_frame(k))
         info.matched = len(pairs)
         if len(pairs):
             landmarks = self.landmark_points(x, frame.C, pred["catalog_row"][pairs.cat])
@@ -493,6 +510,7 @@ class CraterNavigator:
                     x, P = x_new, P_new
                 else:  # without adaptive R, an inconsistent innovation is refused rather than absorbed
                     info.rejected_update = True
+        self._unfed = 0 if info.used else self._unfed + 1
         if self.crater_biases:
             x, P = self.without_crater_states(x, P, pred["catalog_row"])
         if self.alt_sigma is not None and frame.altitude_m is not None:
