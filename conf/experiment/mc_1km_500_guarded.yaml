@@ -48,3 +48,7 @@ filter:
   # wrong lone fixes from frame 0 and later collapsed a 7 km 3-sigma to 0.65 km, 7 km from the truth; a limit of
   # tau itself (1-sigma 3 px) refused the late ones only (session 20: trial 137's NEES 3,595 -> 426).
   few_fix_sigma_px: 1.0
+  # A trial that has used no fix for 10 frames in a row hands the matcher a fresh start (its pre-shift by the
+  # dominant offset) until one is used: session 20's lost trials 5 and 135 began 3-4 km off (beyond the 10
+  # pre-shift frames' reach) and never used a fix; with this they end 102 m and 38 m off (replayed alone).
+  reacquire_frames: 10

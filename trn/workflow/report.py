@@ -585,6 +585,16 @@ SESSION21_GUARDED_NOTES = (
     "dropping any one leaves 1.13-1.18, dropping all three gives 1.04 (a per-axis mean over 100 trials moves "
     "~0.08 by chance, so this is a weak split). With the simulated detector this experiment is in its band; "
     "in CNN mode (the rows above) it is not -- the 15-20 % horizontal excess there comes with the CNN's errors."
+    " **Reacquisition (same session).** Session 20's lost trials 5 and 135 started 3-4 km off, past the reach of the "
+    "pre-shift in the first 10 frames, and never used a fix (the few-fix guard then refuses wrong lone ones). "
+    "`filter.reacquire_frames: 10` (conf/experiment/mc_1km_500_guarded.yaml; null elsewhere): after 10 frames in "
+    "a row with no fix used, the navigator hands the matcher k = 0 -- its acquisition mode, the pre-shift -- until "
+    "one is used. Replayed alone (the set-up of the first 136 truths): trial 5 ends 102 m off (was 3,964), 135 "
+    "38 m (was 5,177). The 500 truths with it (the rows above, `python -m trn.run +experiment=mc_1km_500_guarded`): "
+    "RMS over the correlated bound **3.94 -> 1.24** (92.1 m against 74.0), lock lost 0.008 -> 0.004 (left: 315 and "
+    "342 at 214 and 216 m, the 200 m limit), inside 3 sigma 0.9993, unfed fraction 0.004 -> 0.000; steady-state "
+    "NEES 6.53 -> 6.52 and the band still 0.000 -- the horizontal excess (along 1.19 / 1.22, cross 1.13 / 1.14) "
+    "is what keeps this experiment out of its band."
 )
 
 
