@@ -116,9 +116,10 @@ def refine_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, rim_
     return pd.DataFrame(out)[COLUMNS]
 
 
-def _circle_support(rim: np.ndarray, cx: np.ndarray, cy: np.ndarray, R: np.ndarray, angles: np.ndarray) -> np.ndarray:
+def _mean_rim_along(rim: np.ndarray, cx: np.ndarray, cy: np.ndarray, R: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Mean rim probability (bilinear) along each circle (cx, cy, R), over its points inside the image; -1
-    where less than half of the circle is inside."""
+    where less than half of the circle is inside. (Not `trn.detect.extract.circle_support`, the fraction of
+    one circle above a threshold: here every probability counts, for many circles at once.)"""
     xs = cx[:, None] + R[:, None] * np.cos(angles)
     ys = cy[:, None] + R[:, None] * np.sin(angles)
     v = map_coordinates(rim, [ys.ravel(), xs.ravel()], order=1, mode="constant", cval=np.nan).reshape(xs.shape)
@@ -135,19 +136,19 @@ def circle_fit_on_rim(rim: np.ndarray, x: float, y: float, r: float, search: flo
     step = max(0.5, r / 15.0)
     offsets = np.arange(-search * r, search * r + 1e-9, step)
     sizes = np.arange(radii[0] * r, radii[1] * r + 1e-9, step)
-    best = (x, y, r)
-    fine = np.arange(-1.0, 1.0 + 1e-9, 0.25)
-    for grid in (None, fine * step, fine * step / 4.0):
-        if grid is None:
-            dx, dy, R = np.meshgrid(offsets, offsets, sizes, indexing="ij")
-            cx, cy, R = x + dx.ravel(), y + dy.ravel(), R.ravel()
-        else:
-            dx, dy, dr = np.meshgrid(grid, grid, grid, indexing="ij")
-            cx, cy, R = best[0] + dx.ravel(), best[1] + dy.ravel(), np.maximum(best[2] + dr.ravel(), 1.0)
-        support = _circle_support(rim, cx, cy, R, angles)
+
+    def best_of(cx: np.ndarray, cy: np.ndarray, R: np.ndarray) -> tuple[float, float, float, float]:
+        support = _mean_rim_along(rim, cx, cy, R, angles)
         k = int(np.argmax(support))
-        best, score = (float(cx[k]), float(cy[k]), float(R[k])), float(support[k])
-    return (*best, score)
+        return float(cx[k]), float(cy[k]), float(R[k]), float(support[k])
+
+    dx, dy, R = (g.ravel() for g in np.meshgrid(offsets, offsets, sizes, indexing="ij"))
+    best = best_of(x + dx, y + dy, R)
+    for scale in (0.25, 0.0625):  # a quarter as fine each time, around the best so far
+        d = np.arange(-4.0, 4.0 + 1e-9) * scale * step
+        dx, dy, dr = (g.ravel() for g in np.meshgrid(d, d, d, indexing="ij"))
+        best = best_of(best[0] + dx, best[1] + dy, np.maximum(best[2] + dr, 1.0))
+    return best
 
 
 def circle_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, max_shift: float = 0.25,
