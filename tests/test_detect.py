@@ -286,7 +286,7 @@ def test_catalog_targets_put_each_craters_peak_and_radius_where_the_labels_say(t
     mixed.setup()
     assert (len(mixed.train_set), len(mixed.val_set)) == (2 + 4, 1 + 2)
     batch = next(iter(mixed.train_dataloader()))
-    assert batch["image"].shape == (2, 3, 256, 256) and batch["mask"].shape == (2, 4, 256, 256)
+    assert batch["image"].shape == (2, 3, 256, 256) and batch["mask"].shape == (2, 6, 256, 256)
     broken = tmp_path / "broken"
     broken.mkdir()
     pd.read_parquet(tiny_dataset / "frames.parquet").to_parquet(broken / "frames.parquet")

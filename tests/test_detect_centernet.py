@@ -190,3 +190,102 @@ def test_test_time_augmentation_is_the_mean_of_the_unmirrored_views(tmp_path):
     np.testing.assert_allclose(scaled.detect([square])[0]["a"], 1.3 * plain["a"], rtol=1e-6)
     with pytest.raises(ValueError, match="detector.radius_scale"):
         CnnDetector(ckpt, radius_scale=0.0)
+
+
+class _AlwaysMirror:
+    """An rng stand-in for centernet_sample: every mirror drawn."""
+
+    def uniform(self):
+        return 0.0
+
+
+def test_offset_targets_point_every_peak_pixel_at_its_craters_centre_even_mirrored():
+    from trn.detect.scenes import centernet_sample, scene_targets
+
+    craters = pd.DataFrame({"x": [20.3, 41.8], "y": [30.6, 22.2], "r": [6.0, 12.0], "relief": [1.0, 1.0]})
+    t = scene_targets(craters, (48, 64))
+    yy, xx = np.nonzero(t["heat"] > 0.05)
+    votes = np.stack([xx + t["dx"][yy, xx], yy + t["dy"][yy, xx]], 1)
+    centres = craters[["x", "y"]].to_numpy()
+    # every supported pixel votes for exactly one of the two centres, the nearer (by its Gaussian)
+    gap = np.min(np.linalg.norm(votes[:, None] - centres[None], axis=2), axis=1)
+    np.testing.assert_allclose(gap, 0.0, atol=1e-4)
+    assert t["dx"][t["heat"] == 0].max() == 0.0
+    image = np.zeros((48, 64), np.float32)
+    mask = centernet_sample(image, t, _AlwaysMirror())["mask"].numpy()  # both mirrors
+    assert mask.shape == (6, 48, 64)
+    yy, xx = np.nonzero(mask[1] > 0.05)
+    votes = np.stack([xx + mask[4][yy, xx], yy + mask[5][yy, xx]], 1)
+    mirrored = np.stack([63 - centres[:, 0], 47 - centres[:, 1]], 1)
+    gap = np.min(np.linalg.norm(votes[:, None] - mirrored[None], axis=2), axis=1)
+    np.testing.assert_allclose(gap, 0.0, atol=1e-4)
+
+
+def test_the_offset_vote_recovers_a_centre_the_broad_peak_misplaces():
+    heat, logr = _heatmap([(40.3, 50.7, 25.0), (90.0, 90.0, 6.0)])
+    true = {(40, 51): (42.1, 49.2), (90, 90): (90.4, 89.8)}  # the peaks sit off the craters' true centres
+    v, u = np.mgrid[0:128, 0:128].astype(np.float32)
+    offset = np.zeros((2, 128, 128), np.float32)
+    near_first = np.hypot(u - 40.3, v - 50.7) < np.hypot(u - 90.0, v - 90.0)
+    for (px, _py), (cx, cy) in true.items():
+        sel = near_first if px == 40 else ~near_first
+        offset[0][sel], offset[1][sel] = (cx - u)[sel], (cy - v)[sel]
+    got = extract_peaks(heat, logr, center_threshold=0.3, offset=offset).sort_values("x").reset_index(drop=True)
+    np.testing.assert_allclose(got[["x", "y"]].to_numpy(), [[42.1, 49.2], [90.4, 89.8]], atol=1e-4)
+    peaks = extract_peaks(heat, logr, center_threshold=0.3, offset=offset, center_offset=False).sort_values("x")
+    np.testing.assert_allclose(peaks[["x", "y"]].to_numpy(), [[40.3, 50.7], [90.0, 90.0]], atol=0.05)
+    with pytest.raises(ValueError, match="center_offset=true: this detector has no centre-offset outputs"):
+        extract_peaks(heat, logr, center_offset=True)
+
+
+def test_test_time_augmentation_turns_the_offset_back_with_each_mirror_and_transpose():
+    """A stand-in net that is exactly equivariant (heat and offset toward the brightest pixel of what it sees):
+    every TTA view, undone, must give the plain view's maps -- a sign or axis left unturned fails."""
+    from trn.detect.model import CraterDetector
+
+    model = CraterDetector(head="centernet", center_offset=True).eval()
+
+    def maps_toward_brightest(batch):
+        B, _, H, W = batch.shape
+        v, u = torch.meshgrid(torch.arange(H, dtype=torch.float32), torch.arange(W, dtype=torch.float32),
+                              indexing="ij")  # fmt: skip
+        out = torch.zeros(B, 5, H, W)
+        for i in range(B):
+            k = int(batch[i, 0].argmax())
+            y, x = divmod(k, W)
+            out[i, 1] = torch.exp(-((u - x) ** 2 + (v - y) ** 2) / 50.0)
+            out[i, 2] = float(np.log(5.0))
+            out[i, 3], out[i, 4] = x + 0.3 - u, y - 0.2 - v  # a centre off the pixel grid
+        return out
+
+    model._maps = maps_toward_brightest
+    im = np.zeros((64, 64), np.uint8)
+    im[20, 37] = 255
+    plain = next(model.probabilities([im], tta="none"))
+    for tta in ("flips", "dihedral"):
+        np.testing.assert_allclose(next(model.probabilities([im], tta=tta))[3:], plain[3:], atol=0.31)
+    # the mirrored views' grid offsets (+0.3, -0.2) average out; each view's vote is still exact
+    got = model.detect([im], tta="dihedral", center_threshold=0.5)[0]
+    assert len(got) == 1 and abs(got["x"].iloc[0] - 37.0) < 1e-4 and abs(got["y"].iloc[0] - 20.0) < 1e-4
+    one = model.detect([im], tta="none", center_threshold=0.5)[0]
+    np.testing.assert_allclose(one[["x", "y"]].to_numpy(), [[37.3, 19.8]], atol=1e-4)
+
+
+def test_a_fine_tune_grows_the_offset_outputs_from_zero_and_keeps_the_rest():
+    from trn.detect.model import CraterDetector, centernet_loss
+
+    torch.manual_seed(0)
+    old = CraterDetector(head="centernet").eval()
+    new = CraterDetector(head="centernet", center_offset=True)
+    new.load_weights_from(old)
+    new.eval()
+    x = torch.rand(1, 3, 64, 64)
+    with torch.no_grad():
+        a, b = old(x), new(x)
+    assert b.shape[1] == 5
+    torch.testing.assert_close(b[:, :3], a, atol=1e-5, rtol=1e-5)
+    assert b[:, 3:].abs().max() == 0
+    with pytest.raises(ValueError, match="needs targets with dx, dy"):
+        centernet_loss(b, torch.zeros(1, 4, 64, 64))
+    with pytest.raises(ValueError, match="center_offset=true needs model.head=centernet"):
+        CraterDetector(head="masks", center_offset=True)

@@ -10,3 +10,6 @@ lr: 1.0e-3
 cosine: false
 head: centernet
 heat_loss: bce_dice
+# Two more outputs: the offset (dx, dy, pixels) from each pixel of a crater's heat peak to its centre, read
+# around each peak as a heat-weighted vote (trn.detect.peaks.offset_vote): a broad peak is a loose centre.
+center_offset: false

@@ -24,7 +24,7 @@ from trn.detect.scenes import SceneDataModule, centernet_sample, scene_targets
 
 
 class CatalogTargetsDataset(Dataset):
-    """Samples {image (3, H, W), mask (4, H, W): rim, heat, logr, weight} from a dataset folder: its images
+    """Samples {image (3, H, W), mask (6, H, W): rim, heat, logr, weight, dx, dy} from a dataset folder: its images
     as rendered, targets by `scene_targets` from its crater table (radius: the ellipse's semi-major axis a).
     A crater is a target from `min_relief` of a fresh crater's relief (the labels' rule, `data.labels`); from
     half that up to it the loss ignores it, like the scenes' ambiguous craters. Random flips when training."""

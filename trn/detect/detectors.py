@@ -28,7 +28,7 @@ def _keywords(fn) -> set[str]:
 #: what each head's extractor takes besides its maps (and center_threshold / rim_threshold, set apart)
 EXTRACTION_KEYS = {
     "masks": _keywords(extract_craters) - {"rim_prob", "center_prob", "rim_threshold", "center_threshold"},
-    "centernet": _keywords(extract_peaks) - {"heat", "log_radius", "rim", "center_threshold"},
+    "centernet": _keywords(extract_peaks) - {"heat", "log_radius", "rim", "offset", "center_threshold"},
 }
 
 

@@ -42,12 +42,15 @@ def centernet_loss(
     beta: float = 4.0,
     rim_weight: float = 1.0,
     radius_weight: float = 1.0,
+    offset_weight: float = 0.5,
 ) -> torch.Tensor:
-    """Loss of the centernet head. `target` is (B, 4, H, W): rim, heat, log-radius, loss weight (0 around
+    """Loss of the centernet head. `target` is (B, 6, H, W): rim, heat, log-radius, loss weight (0 around
     ambiguous craters). Heat (channel 1): `bce_dice` -- BCE-with-logits (x10, weighted) + Dice against the
     Gaussian target, the paper's loss pair, which on these scenes sharpens peaks several times faster than
     -- `focal`: CenterNet's penalty-reduced focal loss (positives: target local maxima above 0.5, normalised
-    by their number). Rim (channel 0): BCE + Dice. Log-radius (channel 2): L1 weighted by the heat target."""
+    by their number). Rim (channel 0): BCE + Dice. Log-radius (channel 2): L1 weighted by the heat target.
+    With the centre-offset outputs (logits channels 3-4, a net built with `center_offset`): their L1 to the
+    target's dx, dy (channels 4-5, pixels), weighted as the log-radius."""
     rim_t, heat_t, logr_t, weight = target[:, 0:1], target[:, 1:2], target[:, 2:3], target[:, 3:4]
     if heat_loss == "focal":
         p = torch.sigmoid(logits[:, 1:2]).clamp(1e-4, 1 - 1e-4)
@@ -63,7 +66,13 @@ def centernet_loss(
     rim = F.binary_cross_entropy_with_logits(logits[:, 0:1], rim_t) + dice_loss(logits[:, 0:1], rim_t)
     w = heat_t * (heat_t > 0.2)
     radius = (w * (logits[:, 2:3] - logr_t).abs()).sum() / w.sum().clamp(min=1.0)
-    return heat + rim_weight * rim + radius_weight * radius
+    loss = heat + rim_weight * rim + radius_weight * radius
+    if logits.shape[1] >= 5:
+        if target.shape[1] < 6:
+            raise ValueError(f"a centre-offset head needs targets with dx, dy (6 channels); got {target.shape[1]}")
+        offset = (w * (logits[:, 3:5] - target[:, 4:6]).abs()).sum() / (2 * w.sum().clamp(min=1.0))
+        loss = loss + offset_weight * offset
+    return loss
 
 
 class CraterDetector(pl.LightningModule):
@@ -85,6 +94,7 @@ class CraterDetector(pl.LightningModule):
         plateau_patience: int = 5,
         head: str = "masks",
         heat_loss: str = "bce_dice",
+        center_offset: bool = False,
     ):
         super().__init__()
         # Plain types only (not Hydra's ListConfig), so checkpoints load with torch.load(weights_only=True).
@@ -107,6 +117,7 @@ class CraterDetector(pl.LightningModule):
                 "plateau_patience": int(plateau_patience),
                 "head": str(head),
                 "heat_loss": str(heat_loss),
+                "center_offset": bool(center_offset),
             }  # fmt: skip
         )
         if center_loss not in ("dice", "smooth_l1"):
@@ -117,7 +128,10 @@ class CraterDetector(pl.LightningModule):
             raise ValueError(f"model.scheduler={scheduler!r}: expected null, 'cosine' or 'plateau'")
         if head not in ("masks", "centernet"):
             raise ValueError(f"model.head={head!r}: expected 'masks' or 'centernet'")
-        classes = 3 if head == "centernet" else 2
+        if center_offset and head != "centernet":
+            raise ValueError("model.center_offset=true needs model.head=centernet (the offset is read at heat peaks)")
+        # centernet: rim, heat, log-radius (+ dx, dy: the pixel-to-centre offset, with center_offset)
+        classes = (5 if center_offset else 3) if head == "centernet" else 2
         self.net = build_unetpp(encoder, decoder_channels, encoder_weights, allow_download, classes=classes)
         if head == "centernet":  # heat starts at p = 0.1 (CenterNet's prior), not 0.5: background dominates
             with torch.no_grad():
@@ -167,6 +181,23 @@ class CraterDetector(pl.LightningModule):
     @property
     def head(self) -> str:
         return self.hparams.get("head", "masks")
+
+    @property
+    def has_offset(self) -> bool:
+        return bool(self.hparams.get("center_offset", False))
+
+    def load_weights_from(self, other: CraterDetector) -> None:
+        """Fine-tune start: `other`'s weights (same encoder and decoder). A centernet net without the offset
+        outputs fills the first three of this one's; the two offset outputs start at zero (offset 0: the
+        heat peak's own centre), so the fine-tune begins where `other` stands."""
+        state = other.net.state_dict()
+        if self.has_offset and not other.has_offset and other.head == "centernet":
+            own = self.net.state_dict()
+            for key in ("segmentation_head.0.weight", "segmentation_head.0.bias"):
+                grown = torch.zeros_like(own[key])
+                grown[:3] = state[key]
+                state[key] = grown
+        self.net.load_state_dict(state)
 
     def __getstate__(self):  # the traced inference nets do not pickle (and are rebuilt on first use)
         state = super().__getstate__() if hasattr(super(), "__getstate__") else self.__dict__.copy()
@@ -237,7 +268,8 @@ class CraterDetector(pl.LightningModule):
     @torch.no_grad()
     def probabilities(self, images: list[np.ndarray], batch_size: int = 8, tta: str = "none"):
         """Per grey uint8 image, batch by batch: rim and center probability maps (2, H, W) float32 (masks
-        head), or rim, centre heat and log-radius (3, H, W) (centernet head).
+        head), or rim, centre heat and log-radius (3, H, W) (centernet head; + dx, dy (5, H, W) with its
+        centre-offset outputs).
 
         tta (test-time augmentation): "none", "flips" (the mean of the maps of the image and its three mirror
         images, un-mirrored: 4x the work) or "dihedral" (also the four transposed ones: 8x). The training
@@ -252,15 +284,23 @@ class CraterDetector(pl.LightningModule):
                 view = batch.transpose(-1, -2) if transpose else batch
                 view = view.flip(flip) if flip else view
                 maps = self._maps(view.contiguous())
-                maps = maps.flip(flip) if flip else maps
-                out = out + (maps.transpose(-1, -2) if transpose else maps)
+                if flip:
+                    maps = maps.flip(flip)
+                    if maps.shape[1] == 5:  # a mirrored view's offset points the other way along that axis
+                        maps = maps * _mirror_signs(flip, maps)
+                if transpose:
+                    maps = maps.transpose(-1, -2)
+                    if maps.shape[1] == 5:  # a transposed view's dx is the image's dy
+                        maps = maps[:, [0, 1, 2, 4, 3]]
+                out = out + maps
             yield from (out / len(TTA_VIEWS[tta])).cpu().numpy()
 
     def detect(self, images: list[np.ndarray], batch_size: int = 8, tta: str = "none", **extraction) -> list:
         """Detections (DataFrames of x, y, a, b, theta_deg, score) for grey uint8 images."""
         maps = self.probabilities(images, batch_size, tta)
         if self.head == "centernet":
-            return [extract_peaks(p[1], p[2], rim=p[0], **extraction) for p in maps]
+            return [extract_peaks(p[1], p[2], rim=p[0], offset=p[3:5] if len(p) == 5 else None, **extraction)
+                    for p in maps]  # fmt: skip
         return [extract_craters(p[0], p[1], **extraction) for p in maps]
 
 
@@ -270,6 +310,16 @@ TTA_VIEWS = {
     "flips": [(False, ()), (False, (-1,)), (False, (-2,)), (False, (-2, -1))],
     "dihedral": [(t, f) for t in (False, True) for f in ((), (-1,), (-2,), (-2, -1))],
 }
+
+
+def _mirror_signs(flip: tuple, maps: torch.Tensor) -> torch.Tensor:
+    """(1, 5, 1, 1) signs that undo a mirror along `flip`'s dims on the offset channels (3: dx, 4: dy)."""
+    signs = torch.ones(1, 5, 1, 1, dtype=maps.dtype, device=maps.device)
+    if -1 in flip:
+        signs[:, 3] = -1
+    if -2 in flip:
+        signs[:, 4] = -1
+    return signs
 
 
 def check_tta(tta: str) -> None:

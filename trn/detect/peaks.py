@@ -39,9 +39,12 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
                   min_radius_px: float = 2.0, nms_radius_frac: float = 0.6, drop_border: bool = False,
                   max_detections: int = 2000, rim: np.ndarray | None = None, rim_refine_min_px: float | None = None,
                   rim_threshold: float = 0.5, rim_refine_axes: bool = True,
-                  rim_refine: str = "ellipse", rim_blend_px: float | None = None) -> pd.DataFrame:  # fmt: skip
+                  rim_refine: str = "ellipse", rim_blend_px: float | None = None, offset: np.ndarray | None = None,
+                  center_offset: bool | None = None) -> pd.DataFrame:  # fmt: skip
     """Detections (x, y, a, b, theta_deg, score) from a heatmap in [0, 1] and a log-radius map (H, W).
-    Circles: a = b = the radius at the peak, theta 0; score = the peak's heat. With `rim` (the head's rim
+    Circles: a = b = the radius at the peak, theta 0; score = the peak's heat. With `offset` (2, H, W: the
+    head's predicted pixel-to-centre dx, dy) the centre is `offset_vote`'s, unless center_offset is false
+    (None: use the offset when there is one; true without one is an error). With `rim` (the head's rim
     probabilities) and `rim_refine_min_px`, peaks of at least that radius are refined on the rim map
     (rim_refine: "ellipse" -- `refine_on_rim`, rim_refine_axes: also take the fit's axes and angle, else the
     centre alone -- or "circle" -- `circle_on_rim`, the centre alone, blended with the peak's by
@@ -50,6 +53,9 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
         raise ValueError(f"detector.extraction.rim_refine={rim_refine!r}: expected one of {RIM_REFINES}")
     if rim_blend_px is not None and rim_refine != "circle":
         raise ValueError(f"detector.extraction.rim_blend_px={rim_blend_px}: applies to rim_refine=circle only")
+    if center_offset and offset is None:
+        raise ValueError("detector.extraction.center_offset=true: this detector has no centre-offset outputs "
+                         "(a net trained with model.center_offset=true has)")  # fmt: skip
     H, W = heat.shape
     local_max = heat >= cv2.dilate(heat, np.ones((3, 3), np.uint8))
     iy, ix = np.nonzero(local_max & (heat >= center_threshold))
@@ -65,6 +71,8 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
     dx = np.where((ix > 0) & (ix < W - 1), dx, 0.0)
     dy = np.where((iy > 0) & (iy < H - 1), dy, 0.0)
     x, y = ix + dx, iy + dy
+    if offset is not None and center_offset is not False:
+        x, y = offset_vote(heat, offset, ix, iy)
     r = np.exp(log_radius[iy, ix])
     score = heat[iy, ix]
     ok = r >= min_radius_px
@@ -88,6 +96,23 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
         else:
             out = refine_on_rim(out, rim, rim_refine_min_px, rim_threshold, axes=rim_refine_axes)
     return out
+
+
+def offset_vote(heat: np.ndarray, offset: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centres of the peaks at integer pixels (ix, iy): each pixel q of the 3 x 3 around a peak votes for
+    q + offset(q), weighted by its heat (the head regresses the offset over the whole peak, so a broad peak's
+    neighbours carry as much of the centre as its maximum)."""
+    H, W = heat.shape
+    num_x, num_y, den = np.zeros(len(ix)), np.zeros(len(ix)), np.zeros(len(ix))
+    for oy in (-1, 0, 1):
+        for ox in (-1, 0, 1):
+            qx, qy = np.clip(ix + ox, 0, W - 1), np.clip(iy + oy, 0, H - 1)
+            h = heat[qy, qx].astype(float)
+            num_x += h * (qx + offset[0, qy, qx])
+            num_y += h * (qy + offset[1, qy, qx])
+            den += h
+    den = np.maximum(den, 1e-12)
+    return num_x / den, num_y / den
 
 
 def refine_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, rim_threshold: float = 0.5,

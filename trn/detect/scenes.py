@@ -9,8 +9,10 @@ sees the same image twice and cannot learn one illumination or one camera.
 Targets (the `centernet` head of `trn.detect.model`): a rim mask, a centre heatmap (a Gaussian of
 sigma = clip(sigma_frac x r, min_sigma, max_sigma) per crater, peak 1 at the sub-pixel centre; max_sigma caps
 the width of a large crater's peak, whose broad default r / 5 leaves its centre loosely placed), the log-radius
-at each crater's heatmap support, and a loss weight that is 0 around ambiguous craters (relief between
-`ignore_relief` and `min_relief`), which are neither craters to find nor background to suppress.
+at each crater's heatmap support, a loss weight that is 0 around ambiguous craters (relief between
+`ignore_relief` and `min_relief`), which are neither craters to find nor background to suppress, and the
+offset (dx, dy) from each pixel of that support to the crater's centre (CenterNet's offset regression, here
+over the whole peak: a broad peak's maximum is a loose centre, the offset read around it a vote for the true one).
 """
 
 from __future__ import annotations
@@ -95,11 +97,14 @@ def scene_targets(craters: pd.DataFrame, shape: tuple[int, int], min_relief: flo
                   ignore_relief: float = 0.15, max_shadowed: float = 0.6, min_radius: float = 2.5,
                   min_sigma: float = 1.0, sigma_frac: float = 0.2, max_sigma: float | None = None,
                   ) -> dict[str, np.ndarray]:  # fmt: skip
-    """Rim mask, centre heatmap, log-radius and loss weight (float32 (H, W) each) for a crater table
-    (x, y, r, relief) in pixels. The heatmap's Gaussians have sigma = clip(sigma_frac x r, min_sigma, max_sigma)."""
+    """Rim mask, centre heatmap, log-radius, loss weight and centre offset (dx, dy: from each pixel to the
+    centre of the crater whose Gaussian is largest there, in pixels) -- float32 (H, W) each -- for a crater
+    table (x, y, r, relief) in pixels. The heatmap's Gaussians have sigma = clip(sigma_frac x r, min_sigma,
+    max_sigma)."""
     H, W = shape
     heat = np.zeros(shape, np.float32)
     logr = np.zeros(shape, np.float32)
+    dx, dy = np.zeros(shape, np.float32), np.zeros(shape, np.float32)
     weight = np.ones(shape, np.float32)
     rim = np.zeros(shape, np.uint8)
     c = craters[craters["r"] >= min_radius]
@@ -111,7 +116,7 @@ def scene_targets(craters: pd.DataFrame, shape: tuple[int, int], min_relief: flo
         x, y, r = (labelled[k].to_numpy(float) for k in ("x", "y", "r"))
         sigma = np.clip(sigma_frac * r, min_sigma, np.inf if max_sigma is None else max_sigma)
         half = np.ceil(3 * sigma).astype(int)
-        idx, val, lr = [], [], []
+        idx, val, lr, ox_, oy_ = [], [], [], [], []
         for w in np.unique(half):
             sel = half == w
             oy, ox = np.mgrid[-w : w + 1, -w : w + 1]
@@ -122,19 +127,23 @@ def scene_targets(craters: pd.DataFrame, shape: tuple[int, int], min_relief: flo
             idx.append((py * W + px)[ok])
             val.append(g[ok])
             lr.append(np.broadcast_to(np.log(r[sel])[:, None], g.shape)[ok])
+            ox_.append((x[sel][:, None] - px)[ok])
+            oy_.append((y[sel][:, None] - py)[ok])
         idx, val, lr = np.concatenate(idx), np.concatenate(val).astype(np.float32), np.concatenate(lr)
         order = np.argsort(val, kind="stable")
         heat.ravel()[idx[order]] = val[order]  # the largest value at a pixel is assigned last and stays
         logr.ravel()[idx[order]] = lr[order]
+        dx.ravel()[idx[order]] = np.concatenate(ox_)[order]
+        dy.ravel()[idx[order]] = np.concatenate(oy_)[order]
         weight[heat > 0.05] = 1.0
         for row in labelled.itertuples():
             cv2.circle(rim, (int(round(row.x * 8)), int(round(row.y * 8))), int(round(row.r * 8)), 255, 1,
                        cv2.LINE_AA, 3)  # fmt: skip
-    return {"rim": rim.astype(np.float32) / 255.0, "heat": heat, "logr": logr, "weight": weight}
+    return {"rim": rim.astype(np.float32) / 255.0, "heat": heat, "logr": logr, "weight": weight, "dx": dx, "dy": dy}
 
 
 class SceneDataset(Dataset):
-    """Samples {image (3, H, W), target (4, H, W): rim, heat, logr, weight} from a scene bank, each
+    """Samples {image (3, H, W), mask (6, H, W): rim, heat, logr, weight, dx, dy} from a scene bank, each
     rendered under a fresh random sun and sensor (seeded by index and epoch draw, so runs repeat)."""
 
     def __init__(self, folder: str | Path, files: list[str] | None = None, elevation_deg: tuple = (5.0, 55.0),
@@ -204,17 +213,23 @@ class SceneDataset(Dataset):
 
 
 def centernet_sample(image: np.ndarray, targets: dict[str, np.ndarray], rng: np.random.Generator | None = None) -> dict:
-    """{image (3, H, W), mask (4, H, W): rim, heat, logr, weight} from an image and its `scene_targets`; with rng,
-    mirrored left-right and up-down, each with probability 1/2 (image and targets alike)."""
-    target = np.stack([targets["rim"], targets["heat"], targets["logr"], targets["weight"]])
+    """{image (3, H, W), mask (6, H, W): rim, heat, logr, weight, dx, dy} from an image and its `scene_targets`;
+    with rng, mirrored left-right and up-down, each with probability 1/2 (image and targets alike; a mirror
+    also turns the offset's sign along its axis)."""
+    target = np.stack([targets[k] for k in ("rim", "heat", "logr", "weight", "dx", "dy")])
     if rng is not None:
         if rng.uniform() < 0.5:
-            image, target = image[:, ::-1], target[:, :, ::-1]
+            image, target = image[:, ::-1], target[:, :, ::-1] * MIRROR_X
         if rng.uniform() < 0.5:
-            image, target = image[::-1], target[:, ::-1]
+            image, target = image[::-1], target[:, ::-1] * MIRROR_Y
     out = to_tensors(np.ascontiguousarray(image))
     out["mask"] = torch.from_numpy(np.ascontiguousarray(target))
     return out
+
+
+#: the sign each target channel takes under a left-right / up-down mirror (only the offset's own axis turns)
+MIRROR_X = np.array([1, 1, 1, 1, -1, 1], np.float32)[:, None, None]
+MIRROR_Y = np.array([1, 1, 1, 1, 1, -1], np.float32)[:, None, None]
 
 
 RENDER_KEYS = {"elevation_deg", "elevation_power", "fill", "fresh_probability", "texture", "texture_hurst",

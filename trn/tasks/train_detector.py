@@ -63,7 +63,7 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         if dict(start_from.hparams)["encoder"] != model.hparams.encoder:
             raise ValueError(f"task.init_from={init_from}: encoder {start_from.hparams['encoder']!r} is not "
                              f"model.encoder={model.hparams.encoder!r}")  # fmt: skip
-        model.net.load_state_dict(start_from.net.state_dict())
+        model.load_weights_from(start_from)
     out = job_dir()
     # best.ckpt by validation loss; last.ckpt after every epoch, for `task.resume_from` after an interruption
     callbacks = []
