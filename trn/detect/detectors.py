@@ -136,7 +136,8 @@ class MultiScaleDetector:
         out = []
         for b, e in zip(base, big, strict=True):
             e = e.assign(x=(e["x"] + 0.5) / z - 0.5, y=(e["y"] + 0.5) / z - 0.5, a=e["a"] / z, b=e["b"] / z)
-            both = pd.concat([e[e["a"] < self.split], b[b["a"] >= self.split]], ignore_index=True)
+            parts = [p for p in (e[e["a"] < self.split], b[b["a"] >= self.split]) if len(p)]  # empty: no warning
+            both = pd.concat(parts, ignore_index=True) if parts else b.iloc[:0]
             kept = _suppress_duplicates(both.sort_values("score", ascending=False, ignore_index=True))
             out.append(scale_radii(kept, self.radius_scale))
         return out

@@ -13,7 +13,11 @@ the masks head's rim-only craters), kept only when the fit agrees with the peak 
 peak's radius and place); otherwise the peak stands. That fit reads only rim pixels above a threshold, and a
 large crater's rim probabilities are mostly low (a shadow-cut, degraded rim), so `rim_refine="circle"`
 instead searches for the circle along which the rim *probabilities* are highest (`circle_on_rim`: a
-template match, every pixel's probability counted, no threshold)."""
+template match, every pixel's probability counted, no threshold).
+
+A net trained with the centre-offset outputs (`model.center_offset`) regresses, at every pixel of a crater's
+heat peak, the offset to its centre; each peak's centre is then the heat-weighted vote of its 3 x 3
+neighbourhood (`offset_vote`, which replaces the parabola), before any rim refinement."""
 
 from __future__ import annotations
 
