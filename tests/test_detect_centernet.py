@@ -289,3 +289,14 @@ def test_a_fine_tune_grows_the_offset_outputs_from_zero_and_keeps_the_rest():
         centernet_loss(b, torch.zeros(1, 4, 64, 64))
     with pytest.raises(ValueError, match="center_offset=true needs model.head=centernet"):
         CraterDetector(head="masks", center_offset=True)
+
+
+def test_the_output_convolution_can_learn_faster_than_the_trunk():
+    from trn.detect.model import CraterDetector
+
+    model = CraterDetector(head="centernet", center_offset=True, lr=1e-3, cosine=False, head_lr_scale=10.0)
+    opt = model.configure_optimizers()
+    trunk, head = opt.param_groups
+    assert (trunk["lr"], head["lr"]) == (1e-3, pytest.approx(1e-2))
+    assert {id(p) for p in head["params"]} == {id(p) for p in model.net.segmentation_head.parameters()}
+    assert sum(p.numel() for g in opt.param_groups for p in g["params"]) == sum(p.numel() for p in model.parameters())

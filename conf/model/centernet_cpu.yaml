@@ -13,3 +13,5 @@ heat_loss: bce_dice
 # Two more outputs: the offset (dx, dy, pixels) from each pixel of a crater's heat peak to its centre, read
 # around each peak as a heat-weighted vote (trn.detect.peaks.offset_vote): a broad peak is a loose centre.
 center_offset: false
+offset_weight: 0.5   # the offset's L1 (px) in the loss
+head_lr_scale: 1.0   # the output convolution's learning rate over the trunk's

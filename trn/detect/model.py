@@ -95,6 +95,8 @@ class CraterDetector(pl.LightningModule):
         head: str = "masks",
         heat_loss: str = "bce_dice",
         center_offset: bool = False,
+        offset_weight: float = 0.5,
+        head_lr_scale: float = 1.0,
     ):
         super().__init__()
         # Plain types only (not Hydra's ListConfig), so checkpoints load with torch.load(weights_only=True).
@@ -118,6 +120,8 @@ class CraterDetector(pl.LightningModule):
                 "head": str(head),
                 "heat_loss": str(heat_loss),
                 "center_offset": bool(center_offset),
+                "offset_weight": float(offset_weight),
+                "head_lr_scale": float(head_lr_scale),
             }  # fmt: skip
         )
         if center_loss not in ("dice", "smooth_l1"):
@@ -142,7 +146,8 @@ class CraterDetector(pl.LightningModule):
 
     def loss(self, logits: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         if self.hparams.get("head", "masks") == "centernet":
-            return centernet_loss(logits, mask, self.hparams.get("heat_loss", "focal"))
+            return centernet_loss(logits, mask, self.hparams.get("heat_loss", "focal"),
+                                  offset_weight=self.hparams.get("offset_weight", 0.5))  # fmt: skip
         if self.hparams.get("center_loss", "dice") == "smooth_l1":
             # The challenge variant: BCE on the rim edge, Smooth L1 on the center heatmap's probabilities.
             rim = F.binary_cross_entropy_with_logits(logits[:, :1], mask[:, :1])
@@ -163,10 +168,16 @@ class CraterDetector(pl.LightningModule):
 
     def configure_optimizers(self):
         hp = self.hparams
+        # head_lr_scale: the output convolution's learning rate over the rest's -- outputs grown from zero
+        # (the centre offset) learn at the trunk's rate only slowly
+        head = list(self.net.segmentation_head.parameters())
+        ids = {id(p) for p in head}
+        groups = [{"params": [p for p in self.parameters() if id(p) not in ids]},
+                  {"params": head, "lr": hp.lr * hp.get("head_lr_scale", 1.0)}]  # fmt: skip
         if hp.get("optimizer", "adam") == "adamw":
-            opt = torch.optim.AdamW(self.parameters(), lr=hp.lr, weight_decay=hp.get("weight_decay", 0.0))
+            opt = torch.optim.AdamW(groups, lr=hp.lr, weight_decay=hp.get("weight_decay", 0.0))
         else:
-            opt = torch.optim.Adam(self.parameters(), lr=hp.lr, weight_decay=hp.get("weight_decay", 0.0))
+            opt = torch.optim.Adam(groups, lr=hp.lr, weight_decay=hp.get("weight_decay", 0.0))
         scheduler = hp.get("scheduler") or ("cosine" if hp.cosine else None)
         if scheduler == "plateau":
             sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, mode="min", factor=0.5,
