@@ -598,6 +598,20 @@ SESSION21_GUARDED_NOTES = (
 )
 
 
+SESSION22_GUARDED_NOTES = (
+    " **Adaptive R off (2026-12-22, session 22).** The navigator inflates R by max(1, NIS/m) on a frame whose "
+    "innovations exceed their spread (`filter.adaptive_r`, on: R x 1.13 on average along these descents), which "
+    "could hide an over-confident P behind a wider R. Off (`python -m trn.run +experiment=mc_1km_500_guarded "
+    "filter.adaptive_r=false task.publish=false`, the 500 truths): steady-state NEES 6.52 -> 6.73, along-track "
+    "position / velocity NEES 1.21 / 1.28, cross track 1.14 / 1.16, radial 1.02 / 1.07; clean-frame NEES 6.50, "
+    "after a wrong match 7.63; inside 3 sigma 0.9991, RMS 1.26x the correlated bound, lock lost 0.004. The "
+    "inflation takes 0.2 off the NEES where it is too high: kept. Per trial (the published run's trial files) the "
+    "steady-state NEES is skewed -- median 5.68, 90th percentile 11.4, 99th 17.5 -- and over the descent the mean "
+    "falls from 7.5 (frames 0-49) to 6.5 (450-499), the excess on the horizontal axes throughout: a tenth of the "
+    "trials carry most of it, which a wider R for all would not fix without making the rest under-confident."
+)
+
+
 SESSION18_NOTES = (
     " **The camera's scale error (2026-12-18, session 18).** The along-track excess is not the CNN's. With the "
     "simulated detector's white 0.4285 px errors and nothing else (`python -m trn.run +experiment=mc_1km_500_guarded "
@@ -716,7 +730,8 @@ REPORTS = [
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES
            + GUARDED_SESSION15_NOTES + SESSION17_NOTES + SESSION18_NOTES + SESSION19_CATALOG_NOTES
-           + SESSION19_GUARDED_NOTES + SESSION20_GUARDED_NOTES + SESSION21_GUARDED_NOTES),
+           + SESSION19_GUARDED_NOTES + SESSION20_GUARDED_NOTES + SESSION21_GUARDED_NOTES
+           + SESSION22_GUARDED_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
