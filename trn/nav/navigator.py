@@ -435,14 +435,14 @@ class CraterNavigator:
         """The frame number the matcher sees: k, or 0 (a fresh start: its acquisition mode) once
         `reacquire_frames` frames in a row used no fix -- a trial that starts too far off to lock in the
         matcher's first frames, or that lost its fixes, tries again rather than coasting for good."""
-        if k == 0:
-            self._unfed = 0
         if self.reacquire_frames is not None and self._unfed >= self.reacquire_frames:
             return 0
         return k
 
     def update(self, x: np.ndarray, P: np.ndarray, frame: Frame, k: int) -> tuple[np.ndarray, np.ndarray, StepInfo]:
         info = StepInfo()
+        if k == 0:  # a trial's first frame: no run of unfed frames carried over from the last trial
+            self._unfed = 0
         det = frame.detections
         pred = self.predicted_craters(x, frame.C)
         pairs = self.matcher.match(det, pred, self.matcher_frame(k))
