@@ -9,6 +9,7 @@ import pytest
 from tests.conftest import all_runs, run_trn
 
 
+@pytest.mark.slow  # 37 s on 2 cores: the default suite stays under 10 min; `make test-slow`
 def test_joblib_multirun_makes_parent_and_two_children(outdir: Path, client):
     proc = run_trn(
         "-m", "task=info", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "+seed=1,2", output_dir=outdir

@@ -142,6 +142,7 @@ def test_smoke_runs_every_experiment(tmp_path):
     assert f"{len(experiments)}/{len(experiments)} experiments ran" in p.stdout
 
 
+@pytest.mark.slow  # 38 s on 2 cores: the default suite stays under 10 min; `make test-slow`
 def test_optuna_search_minimises_the_objective_with_a_child_run_per_trial(outdir, client):
     p = run_trn("-m", *TINY_MC, "task.publish_dir=null", "+hparams_search=mc_filter_optuna",
                 "hydra.sweeper.n_trials=2", output_dir=outdir, timeout=600)  # fmt: skip
@@ -178,6 +179,7 @@ def test_the_mlflow_ui_shows_the_sweep_in_headless_chromium(sweep, tmp_path):
     assert f"{len(runs)} matching runs" in text  # the parent and its 4 children
 
 
+@pytest.mark.slow  # 66 s on 2 cores: the default suite stays under 10 min; `make test-slow`
 def test_eval_detector_scores_the_listed_catalog_and_every_drawn_crater(tmp_path):
     """With the world's listing rule the band is scored on the listed catalog and, beside it, on every crater
     the world drew (the same images); with no rule the second score is absent."""

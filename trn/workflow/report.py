@@ -605,10 +605,13 @@ SESSION22_GUARDED_NOTES = (
     "filter.adaptive_r=false task.publish=false`, the 500 truths): steady-state NEES 6.52 -> 6.73, along-track "
     "position / velocity NEES 1.21 / 1.28, cross track 1.14 / 1.16, radial 1.02 / 1.07; clean-frame NEES 6.50, "
     "after a wrong match 7.63; inside 3 sigma 0.9991, RMS 1.26x the correlated bound, lock lost 0.004. The "
-    "inflation takes 0.2 off the NEES where it is too high: kept. Per trial (the published run's trial files) the "
-    "steady-state NEES is skewed -- median 5.68, 90th percentile 11.4, 99th 17.5 -- and over the descent the mean "
-    "falls from 7.5 (frames 0-49) to 6.5 (450-499), the excess on the horizontal axes throughout: a tenth of the "
-    "trials carry most of it, which a wider R for all would not fix without making the rest under-confident."
+    "inflation takes 0.2 off the NEES where it is too high: kept. Per trial (the published run's trial files; "
+    "an ad hoc script) the steady-state NEES has the median 5.68, 90th percentile 11.4 and 99th 17.5 -- a chi-square "
+    "of 6 degrees scaled by ~1.06 (5.35, 10.64, 16.81): the steady state's errors hold for many frames, so each "
+    "trial is about one draw, and the spread over trials is what a consistent filter gives. The 85 trials that "
+    "never used a wrong match average 6.44; the correlation of a trial's NEES with its wrong matches is 0.10. So "
+    "the excess is a uniform ~7 %, on the horizontal axes, over the whole descent (the mean falls from 7.5 in "
+    "frames 0-49 to 6.5 in 450-499), not a few bad trials nor the wrong matches."
 )
 
 
