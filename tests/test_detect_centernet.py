@@ -300,3 +300,5 @@ def test_the_output_convolution_can_learn_faster_than_the_trunk():
     assert (trunk["lr"], head["lr"]) == (1e-3, pytest.approx(1e-2))
     assert {id(p) for p in head["params"]} == {id(p) for p in model.net.segmentation_head.parameters()}
     assert sum(p.numel() for g in opt.param_groups for p in g["params"]) == sum(p.numel() for p in model.parameters())
+    plain = CraterDetector(head="centernet", lr=1e-3, cosine=False).configure_optimizers()
+    assert len(plain.param_groups) == 1  # as before the option: older runs' optimizer states still resume

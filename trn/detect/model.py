@@ -169,11 +169,14 @@ class CraterDetector(pl.LightningModule):
     def configure_optimizers(self):
         hp = self.hparams
         # head_lr_scale: the output convolution's learning rate over the rest's -- outputs grown from zero
-        # (the centre offset) learn at the trunk's rate only slowly
-        head = list(self.net.segmentation_head.parameters())
-        ids = {id(p) for p in head}
-        groups = [{"params": [p for p in self.parameters() if id(p) not in ids]},
-                  {"params": head, "lr": hp.lr * hp.get("head_lr_scale", 1.0)}]  # fmt: skip
+        # (the centre offset) learn at the trunk's rate only slowly. One group when 1, so that runs saved
+        # before it resume (task.resume_from: their optimizer state has one group)
+        groups = self.parameters()
+        if hp.get("head_lr_scale", 1.0) != 1.0:
+            head = list(self.net.segmentation_head.parameters())
+            ids = {id(p) for p in head}
+            groups = [{"params": [p for p in self.parameters() if id(p) not in ids]},
+                      {"params": head, "lr": hp.lr * hp["head_lr_scale"]}]  # fmt: skip
         if hp.get("optimizer", "adam") == "adamw":
             opt = torch.optim.AdamW(groups, lr=hp.lr, weight_decay=hp.get("weight_decay", 0.0))
         else:

@@ -611,7 +611,10 @@ SESSION22_GUARDED_NOTES = (
     "trial is about one draw, and the spread over trials is what a consistent filter gives. The 85 trials that "
     "never used a wrong match average 6.44; the correlation of a trial's NEES with its wrong matches is 0.10. So "
     "the excess is a uniform ~7 %, on the horizontal axes, over the whole descent (the mean falls from 7.5 in "
-    "frames 0-49 to 6.5 in 450-499), not a few bad trials nor the wrong matches."
+    "frames 0-49 to 6.5 in 450-499), not a few bad trials nor the wrong matches. In units of each axis's own "
+    "sigma the steady-state errors share a mean of -0.24 across track (position), +0.21 along track (velocity) "
+    "and -0.36 radially (velocity; 5-9 standard errors over trials), but those squared (0.06, 0.05, 0.13) are "
+    "a small part of the per-axis NEES (1.13, 1.22, 0.98): what is too large is the spread, not a bias."
 )
 
 
