@@ -615,8 +615,9 @@ SESSION22_GUARDED_NOTES = (
     "sigma the steady-state errors share a mean of -0.24 across track (position), +0.21 along track (velocity) "
     "and -0.36 radially (velocity; 5-9 standard errors over trials), but those squared (0.06, 0.05, 0.13) are "
     "a small part of the per-axis NEES (1.13, 1.22, 0.98): what is too large is the spread, not a bias. A tighter "
-    "per-crater gate, which session 13 tried with the looser consensus (`filter.gate_probability=0.999`, the "
-    "rest as published; the 500 truths): right matches 0.997 -> 0.998, matches used per frame 3.77 -> 3.74, "
+    "per-crater gate, tried before with the looser 2.5 px consensus (the wrong matches, above), now with 1.5 px "
+    "(`filter.gate_probability=0.999`, the rest as published; the 500 truths): right matches 0.997 -> 0.998, "
+    "matches used per frame 3.77 -> 3.74, "
     "steady-state NEES 6.52 -> 6.52 (along 1.20 / 1.22, cross 1.14 / 1.13, radial 0.89 / 0.96), inside 3 sigma "
     "0.9993, RMS 1.25x the bound: nothing moves, as the split above says it would not."
 )
