@@ -68,15 +68,10 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
         iy, ix = iy[keep], ix[keep]
     if not len(ix):
         return pd.DataFrame(columns=COLUMNS)
-    logh = np.log(np.clip(heat, 1e-6, None))
-    yp, xp = np.clip(iy, 1, H - 2), np.clip(ix, 1, W - 2)
-    dx = _parabola_offset(logh[yp, xp - 1], logh[yp, xp], logh[yp, xp + 1])
-    dy = _parabola_offset(logh[yp - 1, xp], logh[yp, xp], logh[yp + 1, xp])
-    dx = np.where((ix > 0) & (ix < W - 1), dx, 0.0)
-    dy = np.where((iy > 0) & (iy < H - 1), dy, 0.0)
-    x, y = ix + dx, iy + dy
     if offset is not None and center_offset is not False:
         x, y = offset_vote(heat, offset, ix, iy)
+    else:
+        x, y = parabola_centres(heat, ix, iy)
     r = np.exp(log_radius[iy, ix])
     score = heat[iy, ix]
     ok = r >= min_radius_px
@@ -100,6 +95,22 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
         else:
             out = refine_on_rim(out, rim, rim_refine_min_px, rim_threshold, axes=rim_refine_axes)
     return out
+
+
+def parabola_centres(heat: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sub-pixel centres of the peaks at integer pixels (ix, iy): a parabola through the log-heat of each peak
+    and its two neighbours per axis (none at the image's edge)."""
+    H, W = heat.shape
+    yp, xp = np.clip(iy, 1, H - 2), np.clip(ix, 1, W - 2)
+
+    def logh(yy: np.ndarray, xx: np.ndarray) -> np.ndarray:  # the log of the 5 pixels per peak, not of the map
+        return np.log(np.clip(heat[yy, xx], 1e-6, None))
+
+    dx = _parabola_offset(logh(yp, xp - 1), logh(yp, xp), logh(yp, xp + 1))
+    dy = _parabola_offset(logh(yp - 1, xp), logh(yp, xp), logh(yp + 1, xp))
+    dx = np.where((ix > 0) & (ix < W - 1), dx, 0.0)
+    dy = np.where((iy > 0) & (iy < H - 1), dy, 0.0)
+    return ix + dx, iy + dy
 
 
 def offset_vote(heat: np.ndarray, offset: np.ndarray, ix: np.ndarray, iy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
