@@ -181,3 +181,64 @@ def test_autocorrelation_by_search_equals_the_join_on_tracks_with_gaps():
     dup = pd.concat([table, table.iloc[:1]], ignore_index=True)
     np.testing.assert_allclose(autocorrelation(dup, 5, track_key=keys)["rho"],
                                _autocorrelation_merge(dup, 5, list(keys))["rho"], rtol=1e-12)  # fmt: skip
+
+
+def test_along_sources_fits_only_the_craters_the_filter_can_use():
+    """Two kinds of crater along every truth: small ones (8 px across, under the filter's 10 px) with white
+    0.1 px errors and large ones (20 px) with white 0.4 px. Fitted over the usable craters alone, the white rest
+    is the large ones' 0.4; over all, it would be pulled toward 0.1. The bound's craters (`true_detections`)
+    leave the small ones out as well."""
+    from trn.eval.correlation import along_sources
+    from trn.sim.sources import CnnSource
+
+    rng = np.random.default_rng(8)
+    sources = []
+    for _truth in range(2):
+        truth, frames = [], []
+        for _k in range(60):
+            x, y = rng.uniform(30, 220, 40), rng.uniform(30, 220, 40)
+            a = np.r_[np.full(20, 4.0), np.full(20, 10.0)]
+            sigma = np.r_[np.full(20, 0.1), np.full(20, 0.4)]
+            truth.append({"catalog_row": np.arange(40), "x": x, "y": y, "a": a})
+            frames.append({"x": x + rng.normal(0, sigma), "y": y + rng.normal(0, sigma)})
+        src = CnnSource(min_diameter_px=10.0)
+        src.prepare(truth, frames)
+        sources.append(src)
+    usable, _ = along_sources(sources, 1.0, min_diameter_px=10.0)
+    every, _ = along_sources(sources, 1.0)
+    assert usable["drift_white_sigma_px"] == pytest.approx(0.4, rel=0.1)
+    assert every["drift_white_sigma_px"] < 0.33
+    assert usable["error_matches"] == pytest.approx(0.5 * every["error_matches"])
+    assert set(sources[0].true_detections(0)["catalog_row"]) == set(range(20, 40))
+
+
+def test_along_sources_with_a_matcher_fits_the_fixes_it_takes_at_the_truth():
+    """The quadrant spread takes the crater nearest each of its four anchors: give those 0.2 px of white error
+    and every other crater 0.6 px. Fitted on the matcher's fixes, the white rest is 0.2 px; on every detected
+    crater it would be near 0.55."""
+    from trn.eval.correlation import along_sources
+    from trn.match.quadrant import QuadrantMatcher
+    from trn.sim.sources import CnnSource
+
+    rng = np.random.default_rng(9)
+    matcher = QuadrantMatcher(tau_px=3.0, width=256, height=256)
+    near = np.array([[64.0, 64.0], [191.0, 64.0], [64.0, 191.0], [191.0, 191.0]])  # the anchors
+    sources = []
+    for _truth in range(2):
+        truth, frames = [], []
+        for _k in range(80):
+            far = rng.uniform(20, 236, (20, 2))
+            far = far[np.min(np.linalg.norm(far[:, None] - near[None], axis=2), axis=1) > 30]
+            p = np.vstack([near + rng.uniform(-2, 2, (4, 2)), far])
+            sigma = np.r_[np.full(4, 0.2), np.full(len(far), 0.6)]
+            truth.append({"catalog_row": np.arange(len(p)), "x": p[:, 0], "y": p[:, 1], "a": np.full(len(p), 8.0)})
+            frames.append({"x": p[:, 0] + rng.normal(0, sigma), "y": p[:, 1] + rng.normal(0, sigma),
+                           "a": np.full(len(p), 8.0)})  # fmt: skip
+        src = CnnSource(min_diameter_px=10.0)
+        src.prepare(truth, frames)
+        sources.append(src)
+    fixes, _ = along_sources(sources, 1.0, min_diameter_px=10.0, matcher=matcher)
+    every, _ = along_sources(sources, 1.0, min_diameter_px=10.0)
+    assert fixes["drift_white_sigma_px"] == pytest.approx(0.2, rel=0.15)
+    assert every["drift_white_sigma_px"] > 0.45
+    assert fixes["error_matches"] == 2 * 80 * 4

@@ -5,4 +5,13 @@ _target_: trn.sim.sources.CnnSource
 # until that has been run. Sets R (times filter.r_scale) and the Cramer-Rao bound.
 sigma_px: ${trn.calibrated:${paths.root_dir}/experiments/characterize_6500/sigma.json,sigma_px,0.4285}
 truth_tol_px: 2.0         # a detection within this of a true crater counts as that crater (bookkeeping)
-min_diameter_px: 10.0
+# The craters the filter predicts (filter.min_diameter_px): the bound and the fit of the detector's errors (the
+# filter's `auto` noise) count no smaller. Until 2026-12-22 the fit took every true crater the detector found,
+# 60 % of them under 8 px with errors of 0.27 px against the 0.4-0.6 px of the ones the filter matches.
+min_diameter_px: ${filter.min_diameter_px}
+fit_gate_px: 2.0          # the error fit takes the matches within this of the truth (wider ones are the matcher's)
+# Whose errors the fit describes: `fixes`, the pairs the matcher takes at the true state (the measurements the
+# filter is given: the quadrant spread's four near its anchors, away from the edges), or `detections`, every
+# detected crater >= min_diameter_px (mc_1km_500_guarded, first 100 truths: steady NEES 4.9 against 6.0 --
+# craters the quadrant spread never takes, e.g. those cut by the frame's edge at 0.60 px, set the noise too high).
+fit_on: fixes

@@ -38,6 +38,29 @@ def error_tracks(detections: list[dict], truth: list[dict], gate_px: float = 5.0
     return pd.DataFrame({c: np.concatenate(v) for c, v in parts.items()})
 
 
+def fix_tracks(detections: list[dict], truth: list[dict], matcher) -> pd.DataFrame:
+    """As `error_tracks`, for the pairs `matcher` makes at frame k between the detections and the true
+    craters' projections (what the filter's prediction is when its state is right): frame, crater (the
+    catalog row the fix is taken for), ex, ey (detection minus that crater's true position), a. A wrong pair is
+    kept as the filter would take it (its error is the distance to the other crater)."""
+    cols = ["frame", "crater", "ex", "ey", "a"]
+    parts = {c: [] for c in cols}
+    for k, (det, tru) in enumerate(zip(detections, truth, strict=True)):
+        if not len(det["x"]) or not len(tru["x"]):
+            continue
+        m = matcher.match(det, tru, k)
+        if not len(m):
+            continue
+        parts["frame"].append(np.full(len(m), k, np.int64))
+        parts["crater"].append(np.asarray(tru["catalog_row"])[m.cat])
+        parts["ex"].append(np.asarray(det["x"], float)[m.det] - np.asarray(tru["x"], float)[m.cat])
+        parts["ey"].append(np.asarray(det["y"], float)[m.det] - np.asarray(tru["y"], float)[m.cat])
+        parts["a"].append(np.asarray(tru["a"], float)[m.cat])
+    if not parts["frame"]:
+        return pd.DataFrame(columns=cols)
+    return pd.DataFrame({c: np.concatenate(v) for c, v in parts.items()})
+
+
 def robust_sigma(e: np.ndarray) -> float:
     """Per-axis sigma from the median absolute deviation (insensitive to the outliers a wide gate keeps)."""
     e = np.asarray(e, dtype=float)
@@ -246,16 +269,36 @@ def track_frames(tracks: pd.DataFrame, keys=("realization", "crater")) -> float:
     return float(tracks.groupby(keys).size().median()) if len(tracks) else float("nan")
 
 
-def along_sources(sources: list, dt: float, gate_px: float = 5.0, max_lag: int = 60) -> tuple[dict, pd.DataFrame]:
+def along_sources(sources: list, dt: float, gate_px: float = 5.0, max_lag: int = 60, min_diameter_px: float = 0.0,
+                  fit_gate_px: float = 2.0, matcher=None) -> tuple[dict, pd.DataFrame]:  # fmt: skip
     """The detector's error statistics over every truth's frames (prepared `CnnSource`s: their detections
-    and true craters per frame), tracks keyed by (truth, crater). Returns (statistics, autocorrelation)."""
-    tracks = [error_tracks(s.frames, s.truth, gate_px).assign(realization=j) for j, s in enumerate(sources)]
+    and true craters per frame), tracks keyed by (truth, crater). Only true craters of an apparent diameter
+    >= `min_diameter_px` count: the filter predicts no smaller, and the small ones the detector finds have
+    smaller errors (mc_1km_500_guarded: 0.23-0.28 px per axis under 8 px, 0.28-0.69 px from 8 px up, rising with
+    size), which would set its noise too low. With a `matcher`, only the fixes it takes at the true state (`fix_tracks`): the measurements the
+    filter is given, where every detected crater would describe others (the quadrant spread takes the four
+    nearest its anchors, away from the edges). The bias + drift and common-offset fits take the matches
+    within `fit_gate_px`. Returns (statistics, autocorrelation)."""
+    tracks = []
+    for j, s in enumerate(sources):
+        truth = _at_least(s.truth, min_diameter_px)
+        t = fix_tracks(s.frames, truth, matcher) if matcher is not None else error_tracks(s.frames, truth, gate_px)
+        tracks.append(t.assign(realization=j))
     table = pd.concat(tracks, ignore_index=True)
     acf = autocorrelation(table, max_lag, track_key=("realization", "crater"))
     stats = {
         **error_statistics(table, acf, dt),
         "error_gate_px": float(gate_px),
-        **drift_fit(table, dt),
-        **common_mode_fit(table, dt),
+        "error_min_diameter_px": float(min_diameter_px),
+        "error_fixes_only": float(matcher is not None),
+        **drift_fit(table, dt, gate_px=fit_gate_px),
+        **common_mode_fit(table, dt, gate_px=fit_gate_px),
     }
     return stats, acf
+
+
+def _at_least(truth: list[dict], min_diameter_px: float) -> list[dict]:
+    """The true craters of each frame with an apparent diameter 2a >= min_diameter_px."""
+    if not min_diameter_px:
+        return truth
+    return [{c: np.asarray(v)[2 * np.asarray(t["a"]) >= min_diameter_px] for c, v in t.items()} for t in truth]

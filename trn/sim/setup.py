@@ -335,7 +335,17 @@ def build_monte_carlo(
     kw = {"landmark_sigma_m": model.catalog.position_sigma_m if model.catalog else 0.0, **filt.keywords}
     # The detector's error correlation along these truths' frames (cnn; white for simulated): for the filter
     # when it asks (auto), and for the correlated bound either way (the model the measurement supports).
-    errors = along_sources(sources, dt) if source.needs_images else None  # (statistics, autocorrelation)
+    errors = (
+        along_sources(
+            sources,
+            dt,
+            min_diameter_px=source.min_diameter_px,
+            fit_gate_px=source.fit_gate_px,
+            matcher=matcher if source.fit_on == "fixes" else None,
+        )
+        if source.needs_images
+        else None
+    )  # (statistics, autocorrelation)
     tau, frames_tracked = _correlation_model(errors)
     if kw.get("error_correlation_time_s") == "auto":
         kw["error_correlation_time_s"], kw["error_track_frames"] = tau, frames_tracked

@@ -89,17 +89,23 @@ class SimulatedSource:
 class CnnSource:
     """The trained detector on a truth's rendered frames: detections computed once per truth (cached) and
     identical in every trial that flies that truth. `sigma_px` is the detector's characterised noise, used only for the
-    Cramer-Rao bound; `catalog_row` of each detection is the true crater within `truth_tol_px` (or -1)."""
+    Cramer-Rao bound; `catalog_row` of each detection is the true crater within `truth_tol_px` (or -1).
+    `min_diameter_px`: the smallest crater (apparent diameter, px) the filter predicts -- the bound and the fit
+    of the detector's errors (`fit_gate_px`: the matches within it) count no smaller, since the detector's finds
+    below it are never matched. `fit_on`: "fixes" fits the errors of the pairs the matcher takes at the true
+    state (the measurements the filter is given), "detections" those of every detected crater."""
 
     kind = "cnn"
     needs_images = True
 
-    def __init__(self, sigma_px: float = 0.4285, truth_tol_px: float = 2.0, min_diameter_px: float = 10.0):
-        self.sigma_px, self.truth_tol_px, self.min_diameter_px = (
-            float(sigma_px),
-            float(truth_tol_px),
-            float(min_diameter_px),
-        )
+    def __init__(self, sigma_px: float = 0.4285, truth_tol_px: float = 2.0, min_diameter_px: float = 10.0,
+                 fit_gate_px: float = 2.0, fit_on: str = "fixes"):  # fmt: skip
+        self.sigma_px, self.truth_tol_px = float(sigma_px), float(truth_tol_px)
+        self.min_diameter_px, self.fit_gate_px = float(min_diameter_px), float(fit_gate_px)
+        if fit_on not in ("fixes", "detections"):
+            raise ValueError(f"measurement.fit_on={fit_on!r}: expected 'fixes' (the pairs the matcher takes at the "
+                             "truth) or 'detections' (every detected crater)")  # fmt: skip
+        self.fit_on = fit_on
         self.frames: list[dict] = []
         self.truth: list[dict] = []
 
@@ -125,9 +131,10 @@ class CnnSource:
         return self.frames[k]
 
     def true_detections(self, k: int) -> dict[str, np.ndarray]:
-        """The true craters the detector found (at their exact positions), for the Cramer-Rao bound."""
+        """The true craters the detector found (at their exact positions) that the filter can use (2a >=
+        min_diameter_px), for the Cramer-Rao bound."""
         t = self.truth[k]
-        keep = np.isin(t["catalog_row"], self.frames[k]["catalog_row"])
+        keep = np.isin(t["catalog_row"], self.frames[k]["catalog_row"]) & (2 * t["a"] >= self.min_diameter_px)
         return {c: v[keep] for c, v in t.items()}
 
 

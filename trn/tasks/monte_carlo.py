@@ -113,8 +113,9 @@ def run(cfg: DictConfig, tracker, n_trials: int, n_jobs: int, seed: int, frames:
         errors, acf = mc.detector_errors
         metrics.update(errors)
         print(
-            f"detector errors along the tracks ({errors['error_gate_px']:g} px gate, "
-            f"{int(errors['error_matches'])} matches): robust sigma {errors['error_sigma_robust_px']:.3f} px, "
+            f"detector errors along the tracks ("
+            f"{'the fixes the matcher takes at the truth' if errors.get('error_fixes_only') else 'every detection'}"
+            f", {int(errors['error_matches'])} matches): robust sigma {errors['error_sigma_robust_px']:.3f} px, "
             f"beyond 2 px {errors['error_beyond_2px_fraction']:.3f}, lag-1 correlation "
             f"{errors['error_lag1_correlation']:.3f}, AR(1) correlation time {errors['error_correlation_time_s']:.1f} s"
         )

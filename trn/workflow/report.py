@@ -135,12 +135,17 @@ MC_STAT_ROWS = [
     *GRAVITY_MODEL_ROWS,
     Row("attitude error, cross-boresight 1 sigma (arcsec: tracker noise + misalignment)", "attitude_sigma_arcsec"),
     Row("catalog position error, 1 sigma per axis (m)", "catalog_sigma_m"),
-    Row("detector error along the tracks: robust sigma, 5 px gate (px)", "error_sigma_robust_px", fmt="{:.3f}"),
-    Row("detector error beyond 2 px (fraction of matches in the 5 px gate)", "error_beyond_2px_fraction", fmt="{:.3f}"),
+    Row(
+        "detector error along the tracks (the fixes the matcher takes at the true state, craters the filter "
+        "predicts): robust sigma (px)",
+        "error_sigma_robust_px",
+        fmt="{:.3f}",
+    ),
+    Row("detector error beyond 2 px (fraction of those fixes)", "error_beyond_2px_fraction", fmt="{:.3f}"),
     Row("detector error: lag-1 autocorrelation", "error_lag1_correlation", fmt="{:.3f}"),
     Row("detector error: AR(1) correlation time (s)", "error_correlation_time_s"),
     Row(
-        "detector error per crater: bias at its first frame, 1 sigma per axis (px; bias + drift + white, 2 px gate)",
+        "detector error per crater: bias at its first fix, 1 sigma per axis (px; bias + drift + white, 2 px gate)",
         "drift_bias_sigma_px",
         fmt="{:.3f}",
     ),
@@ -217,7 +222,9 @@ TRUTH_NOTES = (
 #: How the filter models the detector's correlated errors (mc_5km, mc_1km_500_guarded), and the evidence.
 ERROR_MODEL_NOTES = (
     " Error model (issue 17), every part measured along these truths' frames by trn.eval.correlation, not "
-    "tuned on the result: each crater's own bias (at its first frame) and drift as it crosses the image "
+    "tuned on the result, on the fixes the matcher takes at the true state (craters the filter predicts, 8 px "
+    "and up; since 2026-12-22: before, every true crater the detector found, most of them smaller -- below): "
+    "each crater's own bias (at its first frame) and drift as it crosses the image "
     "(drift_fit: least-squares line per crater track, 2 px gate), a white rest inflated for its few frames of "
     "memory, and an offset common to every crater of a frame -- constant plus Gauss-Markov (common_mode_fit: "
     "the covariance between different craters' errors, so no crater's own bias enters it; the same sun moves "
@@ -623,6 +630,34 @@ SESSION22_GUARDED_NOTES = (
 )
 
 
+SESSION23_GUARDED_NOTES = (
+    " **The error model fitted on the fixes the filter is given (2026-12-22, session 23): NEES in its band.** "
+    "The horizontal excess above was the fit's population, not the filter. The bias + drift + white and "
+    "common-offset fits took every true crater within 5 px of a detection -- 150,000 tracks over the 500 truths, "
+    "59 % of their rows craters under 8 px across, which the filter never predicts (filter.min_diameter_px) and "
+    "whose errors are the smallest: per axis, within 2 px, 0.23-0.28 px under 8 px, 0.28-0.41 px from 8 to 20 "
+    "px, 0.53-0.69 px from 20 px up, 0.60 px for craters cut by the frame's edge (an ad hoc script over the "
+    "truths' cached detections). Fitted on the craters of 8 px and up alone (`measurement.fit_on=detections`) the "
+    "model is larger than the published one (bias 0.384 px, drift 0.0061 px/s, white 0.333 px against 0.302, "
+    "0.0042, 0.245) and the filter turns under-confident: on the first 100 truths (`python -m trn.run "
+    "+experiment=mc_1km_500_guarded measurement.fit_on=detections task.realizations=100 task.n_trials=100 "
+    "task.publish=false`) steady-state NEES 4.91, where the published run's first 100 trials had 6.40 -- the "
+    "quadrant spread never takes most of those craters (edge, largest). So the fit now takes what the filter is "
+    "given: the pairs the matcher makes at the true state, frame by frame (trn.eval.correlation.fix_tracks, "
+    "`measurement.fit_on=fixes`, the default), of the craters it predicts; and the bounds count only the craters "
+    "of 8 px and up (`measurement.min_diameter_px: ${filter.min_diameter_px}`). Chosen on the two 100-truth runs "
+    "(both reported here), then run once on the 500. On those fixes the fit is bias 0.330 px, drift 0.0032 px/s, white 0.275 px, a common offset "
+    "of [0.048, 0.037] px constant and [0.098, 0.075] px Gauss-Markov of [32, 8] s (the four fixes near the "
+    "anchors share more than the whole frame does), AR(1) time 83 s (137 s before). The first 100 truths: "
+    "steady-state NEES 5.98, in the 100-trial band on 0.99 of frames. The 500 (the rows above; `make "
+    "mc-1km-guarded`): NEES in its 500-trial band on 0.882 of frames (0.000 before), steady-state NEES 6.52 -> "
+    "6.09 (along track 1.06 / 1.11 position / velocity, cross track 1.04 / 1.05, radial 0.93 / 0.98), inside 3 "
+    "sigma 0.9993 -> 0.9995; the errors are the same (steady-state RMS 92.1 -> 92.0 m, lock lost 0.004) -- the "
+    "filter is now honest about them, no better. The correlated bound without the craters the filter cannot use "
+    "rose 74.0 -> 77.8 m: RMS 1.24x -> 1.18x it. Issue 17's criteria for this experiment (NEES in band >= 0.70, "
+    "inside 3 sigma >= 0.99, RMS <= 2x the correlated bound) now hold."
+)
+
 SESSION18_NOTES = (
     " **The camera's scale error (2026-12-18, session 18).** The along-track excess is not the CNN's. With the "
     "simulated detector's white 0.4285 px errors and nothing else (`python -m trn.run +experiment=mc_1km_500_guarded "
@@ -742,7 +777,7 @@ REPORTS = [
            TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES
            + GUARDED_SESSION15_NOTES + SESSION17_NOTES + SESSION18_NOTES + SESSION19_CATALOG_NOTES
            + SESSION19_GUARDED_NOTES + SESSION20_GUARDED_NOTES + SESSION21_GUARDED_NOTES
-           + SESSION22_GUARDED_NOTES),
+           + SESSION22_GUARDED_NOTES + SESSION23_GUARDED_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "
