@@ -492,6 +492,18 @@ SESSION19_MC5KM_NOTES = (
     "the correlated bound (1.14)."
 )
 
+SESSION23_MC5KM_NOTES = (
+    " **The error model on the fixes the filter is given (2026-12-22, session 23; experiments/mc_1km_500_guarded "
+    "has why).** The fit now takes the pairs the matcher makes at the true state, of craters of 8 px and up "
+    "(`measurement.fit_on=fixes`); here the linear assignment takes nearly every predicted crater, edge ones "
+    "included, so the model grew (bias 0.296 -> 0.374 px, drift 0.0042 -> 0.0061 px/s, white 0.248 -> 0.336 "
+    "px; 768,468 -> 313,465 matches fitted), and the bounds count only the craters of 8 px and up. Rerun "
+    "(`python -m trn.run +experiment=mc_5km`): NEES in band 0.844 -> 0.926 of frames, but the steady state now "
+    "runs under 6 (steady-state NEES 5.81 -> 5.34, in band on 0.73 of its frames, was 1.00): a little "
+    "under-confident where it was a little over; inside 3 sigma 1.000; steady-state RMS 81.5 -> 84.3 m "
+    "(the weights changed), the correlated bound 71.4 -> 76.1 m, RMS 1.14x -> 1.11x it."
+)
+
 SESSION19_BARE_NOTES = (
     " Rerun with it (2026-12-21; new catalog error draws as well): lock lost 0.318 -> 0.342, steady-state NEES "
     "81 -> 84, the converged runs' final mean error 118 m (118)."
@@ -716,7 +728,7 @@ REPORTS = [
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            TRUTH_NOTES + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
            + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES + SESSION17_NOTES
-           + SESSION18_NOTES + SESSION19_CATALOG_NOTES + SESSION19_MC5KM_NOTES),
+           + SESSION18_NOTES + SESSION19_CATALOG_NOTES + SESSION19_MC5KM_NOTES + SESSION23_MC5KM_NOTES),
     Report("mc_5km_white", "The filter on white pixel errors: consistency and the bound (mc_5km's truths)",
            "Not in the paper (issue 17's check): mc_5km's set-up, its GRGM900C truths spread over the band, with "
            "the simulated detector's independent white errors of the characterised sigma and no attitude, catalog "
