@@ -242,3 +242,10 @@ def test_along_sources_with_a_matcher_fits_the_fixes_it_takes_at_the_truth():
     assert fixes["drift_white_sigma_px"] == pytest.approx(0.2, rel=0.15)
     assert every["drift_white_sigma_px"] > 0.45
     assert fixes["error_matches"] == 2 * 80 * 4
+
+
+def test_a_misspelt_fit_population_is_named():
+    from trn.sim.sources import CnnSource
+
+    with pytest.raises(ValueError, match="measurement.fit_on='fix'"):
+        CnnSource(fit_on="fix")
