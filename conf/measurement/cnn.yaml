@@ -7,7 +7,7 @@ sigma_px: ${trn.calibrated:${paths.root_dir}/experiments/characterize_6500/sigma
 truth_tol_px: 2.0         # a detection within this of a true crater counts as that crater (bookkeeping)
 # The craters the filter predicts (filter.min_diameter_px): the bound and the fit of the detector's errors (the
 # filter's `auto` noise) count no smaller. Until 2026-12-22 the fit took every true crater the detector found,
-# 60 % of them under 8 px with errors of 0.27 px against the 0.4-0.6 px of the ones the filter matches.
+# 59 % of them under 8 px, with errors of 0.23-0.28 px per axis against 0.28-0.69 px from 8 px up.
 min_diameter_px: ${filter.min_diameter_px}
 fit_gate_px: 2.0          # the error fit takes the matches within this of the truth (wider ones are the matcher's)
 # Whose errors the fit describes: `fixes`, the pairs the matcher takes at the true state (the measurements the
