@@ -3,6 +3,7 @@ illumination, and lazy building."""
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pandas as pd
 import pytest
@@ -176,6 +177,56 @@ def test_dem_sun_lower_sun_casts_more_shadow(world):
             )
             frac.append(float((img < 0.05).mean()))
     assert frac[0] > frac[1] + 0.02
+
+
+def test_dem_sun_soft_shadows_are_lit_and_their_edges_graded(world):
+    pose = pose_at(-35.0, 123.0)
+    with WorldMap(world, "dem") as dem, WorldMap(world, "albedo") as albedo:
+
+        def shade(**kw):
+            sun = DemSunMap(dem, albedo, sun_azimuth_deg=120.0, sun_elevation_deg=8.0, **kw)
+            return sun.render(OrthoCamera(), pose)
+
+        hard, lit, soft = shade(), shade(fill=0.3), shade(fill=0.3, penumbra_px=1.0)
+    dark = hard < 0.05
+    assert dark.mean() > 0.02  # a low sun: cast shadows to light
+    # the shadows' cores sit at fill x the mean sunlit radiance, not at the hard 3 %-of-albedo floor
+    core = cv2.erode(dark.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+    assert np.median(lit[core]) == pytest.approx(0.3 * hard[~dark].mean(), rel=0.05)
+    assert np.median(hard[core]) < 0.5 * np.median(lit[core])  # brighter than the hard floor
+    # graded edges: the step across a shadow's border is spread over the penumbra
+    edge = dark & ~(cv2.erode(dark.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+    step = [np.hypot(*np.gradient(img.astype(float)))[edge].mean() for img in (lit, soft)]
+    assert step[1] < 0.8 * step[0]
+    with pytest.raises(ValueError, match="fill=1.5"):
+        DemSunMap(None, None, fill=1.5)
+
+
+def test_a_sensed_map_is_noisy_blurred_8_bit_and_repeats_per_frame(world):
+    from trn.world.sensor import SensorMap
+
+    pose, other = pose_at(-35.0, 123.0), pose_at(-35.0, 123.5)
+    with WorldMap(world, "dem") as dem, WorldMap(world, "albedo") as albedo:
+        source = DemSunMap(dem, albedo, sun_azimuth_deg=120.0, sun_elevation_deg=15.0, fill=0.05, penumbra_px=0.6)
+        sensed = SensorMap(source, {"psf_sigma_px": 0.7, "full_well_e": 2000.0, "read_noise_e": 20.0}, seed=4)
+        a, b, c = (
+            sensed.render(OrthoCamera(), pose),
+            sensed.render(OrthoCamera(), pose),
+            sensed.render(OrthoCamera(), other),
+        )
+        clean = source.render(OrthoCamera(), pose)
+    assert a.dtype == np.uint8 and a.shape == clean.shape
+    assert np.array_equal(a, b)  # the same frame renders the same (caches stay valid)
+    assert not np.array_equal(a, c)
+    # shot noise: the residual about the blurred radiance, scaled to counts, is ~sqrt(signal) in electrons
+    ref = cv2.GaussianBlur(clean, (0, 0), 0.7)
+    gain = 0.7 * 2000.0 / np.percentile(ref, 99.5)  # electrons per unit radiance
+    resid_e = (a.astype(float) / 255.0 * 2000.0) - ref * gain
+    bright = ref * gain > 800
+    expected = np.sqrt(np.mean(ref[bright] * gain) + 20.0**2 + (2000 / 255) ** 2 / 12)  # shot, read, quantisation
+    assert np.std(resid_e[bright]) == pytest.approx(expected, rel=0.25)
+    with pytest.raises(ValueError, match=r"map.sensor: unknown key\(s\) \['psf'\]"):
+        SensorMap(source, {"psf": 1.0})
 
 
 def test_world_catalog_is_in_robbins_format(world):

@@ -3,6 +3,7 @@ pixel grid (uniform ground sampling, so slopes and cast shadows are right at eve
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from trn.data.maps import GeoTiffMap
@@ -31,10 +32,18 @@ class DemSunMap:
         sun_elevation_deg: float = 20.0,
         lunar_lambert_L: float = 0.7,
         margin_px: int = 64,
+        fill: float | None = None,
+        penumbra_px: float = 0.0,
     ):
         self.dem, self.albedo = dem, albedo
         self.sun_azimuth_deg, self.sun_elevation_deg = float(sun_azimuth_deg), float(sun_elevation_deg)
         self.L, self.margin = float(lunar_lambert_L), int(margin_px)
+        # Shadows: None keeps the hard 3 %-of-albedo floor; a number lights them by that share of the patch's
+        # mean radiance (light scattered from the sunlit terrain), with edges softened over penumbra_px (the
+        # sun's 0.5 deg disc and the camera's blur), as the training scenes are shaded (trn.world.scene).
+        self.fill, self.penumbra_px = (None if fill is None else float(fill)), float(penumbra_px)
+        if self.fill is not None and not 0 <= self.fill < 1:
+            raise ValueError(f"fill={fill}: expected a share of the mean radiance in [0, 1)")
 
     def close(self) -> None:
         self.dem.close()
@@ -63,5 +72,12 @@ class DemSunMap:
         toward = toward / max(np.abs(toward).max(), 1e-12)  # one pixel per step along the major axis
         step_m = gsd * float(np.hypot(*toward))
         shadow = cast_shadows(z, (toward[0], toward[1]), step_m, self.sun_elevation_deg, max_steps=m * 4)
-        radiance = np.where(shadow | (radiance <= 0), 0.03 * np.asarray(a) * np.ones_like(radiance), radiance)
+        if self.fill is None:
+            radiance = np.where(shadow | (radiance <= 0), 0.03 * np.asarray(a) * np.ones_like(radiance), radiance)
+            return radiance[m:-m, m:-m].astype(np.float32)
+        soft = (shadow | (radiance <= 0)).astype(np.float32)
+        if self.penumbra_px > 0:
+            soft = cv2.GaussianBlur(soft, (0, 0), self.penumbra_px)
+        ambient = self.fill * float(radiance[~shadow].mean()) if (~shadow).any() else 0.0
+        radiance = radiance * (1.0 - soft) + ambient * soft
         return radiance[m:-m, m:-m].astype(np.float32)

@@ -37,6 +37,7 @@ def terrain_heights(cfg: DictConfig, world_map):
     if spec is None:
         return None
     if spec == "auto":
+        world_map = getattr(world_map, "source", world_map)  # seen through a sensor (map=world_sensed): its source
         if hasattr(world_map, "dem"):  # shaded from the world's DEM per patch (map=world_dem_sun)
             return world_map.dem
         if getattr(world_map, "world", None) is not None:  # a layer of a world (map=world_shaded): its dem layer

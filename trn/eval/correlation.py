@@ -275,10 +275,10 @@ def along_sources(sources: list, dt: float, gate_px: float = 5.0, max_lag: int =
     and true craters per frame), tracks keyed by (truth, crater). Only true craters of an apparent diameter
     >= `min_diameter_px` count: the filter predicts no smaller, and the small ones the detector finds have
     smaller errors (mc_1km_500_guarded: 0.23-0.28 px per axis under 8 px, 0.28-0.69 px from 8 px up, rising with
-    size), which would set its noise too low. With a `matcher`, only the fixes it takes at the true state (`fix_tracks`): the measurements the
-    filter is given, where every detected crater would describe others (the quadrant spread takes the four
-    nearest its anchors, away from the edges). The bias + drift and common-offset fits take the matches
-    within `fit_gate_px`. Returns (statistics, autocorrelation)."""
+    size), which would set its noise too low. With a `matcher`, only the fixes it takes at the true state
+    (`fix_tracks`): the measurements the filter is given, where every detected crater would describe others
+    (the quadrant spread takes the four nearest its anchors, away from the edges). The bias + drift and
+    common-offset fits take the matches within `fit_gate_px`. Returns (statistics, autocorrelation)."""
     tracks = []
     for j, s in enumerate(sources):
         truth = _at_least(s.truth, min_diameter_px)

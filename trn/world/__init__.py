@@ -17,6 +17,8 @@ def world_dem_sun(
     sun_elevation_deg: float = 20.0,
     lunar_lambert_L: float = 0.7,
     margin_px: int = 64,
+    fill: float | None = None,
+    penumbra_px: float = 0.0,
 ):
     """`map=world_dem_sun`: the world's DEM and albedo shaded per patch for any sun direction."""
     from trn.data.dem_sun import DemSunMap
@@ -28,6 +30,8 @@ def world_dem_sun(
         sun_elevation_deg,
         lunar_lambert_L,
         margin_px,
+        fill,
+        penumbra_px,
     )
 
 

@@ -53,3 +53,35 @@ def random_sensor(rng: np.random.Generator, psf_sigma_px: tuple[float, float] = 
         "offset": float(rng.uniform(0.0, 0.1)),
         "gamma": float(rng.uniform(0.5, 1.3)),
     }
+
+
+class SensorMap:
+    """A map seen through a camera's radiometric chain: each rendered patch of `source` (radiance, e.g. the
+    DEM shaded for a sun: `trn.data.dem_sun.DemSunMap`) exposed by `expose` with fixed `sensor` settings.
+
+    The noise of a frame is seeded by `seed` and the camera's position (to the millimetre), so a frame renders
+    the same every time (the Monte Carlo's detection caches stay valid) while two frames, or two truths, draw
+    independent noise."""
+
+    def __init__(self, source, sensor: dict | None = None, seed: int = 0):
+        self.source, self.seed = source, int(seed)
+        known = {"psf_sigma_px", "full_well_e", "fill_fraction", "read_noise_e", "offset", "gamma", "bits"}
+        unknown = sorted(set(sensor or {}) - known)
+        if unknown:
+            raise ValueError(f"map.sensor: unknown key(s) {unknown}; expected some of {sorted(known)}")
+        self.sensor = dict(sensor or {})
+
+    def close(self) -> None:
+        if hasattr(self.source, "close"):
+            self.source.close()
+
+    def prefetch(self, camera, poses) -> None:
+        if hasattr(self.source, "prefetch"):
+            self.source.prefetch(camera, poses)
+
+    def frame_rng(self, pose) -> np.random.Generator:
+        mm = np.rint(np.asarray(pose.r, float) * 1e3).astype(np.int64)
+        return np.random.default_rng([self.seed, *(int(v) & 0xFFFFFFFF for v in mm)])
+
+    def render(self, camera, pose) -> np.ndarray:
+        return expose(self.source.render(camera, pose), self.frame_rng(pose), **self.sensor)
