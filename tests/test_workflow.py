@@ -199,3 +199,31 @@ def test_eval_detector_scores_the_listed_catalog_and_every_drawn_crater(tmp_path
     assert p.returncode == 0, p.stderr[-3000:]
     (metrics,) = [json.loads(f.read_text()) for f in (tmp_path / "every").glob("runs/*/*/metrics.json")]
     assert "simulated_drawn_in_frame_recall" not in metrics and metrics["simulated_catalog_in_frame_truth"] >= listed
+
+
+def test_eval_detector_scores_other_detectors_beside_on_the_sensed_world(tmp_path):
+    """`task.also` scores more detectors on the same images, each under its own name; the band rendered
+    through the sensor (map=world_sensed) labels its craters as the shaded mosaic does."""
+    import json
+
+    out = tmp_path / "outputs"
+    exact = "+task.also.exact={_target_: trn.detect.detectors.SimulatedDetector, sigma_px: 0.0}"
+    p = run_trn("+experiment=eval_detector", "world=synthetic_tiny", "map=world_sensed", "detector=simulated",
+                "detector.sigma_px=1.5", "task.baseline=null", "data.datasets.test.n=8", "task.min_diameter_px=2",
+                "task.publish=false", exact, output_dir=out, timeout=600)  # fmt: skip
+    assert p.returncode == 0, p.stderr[-3000:]
+    (metrics,) = [json.loads(f.read_text()) for f in out.glob("runs/*/*/metrics.json")]
+    assert metrics["exact_truth"] == metrics["simulated_truth"] > 0  # the same images, the same scored craters
+    assert "no crater relief in the labels" not in p.stderr  # the sensed map's DEM measured the relief
+    assert metrics["exact_recall"] == 1.0 and metrics["exact_radial_mean_px"] < 1e-6
+    assert metrics["simulated_recall"] < 1.0  # 1.5 px per axis: many fall outside the 2 px rule
+    p = run_trn(
+        "+experiment=eval_detector",
+        "world=synthetic_tiny",
+        "detector=simulated",
+        "task.baseline=null",
+        "+task.also.simulated={_target_: trn.detect.detectors.SimulatedDetector}",
+        output_dir=out,
+        timeout=600,
+    )
+    assert p.returncode != 0 and "task.also.simulated: the name is taken" in p.stderr

@@ -13,4 +13,7 @@ min_diameter_px: 10.0
 min_relief: ${data.labels.min_relief}
 in_frame: true
 publish_dir: null  # also write scores.csv, recall_by_size.csv and the figures here
+# Other detectors scored beside `detector` on the same images, by name (their metrics: NAME_recall, ...): in an
+# experiment's defaults, `- /detector@task.also.NAME: cnn` (conf/experiment/eval_detector_sensed.yaml).
+also: {}
 publish: null      # null: only the experiment's canonical run publishes (trn/workflow/publish.py) | true | false

@@ -107,7 +107,7 @@ def every_drawn_scores(cfg: DictConfig, split: str, frames: pd.DataFrame, by_fra
 
 def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: float, baseline: HoughDetector | None,
         min_relief: float | None, in_frame: bool, publish_dir: str | None,
-        publish: bool | None = None) -> dict[str, float]:  # fmt: skip
+        publish: bool | None = None, also: dict | None = None) -> dict[str, float]:  # fmt: skip
     # The settings and their defaults: conf/task/eval_detector.yaml; `baseline` is conf/detector/hough.yaml.
     folder, _ = dataset_folder(cfg, split)
     frames, truth = read_dataset(folder)
@@ -128,6 +128,12 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
         start = time.perf_counter()
         hough = dict(zip(frames["frame"].astype(int), baseline.detect(images, None), strict=True))
         runs["hough"] = (hough, time.perf_counter() - start)
+    for who, other in (also or {}).items():  # other detectors scored beside, on the same images, by their key
+        if who in runs:
+            raise ValueError(f"task.also.{who}: the name is taken by the detector or the baseline")
+        start = time.perf_counter()
+        found = other.detect(images, truths if other.needs_truth else None)
+        runs[who] = (dict(zip(frames["frame"].astype(int), found, strict=True)), time.perf_counter() - start)
     results, by_size, tables = {}, {}, {}
     for who, (by_frame, secs) in runs.items():
         results[who], by_size[who], tables[who] = scores(by_frame, truth, tau_px, min_diameter_px, rules, size)
