@@ -276,7 +276,7 @@ def inside_3sigma_fraction(table: pd.DataFrame) -> float:
 def error_figure(table: pd.DataFrame, stats: pd.DataFrame, title: str, max_lines: int = 100):
     """Every run faint, mean and RMS bold, mean 3-sigma envelope, Cramer-Rao bound: 3D / horizontal /
     altitude position and velocity."""
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8), sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 9), sharex=True)
     panels = [("pos", "3D position error (m)"), ("horiz", "horizontal error (m)"), ("alt", "altitude error |.| (m)"),
               ("vel", "3D velocity error (m/s)")]  # fmt: skip
     trials = table["trial"].unique()[:max_lines]
@@ -299,10 +299,11 @@ def error_figure(table: pd.DataFrame, stats: pd.DataFrame, title: str, max_lines
         ax.grid(True, which="both", alpha=0.3)
     for ax in axes[1]:
         ax.set_xlabel("time (s)")
-    axes[0, 0].legend(fontsize=8)
+    # One legend under the panels: inside one, its seven entries hid that panel's curves.
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="lower center", ncol=2, fontsize=8, frameon=False)
     alive = table.loc[table["frame"] == table["frame"].max(), "err_pos"].notna().sum()
     fig.suptitle(f"{title}: {table['trial'].nunique()} trials, {alive} alive at the last frame")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
     return fig
 
 

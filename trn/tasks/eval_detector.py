@@ -171,7 +171,8 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
              "overlay.png": overlay(images[k], truth[truth["frame"] == frames["frame"].iloc[k]], dets[k]),
              "recall.png": recall_figure(tables, min_diameter_px, min_relief)}  # fmt: skip
     out = publishing.publish(tracker, publish_dir, files, flag=publish)
-    named = [d.assign(image=n) for d, n in zip(dets, frames["image"], strict=True)]
+    named = [d.assign(image=n) for d, n in zip(dets, frames["image"], strict=True) if len(d)]  # frames with some
+    named = named or [dets[0].assign(image=frames["image"].iloc[0])]  # none anywhere: the empty table's columns
     tracker.log_artifact(write_nasa_csv(pd.concat(named, ignore_index=True), out / "detections.csv"))
     metrics = {f"{who}_{k}": v for who, res in results.items() for k, v in res.items()}
     return metrics
