@@ -380,10 +380,58 @@ EVAL_DETECTOR_REAL_NOTES = (
 )
 
 
-EVAL_DETECTOR_SENSED_NOTES = ""
+EVAL_DETECTOR_SENSED_NOTES = (
+    "**What the sensed band shows (2026-12-22, session 25).** Each detector is worse here than on the "
+    "rendering it knows, in its own way. The synthetic-Moon detector keeps most of its precision but loses the "
+    "large craters (recall.png, recall_by_size.csv: diameters 40-80 px 0.45, >= 80 px 0.30, against 0.80-"
+    "0.85 for the real-image detector): it learnt one sun, due east at 20 deg, and crisp bowls. The "
+    "real-image detector finds more of every size from 10 px, but a third of its detections match no "
+    "catalog crater, and not because the catalog leaves drawn craters out: against every crater the world "
+    "drew its precision is the same (the 'every drawn crater' row). 46 % of those false alarms are its own "
+    "detections of catalog craters with the centre more than 2 px off (the off-centre row); the rest sit "
+    "where the world drew no crater, on the synthetic Moon's fractal roughness (0.8-4 km wavelengths, 120 m "
+    "on the highlands, added over every crater: trn/world/tiles.py), which under a 15 deg sun and the "
+    "percentile stretch looks like the soft, degraded craters the real Moon is full of and the detector was "
+    "trained to find. Measured on 100 images of the train split (never trained on by this detector; not the "
+    "scored band): `python -m trn.run +experiment=eval_detector map=world_sensed detector=cnn_real "
+    "task.split=train data.datasets.train.n=100 task.publish=false task.baseline=null`, then with "
+    "`world.roughness.amplitude_m=30` (a quarter of the roughness; the same places and catalog, 798 "
+    "craters): recall of the scored craters 0.684 -> 0.687, precision 0.389 -> 0.600, false alarms 629 -> "
+    "268, of them off-centre 113 -> 98. With that roughness and the small craters drawn from 1 km (not 2) "
+    "at N(>= 1 km) = 0.079 per km^2 on the highlands (Trask's equilibrium; 0.035 today; "
+    "`world.small_craters.min_diameter_km=1.0 world.small_craters.n1_highland=0.079` added, a world of "
+    "1.84 million listed craters, its catalog built in ~3 min, its tiles at the usual ~1.5 s each): "
+    "precision 0.680, false alarms 190 (95 off-centre), the same 403 matches -- but 705 scored craters, not "
+    "586, and recall 0.572: the detector finds few of the added 4-5 km craters (diameters 10-20 px: recall "
+    "0.47, from 0.61), crowded among the smaller ones; not analysed further. So most of the precision this "
+    "band costs is the world's, and the world issue 15 asks for (small craters to the equilibrium density in "
+    "place of most of that roughness) is the fix, not a retrained detector; that world is not the default "
+    "yet, and nothing else was tried. The pyramid (cnn_real_nav) adds "
+    "the 5-10 px craters (diameter < 10 px recall 0.65 against 0.02 at one scale) at a quarter of the "
+    "speed and with more false alarms of its own."
+)
 
 
-MC_5KM_SENSED_NOTES = ""
+MC_5KM_SENSED_NOTES = (
+    "**Against mc_5km (2026-12-22, session 25).** The same chain on images a camera would take, with a "
+    "detector that scores F1 0.63 on real NAC images (experiments/eval_real), is worse on every count, and "
+    "that is the honest number: experiments/mc_5km/README.md has the mosaic with the synthetic-Moon int8 "
+    "detector, whose images come from the world that detector was trained on. There (published run "
+    "784f8bf2, 50 truths) final 3D error 80.9 m, steady state 74.8 m, detector error along the tracks 0.302 px "
+    "robust sigma, 12.4 matches a frame, 0.986 of them right, NEES in band one trial per truth 0.93, velocity "
+    "NEES 3.02; here (the table) 90.4 m, 83.8 m, 0.515 px, 9.4, 0.962, 0.76 and 4.25 -- every trial still "
+    "converges, the altitude (the altimeter's) is unchanged, and the filter is overconfident in velocity. "
+    "The correlated Cramer-Rao bound barely moves (76.1 -> 76.8 m): the craters' slowly varying bias and "
+    "the catalog's errors, not the white pixel noise, set the floor, and the filter's error model (measured "
+    "on this detector's own detections: bias 0.50 px, drift 0.0088 px/s, white 0.47 px per axis) carries "
+    "most of the change. The 'NEES inside its 95% band' row over all 50 trials (0.20) is low because trials "
+    "i and i + 20 fly the same truth with the same detections, so they are not independent and the band for "
+    "50 independent trials is too narrow for them; the one-trial-per-truth row (20 trials) is the check. "
+    "What this does not show: a real sun (one fixed sun, 120 deg azimuth and 15 deg elevation, for every "
+    "frame), real terrain (the world under this rendering is the synthetic Moon's, whose fractal roughness "
+    "the detector partly takes for craters: experiments/eval_detector_sensed), or the detector's calibrated "
+    "pyramid (cnn_real_nav: 4x slower here, more small craters, lower precision on this band)."
+)
 
 
 SESSION21_GUARDED_NOTES = (
