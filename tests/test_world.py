@@ -353,3 +353,29 @@ def test_tiles_carry_their_code_and_a_tile_built_by_other_code_is_reported(world
         again.build([(9, 3)])
     warned = [r.getMessage() for r in caplog.records if "other tile code" in r.getMessage()]
     assert len(warned) == 1 and "1 of the 1 cached tiles" in warned[0] and str(world.folder / "tiles") in warned[0]
+
+
+def test_the_moonlike_world_draws_its_highlands_to_the_equilibrium_density_it_cites():
+    """world=moonlike: on a wholly highland surface the small craters follow Trask's N(>= D) = 10^-1.1 D^-2
+    per km^2 (the maria's production-shaped share plus the equilibrium-shaped excess), within 10 % from 1 to
+    4 km; the default world draws the production function, far below it at 4 km; the roughness is a quarter."""
+    from trn.bench.navigation import _compose
+    from trn.world.catalog import MOON_AREA_KM2, draw_craters
+    from trn.world.scene import EQUILIBRIUM_K
+
+    cfg, default = _compose(["world=moonlike"]).world, _compose([]).world
+    assert cfg.roughness.amplitude_m == default.roughness.amplitude_m / 4
+    highland = lambda lat, lon: np.ones_like(lat)  # noqa: E731
+
+    def drawn_density(small, d):  # N(>= d) per km^2 of the craters drawn in [min, 5 km)
+        craters = draw_craters(small.min_diameter_km, 5.0, small.n1_highland, small.n1_mare, highland,
+                               np.random.default_rng(0), shape=small.get("shape", "production"))  # fmt: skip
+        return (craters["diameter_km"].to_numpy() >= d).sum() / MOON_AREA_KM2
+
+    for d in (1.0, 2.0, 4.0):  # plus the curve's own tail above 5 km (the real catalog's craters there)
+        drawn = drawn_density(cfg.small_craters, d) + EQUILIBRIUM_K * 5.0**-2
+        assert drawn == pytest.approx(EQUILIBRIUM_K * d**-2, rel=0.10)
+    tail = cumulative_density(5.0, default.small_craters.n1_highland)
+    assert drawn_density(default.small_craters, 4.0) + tail < 0.2 * EQUILIBRIUM_K * 4.0**-2
+    with pytest.raises(ValueError, match="world.small_craters.shape='saturated'"):
+        World(small_craters={"shape": "saturated"})

@@ -15,7 +15,12 @@ from trn.data.catalog import read_head, read_lroc
 from trn.data.catalog.loaders import ROBBINS_COLUMNS
 from trn.geo.constants import R_MOON
 from trn.geo.frames import unit_to_latlon
-from trn.world.production import cumulative_density, sample_diameters
+from trn.world.production import (
+    cumulative_density,
+    equilibrium_density,
+    sample_diameters,
+    sample_equilibrium_diameters,
+)
 
 MOON_AREA_KM2 = 4 * np.pi * (R_MOON / 1e3) ** 2
 
@@ -37,21 +42,40 @@ def draw_craters(
     highlandness,
     rng: np.random.Generator,
     lat_min_abs: float = 0.0,
+    shape: str = "production",
 ) -> pd.DataFrame:
     """Craters with D in [d_min, d_max): positions by rejection sampling against the terrain's density
-    N(>= 1 km) = n1_mare + (n1_highland - n1_mare) * highlandness(lat, lon)."""
-    n1_max = max(n1_highland, n1_mare)
-    if d_min >= d_max:
+    N(>= 1 km) = n1_mare + (n1_highland - n1_mare) * highlandness(lat, lon), sizes by `shape`: the
+    production function's (trn.world.production), or "equilibrium" -- the maria's n1_mare keeps the
+    production shape, the highlands' excess over it follows the equilibrium curve N(>= D) ~ D^-2 (Trask
+    1966), so a highland surface of n1_highland = 10^-1.1 is near equilibrium at every drawn size."""
+    if shape == "equilibrium":
+        mare = draw_craters(d_min, d_max, n1_mare, n1_mare, highlandness, rng, lat_min_abs)
+        excess = _draw(d_min, d_max, n1_highland - n1_mare, lambda la, lo: (n1_highland - n1_mare)
+                       * highlandness(la, lo), rng, lat_min_abs, EQUILIBRIUM)  # fmt: skip
+        return pd.concat([mare, excess], ignore_index=True)
+    if shape != "production":
+        raise ValueError(f"world.small_craters.shape={shape!r}: expected 'production' or 'equilibrium'")
+    return _draw(d_min, d_max, max(n1_highland, n1_mare), lambda la, lo: n1_mare + (n1_highland - n1_mare)
+                 * highlandness(la, lo), rng, lat_min_abs, PRODUCTION)  # fmt: skip
+
+
+#: A size distribution: its cumulative density N(>= D; n1) per km^2 and its sampler of diameters.
+PRODUCTION = (cumulative_density, sample_diameters)
+EQUILIBRIUM = (equilibrium_density, sample_equilibrium_diameters)
+
+
+def _draw(d_min, d_max, n1_max, n1_at, rng, lat_min_abs, shape) -> pd.DataFrame:
+    """Rejection sampling: uniform points at the densest N(>= 1 km) n1_max, kept with n1_at(lat, lon) / n1_max."""
+    if d_min >= d_max or n1_max <= 0:
         return pd.DataFrame({"lat": [], "lon": [], "diameter_km": []})
+    cumulative, sizes = shape
     area = MOON_AREA_KM2 * (1.0 - np.sin(np.radians(lat_min_abs)))
-    per_km2 = cumulative_density(d_min, n1_max) - cumulative_density(d_max, n1_max)
+    per_km2 = cumulative(d_min, n1_max) - cumulative(d_max, n1_max)
     n = rng.poisson(per_km2 * area)
     lat, lon = _uniform_points(n, rng, lat_min_abs)
-    density = n1_mare + (n1_highland - n1_mare) * highlandness(lat, lon)
-    keep = rng.uniform(0.0, n1_max, n) < density
-    return pd.DataFrame(
-        {"lat": lat[keep], "lon": lon[keep], "diameter_km": sample_diameters(int(keep.sum()), d_min, d_max, rng)}
-    )
+    keep = rng.uniform(0.0, n1_max, n) < n1_at(lat, lon)
+    return pd.DataFrame({"lat": lat[keep], "lon": lon[keep], "diameter_km": sizes(int(keep.sum()), d_min, d_max, rng)})
 
 
 def world_craters(
@@ -63,13 +87,15 @@ def world_craters(
     n1_highland: float = 0.035,
     n1_mare: float = 0.008,
     lroc_lat_limit: float = 60.0,
+    shape: str = "production",
 ) -> pd.DataFrame:
     """All craters of the world, oldest first, with id, lat, lon, diameter_km, degradation, source."""
     rng = np.random.default_rng(seed)
     real = pd.concat([read_lroc(lroc_path).assign(source="lroc"), read_head(head_path).assign(source="head")])
-    small = draw_craters(min_diameter_km, 5.0, n1_highland, n1_mare, highlandness, rng).assign(source="npf")
+    small = draw_craters(min_diameter_km, 5.0, n1_highland, n1_mare, highlandness, rng, shape=shape)
+    small = small.assign(source="npf")
     polar = draw_craters(
-        max(5.0, min_diameter_km), 20.0, n1_highland, n1_mare, highlandness, rng, lat_min_abs=lroc_lat_limit
+        max(5.0, min_diameter_km), 20.0, n1_highland, n1_mare, highlandness, rng, lroc_lat_limit, shape
     )
     synthetic = pd.concat([small, polar.assign(source="npf_polar")], ignore_index=True)
     synthetic["id"] = [f"S{i:07d}" for i in range(len(synthetic))]

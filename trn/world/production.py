@@ -52,3 +52,15 @@ def sample_diameters(n: int, d_min_km: float, d_max_km: float, rng: np.random.Ge
     cum = cumulative_density(grid, 1.0)
     p = (cum[0] - cum) / (cum[0] - cum[-1])  # P(D <= grid), increasing from 0 to 1
     return np.interp(rng.uniform(0.0, 1.0, n), p, grid)
+
+
+def equilibrium_density(d_km, n1_per_km2: float) -> np.ndarray:
+    """Craters >= d_km per km^2 on a saturated surface, N(>= D) = n1 D^-2 (Trask 1966: n1 = 10^-1.1)."""
+    return n1_per_km2 * np.asarray(d_km, dtype=float) ** -2.0
+
+
+def sample_equilibrium_diameters(n: int, d_min_km: float, d_max_km: float, rng: np.random.Generator) -> np.ndarray:
+    """n diameters distributed as the equilibrium curve N(>= D) ~ D^-2 between d_min and d_max (inverse CDF;
+    Trask 1966, trn.world.scene.EQUILIBRIUM_K): a saturated surface, flatter than the production function."""
+    lo, hi = d_min_km**-2.0, d_max_km**-2.0
+    return (lo - rng.uniform(0.0, 1.0, n) * (lo - hi)) ** -0.5

@@ -61,7 +61,11 @@ class World:
             "head": str(data / "catalogs/HeadCraters.csv"),
             **(inputs or {}),
         }
+        # `shape` (production | equilibrium: trn.world.catalog.draw_craters) joins the key only when given, so
+        # the worlds built before it keep theirs.
         self.small = {"min_diameter_km": 2.0, "n1_highland": 0.035, "n1_mare": 0.008, **(small_craters or {})}
+        if self.small.get("shape", "production") not in ("production", "equilibrium"):
+            raise ValueError(f"world.small_craters.shape={self.small['shape']!r}: expected production or equilibrium")
         self.morphology = {"transition_km": 15.0, "max_draw_diameter_km": 300.0, **(morphology or {})}
         self.roughness = {
             "relief_amplitude_m": 400.0,
@@ -145,6 +149,7 @@ class World:
                     min_diameter_km=self.small["min_diameter_km"],
                     n1_highland=self.small["n1_highland"],
                     n1_mare=self.small["n1_mare"],
+                    shape=self.small.get("shape", "production"),
                 )
             table["ref_offset_m"] = reference_offsets(
                 table, self.morphology["transition_km"], self.morphology["max_draw_diameter_km"]
