@@ -6,7 +6,8 @@
 # default world draws the steeper production function at N(>= 1 km) = 0.035 -- a fifth of equilibrium at
 # 2 km, a seventh at 4 km. And a quarter of the 0.8-4 km fractal roughness, which at low suns looks like the
 # degraded craters the catalog does not hold (experiments/eval_detector_sensed/README.md measures both).
-# Not the default: no detector has trained on it, no experiment has been rerun on it.
+# Not the default: no detector has trained on it, and the synthetic-Moon detector fails on it; how the
+# detectors and the 5 km Monte Carlo do on it: experiments/eval_detector_sensed, experiments/mc_5km_sensed.
 #   python -m trn.run +experiment=eval_detector_sensed world=moonlike task.publish=false
 defaults:
   - synthetic

@@ -407,7 +407,17 @@ EVAL_DETECTOR_SENSED_NOTES = (
     "0.47, from 0.61), crowded among the smaller ones; not analysed further. So most of the precision this "
     "band costs is the world's, and the world issue 15 asks for (small craters to the equilibrium density in "
     "place of most of that roughness) is the fix, not a retrained detector; that world is not the default "
-    "yet, and nothing else was tried. The pyramid (cnn_real_nav) adds "
+    "yet. **The candidate world** (`world=moonlike`: the highlands' small craters to Trask's D^-2 from 1 km, "
+    "the maria's production-shaped, a quarter of the roughness; conf/world/moonlike.yaml), this experiment's "
+    "band on it (`python -m trn.run +experiment=eval_detector_sensed world=moonlike task.publish=false`, "
+    "~12 min with the world's 3-min catalog): 5,020 scored craters, not 2,277 -- 4,021 of them 10-20 px "
+    "across, where the default world has 1,293. The real-image detector at one scale: precision 0.783 "
+    "(0.644 here), recall 0.462, 10-20 px only 0.38 (it sees few craters under 6 px radius at one scale, as "
+    "on nac_dev: experiments/eval_real's one-scale row); as the pyramid (cnn_real_nav) 0.566 / 0.761. The "
+    "synthetic-Moon detector collapses there: recall 0.448, precision 0.121 (16,277 false alarms over the "
+    "300 images), and Hough to 0.018. So on a surface saturated like the Moon's the detector trained for "
+    "real images holds and the one trained on this project's old world does not; the navigation on it: "
+    "experiments/mc_5km_sensed. The pyramid (cnn_real_nav) adds "
     "the 5-10 px craters (diameter < 10 px recall 0.65 against 0.02 at one scale) at a quarter of the "
     "speed and with more false alarms of its own."
 )
@@ -431,7 +441,13 @@ MC_5KM_SENSED_NOTES = (
     "What this does not show: a real sun (one fixed sun, 120 deg azimuth and 15 deg elevation, for every "
     "frame), real terrain (the world under this rendering is the synthetic Moon's, whose fractal roughness "
     "the detector partly takes for craters: experiments/eval_detector_sensed), or the detector's calibrated "
-    "pyramid (cnn_real_nav: 4x slower here, more small craters, lower precision on this band)."
+    "pyramid (cnn_real_nav: 4x slower here, more small craters, lower precision on this band). **On the "
+    "candidate world** (`python -m trn.run +experiment=mc_5km_sensed world=moonlike task.publish=false`: "
+    "highlands saturated with small craters, a quarter of the roughness; conf/world/moonlike.yaml; ~17 min) "
+    "the same detector does better than on either old world: final 3D error 78.1 m, steady state 78.0 m, 12.0 "
+    "matches a frame (0.956 right), detector error 0.559 px robust sigma, NEES in band one trial per truth "
+    "0.98 (all 50 trials 0.86), steady-state NEES 6.29, velocity NEES 3.01, RMS over the correlated bound "
+    "1.12 -- more craters to match, and fewer false ones. Not published: that world is not the default yet."
 )
 
 
