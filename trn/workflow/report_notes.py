@@ -447,7 +447,13 @@ MC_5KM_SENSED_NOTES = (
     "the same detector does better than on either old world: final 3D error 78.1 m, steady state 78.0 m, 12.0 "
     "matches a frame (0.956 right), detector error 0.559 px robust sigma, NEES in band one trial per truth "
     "0.98 (all 50 trials 0.86), steady-state NEES 6.29, velocity NEES 3.01, RMS over the correlated bound "
-    "1.12 -- more craters to match, and fewer false ones. Not published: that world is not the default yet."
+    "1.12 -- more craters to match, and fewer false ones. Not published: that world is not the default yet. "
+    "Tried and not kept: this detector's radii at radius scale 1 are ~1.15x the catalog's (median over its "
+    "matches on 100 images of the train split, 1.15-1.25x for 5-20 px radius, ~1.0 above 20 px), which the "
+    "matcher's diameter cost sees; scaled by 0.87 (`python -m trn.run +experiment=mc_5km_sensed "
+    "+detector.radius_scale=0.87 task.publish=false`): 9.9 matches a frame, final 87.8 m, steady state "
+    "82.3 m, but NEES in band one trial per truth 0.64 and steady-state NEES 7.02 -- a little closer, less "
+    "consistent."
 )
 
 
