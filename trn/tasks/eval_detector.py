@@ -114,26 +114,26 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
     images = [cv2.imread(str(folder / p), cv2.IMREAD_GRAYSCALE) for p in frames["image"]]
     detector = instantiate(cfg.detector)
     truths = [truth[truth["frame"] == f] for f in frames["frame"]]
-    start = time.perf_counter()
-    dets = detector.detect(images, truths if detector.needs_truth else None)
-    seconds = time.perf_counter() - start
+
+    def timed(who):  # a detector's detections on every image, by frame, and the seconds they took
+        start = time.perf_counter()
+        found = who.detect(images, truths if who.needs_truth else None)
+        return found, dict(zip(frames["frame"].astype(int), found, strict=True)), time.perf_counter() - start
+
+    dets, by_frame, seconds = timed(detector)
     size = (images[0].shape[1], images[0].shape[0]) if images else (256, 256)
     rules = {"min_relief": min_relief, "in_frame": in_frame}
     if min_relief is not None and "relief" in truth and truth["relief"].isna().all():
         log.warning("%s: no crater relief in the labels (no DEM): every crater >= %g px is scored", folder,
                     min_diameter_px)  # fmt: skip
     name = group_choice("detector", "detector")
-    runs = {name: (dict(zip(frames["frame"].astype(int), dets, strict=True)), seconds)}
+    runs = {name: (by_frame, seconds)}
     if baseline is not None and name != "hough":
-        start = time.perf_counter()
-        hough = dict(zip(frames["frame"].astype(int), baseline.detect(images, None), strict=True))
-        runs["hough"] = (hough, time.perf_counter() - start)
+        runs["hough"] = timed(baseline)[1:]
     for who, other in (also or {}).items():  # other detectors scored beside, on the same images, by their key
         if who in runs:
             raise ValueError(f"task.also.{who}: the name is taken by the detector or the baseline")
-        start = time.perf_counter()
-        found = other.detect(images, truths if other.needs_truth else None)
-        runs[who] = (dict(zip(frames["frame"].astype(int), found, strict=True)), time.perf_counter() - start)
+        runs[who] = timed(other)[1:]
     results, by_size, tables = {}, {}, {}
     for who, (by_frame, secs) in runs.items():
         results[who], by_size[who], tables[who] = scores(by_frame, truth, tau_px, min_diameter_px, rules, size)

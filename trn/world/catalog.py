@@ -49,20 +49,30 @@ def draw_craters(
     production function's (trn.world.production), or "equilibrium" -- the maria's n1_mare keeps the
     production shape, the highlands' excess over it follows the equilibrium curve N(>= D) ~ D^-2 (Trask
     1966), so a highland surface of n1_highland = 10^-1.1 is near equilibrium at every drawn size."""
+    checked_shape(shape)
     if shape == "equilibrium":
-        mare = draw_craters(d_min, d_max, n1_mare, n1_mare, highlandness, rng, lat_min_abs)
+        mare = _draw(d_min, d_max, n1_mare, lambda la, lo: np.full_like(la, n1_mare), rng, lat_min_abs,
+                     SHAPES["production"])  # fmt: skip
         excess = _draw(d_min, d_max, n1_highland - n1_mare, lambda la, lo: (n1_highland - n1_mare)
-                       * highlandness(la, lo), rng, lat_min_abs, EQUILIBRIUM)  # fmt: skip
+                       * highlandness(la, lo), rng, lat_min_abs, SHAPES["equilibrium"])  # fmt: skip
         return pd.concat([mare, excess], ignore_index=True)
-    if shape != "production":
-        raise ValueError(f"world.small_craters.shape={shape!r}: expected 'production' or 'equilibrium'")
     return _draw(d_min, d_max, max(n1_highland, n1_mare), lambda la, lo: n1_mare + (n1_highland - n1_mare)
-                 * highlandness(la, lo), rng, lat_min_abs, PRODUCTION)  # fmt: skip
+                 * highlandness(la, lo), rng, lat_min_abs, SHAPES["production"])  # fmt: skip
 
 
-#: A size distribution: its cumulative density N(>= D; n1) per km^2 and its sampler of diameters.
-PRODUCTION = (cumulative_density, sample_diameters)
-EQUILIBRIUM = (equilibrium_density, sample_equilibrium_diameters)
+#: The size distributions of `world.small_craters.shape`: each its cumulative density N(>= D; n1) per km^2
+#: and its sampler of diameters.
+SHAPES = {
+    "production": (cumulative_density, sample_diameters),
+    "equilibrium": (equilibrium_density, sample_equilibrium_diameters),
+}
+
+
+def checked_shape(shape: str) -> str:
+    """`world.small_craters.shape`, refused unless one of SHAPES."""
+    if shape not in SHAPES:
+        raise ValueError(f"world.small_craters.shape={shape!r}: expected one of {sorted(SHAPES)}")
+    return shape
 
 
 def _draw(d_min, d_max, n1_max, n1_at, rng, lat_min_abs, shape) -> pd.DataFrame:

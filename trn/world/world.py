@@ -27,7 +27,13 @@ from trn.atomic import atomic_write
 from trn.data.cache import config_hash
 from trn.data.maps import GeoTiffMap, MapError
 from trn.geo.constants import MOON_GEOGRAPHIC, R_MOON
-from trn.world.catalog import reference_offsets, rim_erased_fraction, world_craters, write_robbins_csv
+from trn.world.catalog import (
+    checked_shape,
+    reference_offsets,
+    rim_erased_fraction,
+    world_craters,
+    write_robbins_csv,
+)
 from trn.world.tiles import LAYERS, TileSpec, _highlandness, build_tile, tile_code, tile_code_digest
 
 log = logging.getLogger(__name__)
@@ -64,8 +70,7 @@ class World:
         # `shape` (production | equilibrium: trn.world.catalog.draw_craters) joins the key only when given, so
         # the worlds built before it keep theirs.
         self.small = {"min_diameter_km": 2.0, "n1_highland": 0.035, "n1_mare": 0.008, **(small_craters or {})}
-        if self.small.get("shape", "production") not in ("production", "equilibrium"):
-            raise ValueError(f"world.small_craters.shape={self.small['shape']!r}: expected production or equilibrium")
+        checked_shape(self.small.get("shape", "production"))  # refused here, not after minutes of building
         self.morphology = {"transition_km": 15.0, "max_draw_diameter_km": 300.0, **(morphology or {})}
         self.roughness = {
             "relief_amplitude_m": 400.0,
