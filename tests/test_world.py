@@ -229,6 +229,40 @@ def test_a_sensed_map_is_noisy_blurred_8_bit_and_repeats_per_frame(world):
         SensorMap(source, {"psf": 1.0})
 
 
+def test_a_randomised_sensed_map_draws_its_sun_and_sensor_per_frame_and_repeats(world):
+    from trn.world.sensor import SensorMap
+
+    pose, other = pose_at(-35.0, 123.0), pose_at(-35.0, 123.5)
+    with WorldMap(world, "dem") as dem, WorldMap(world, "albedo") as albedo:
+        source = DemSunMap(dem, albedo, sun_azimuth_deg=120.0, sun_elevation_deg=15.0, fill=0.05, penumbra_px=0.6)
+        ranges = {"sun_azimuth_deg": [0, 360], "sun_elevation_deg": [5, 45], "sensor": False}
+        sensed = SensorMap(source, {"psf_sigma_px": 0.7}, seed=4, randomize=ranges)
+        draws = [sensed.draw(sensed.frame_rng(pose_at(-35.0, 123.0 + 0.01 * k)))[0] for k in range(200)]
+        a, b = sensed.render(OrthoCamera(), pose), sensed.render(OrthoCamera(), pose)
+        sun = sensed.draw(sensed.frame_rng(pose))[0]
+        # the frame is the fixed-sun rendering for the sun this frame drew, exposed with the fixed sensor
+        fixed = SensorMap(source, {"psf_sigma_px": 0.7}, seed=4)
+        lit = fixed.render(OrthoCamera(), pose)
+        source.sun_azimuth_deg, source.sun_elevation_deg, source.fill = (
+            sun[k] for k in ("sun_azimuth_deg", "sun_elevation_deg", "fill")
+        )
+        # (the noise differs: the frame's draws come from one generator, the sun's first)
+        same_sun = np.abs(a.astype(float) - fixed.render(OrthoCamera(), pose)).mean()
+        assert same_sun < 0.3 * np.abs(a.astype(float) - lit).mean()
+        c = sensed.render(OrthoCamera(), other)
+        with pytest.raises(ValueError, match=r"map.randomize: unknown key\(s\) \['sun'\]"):
+            SensorMap(source, randomize={"sun": 1})
+        with pytest.raises(ValueError, match="sun_elevation_deg"):
+            SensorMap(source, randomize={"sun_elevation_deg": [0, 30]})
+        with pytest.raises(ValueError, match="has none to set"):
+            SensorMap(dem, randomize={})
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    az = np.array([d["sun_azimuth_deg"] for d in draws])
+    el = np.array([d["sun_elevation_deg"] for d in draws])
+    assert az.min() < 30 and az.max() > 330 and el.min() >= 5 and el.max() <= 45
+    assert np.median(el) < 25  # low suns favoured (power 1.3): the median sits below the middle of the range
+
+
 def test_world_catalog_is_in_robbins_format(world):
     raw = pd.read_csv(world.catalog_csv, nrows=1000)
     assert list(raw.columns[:3]) == ["CRATER_ID", "LAT_CIRC_IMG", "LON_CIRC_IMG"]

@@ -57,7 +57,18 @@ class DemSunMap:
             if layer is not None and hasattr(layer, "prefetch"):
                 layer.prefetch(big, poses)
 
-    def render(self, camera: Camera, pose: Pose) -> np.ndarray:
+    def render(
+        self,
+        camera: Camera,
+        pose: Pose,
+        sun_azimuth_deg: float | None = None,
+        sun_elevation_deg: float | None = None,
+        fill: float | None = None,
+    ) -> np.ndarray:
+        """The patch shaded for the map's sun, or for this frame's (a domain-randomised SensorMap's draw)."""
+        az = self.sun_azimuth_deg if sun_azimuth_deg is None else float(sun_azimuth_deg)
+        el = self.sun_elevation_deg if sun_elevation_deg is None else float(sun_elevation_deg)
+        fill = self.fill if fill is None else float(fill)
         m = self.margin
         big = with_margin(camera, m)
         z = self.dem.render(big, pose).astype(float)
@@ -66,18 +77,18 @@ class DemSunMap:
         # Image x is east, image y is south for the nadir north-up poses trn renders.
         dz_de = np.gradient(z, axis=1) / gsd
         dz_dn = -np.gradient(z, axis=0) / gsd
-        sun = sun_vector(self.sun_azimuth_deg, self.sun_elevation_deg)
+        sun = sun_vector(az, el)
         radiance = lunar_lambert(dz_de, dz_dn, sun, a, self.L)
         toward = np.array([sun[0], -sun[1]])
         toward = toward / max(np.abs(toward).max(), 1e-12)  # one pixel per step along the major axis
         step_m = gsd * float(np.hypot(*toward))
-        shadow = cast_shadows(z, (toward[0], toward[1]), step_m, self.sun_elevation_deg, max_steps=m * 4)
-        if self.fill is None:
+        shadow = cast_shadows(z, (toward[0], toward[1]), step_m, el, max_steps=m * 4)
+        if fill is None:
             radiance = np.where(shadow | (radiance <= 0), 0.03 * np.asarray(a) * np.ones_like(radiance), radiance)
             return radiance[m:-m, m:-m].astype(np.float32)
         soft = (shadow | (radiance <= 0)).astype(np.float32)
         if self.penumbra_px > 0:
             soft = cv2.GaussianBlur(soft, (0, 0), self.penumbra_px)
-        ambient = self.fill * float(radiance[~shadow].mean()) if (~shadow).any() else 0.0
+        ambient = fill * float(radiance[~shadow].mean()) if (~shadow).any() else 0.0
         radiance = radiance * (1.0 - soft) + ambient * soft
         return radiance[m:-m, m:-m].astype(np.float32)

@@ -55,21 +55,45 @@ def random_sensor(rng: np.random.Generator, psf_sigma_px: tuple[float, float] = 
     }
 
 
+#: What `SensorMap(randomize=...)` may draw per frame, and the defaults: the training scenes' ranges
+#: (trn.detect.scenes.SceneDataset): any sun azimuth, elevation low + (high - low) u^power (low suns, the
+#: strongest cue, more often), shadow fill (scattered light), and a random sensor (`random_sensor`).
+RANDOMIZE_DEFAULTS = {"sun_azimuth_deg": (0.0, 360.0), "sun_elevation_deg": (5.0, 55.0), "elevation_power": 1.3,
+                      "fill": (0.01, 0.12), "sensor": True, "psf_sigma_px": PSF_SIGMA_RANGE_PX}  # fmt: skip
+
+
 class SensorMap:
     """A map seen through a camera's radiometric chain: each rendered patch of `source` (radiance, e.g. the
     DEM shaded for a sun: `trn.data.dem_sun.DemSunMap`) exposed by `expose` with fixed `sensor` settings.
 
     The noise of a frame is seeded by `seed` and the camera's position (to the millimetre), so a frame renders
     the same every time (the Monte Carlo's detection caches stay valid) while two frames, or two truths, draw
-    independent noise."""
+    independent noise.
 
-    def __init__(self, source, sensor: dict | None = None, seed: int = 0):
+    `randomize` (a dict, keys of RANDOMIZE_DEFAULTS; {} for all the defaults): domain randomisation for training
+    on the world's patches -- each frame drawn under its own sun (the source must take one: DemSunMap) and, with
+    `sensor: true`, its own sensor, from the same per-frame seed, so a dataset built twice is the same."""
+
+    def __init__(self, source, sensor: dict | None = None, seed: int = 0, randomize: dict | None = None):
         self.source, self.seed = source, int(seed)
         known = {"psf_sigma_px", "full_well_e", "fill_fraction", "read_noise_e", "offset", "gamma", "bits"}
         unknown = sorted(set(sensor or {}) - known)
         if unknown:
             raise ValueError(f"map.sensor: unknown key(s) {unknown}; expected some of {sorted(known)}")
         self.sensor = dict(sensor or {})
+        self.randomize = None
+        if randomize is not None:
+            unknown = sorted(set(randomize) - set(RANDOMIZE_DEFAULTS))
+            if unknown:
+                raise ValueError(f"map.randomize: unknown key(s) {unknown}; expected some of "
+                                 f"{sorted(RANDOMIZE_DEFAULTS)}")  # fmt: skip
+            self.randomize = {**RANDOMIZE_DEFAULTS, **dict(randomize)}
+            lo, hi = (float(v) for v in self.randomize["sun_elevation_deg"])
+            if not 0 < lo <= hi < 90:
+                raise ValueError(f"map.randomize.sun_elevation_deg={[lo, hi]}: expected 0 < low <= high < 90")
+            if not hasattr(source, "sun_elevation_deg"):
+                raise ValueError(f"map.randomize draws a sun per frame: map.source ({type(source).__name__}) "
+                                 f"has none to set (use trn.world.world_dem_sun)")  # fmt: skip
 
     def close(self) -> None:
         if hasattr(self.source, "close"):
@@ -83,5 +107,19 @@ class SensorMap:
         mm = np.rint(np.asarray(pose.r, float) * 1e3).astype(np.int64)
         return np.random.default_rng([self.seed, *(int(v) & 0xFFFFFFFF for v in mm)])
 
+    def draw(self, rng: np.random.Generator) -> tuple[dict, dict]:
+        """This frame's sun (keyword arguments of the source's render) and sensor settings."""
+        if self.randomize is None:
+            return {}, self.sensor
+        d = self.randomize
+        (a0, a1), (e0, e1), (f0, f1) = d["sun_azimuth_deg"], d["sun_elevation_deg"], d["fill"]
+        sun = {"sun_azimuth_deg": float(rng.uniform(a0, a1)),
+               "sun_elevation_deg": float(e0 + (e1 - e0) * rng.uniform() ** float(d["elevation_power"])),
+               "fill": float(rng.uniform(f0, f1))}  # fmt: skip
+        sensor = random_sensor(rng, tuple(d["psf_sigma_px"])) if d["sensor"] else self.sensor
+        return sun, sensor
+
     def render(self, camera, pose) -> np.ndarray:
-        return expose(self.source.render(camera, pose), self.frame_rng(pose), **self.sensor)
+        rng = self.frame_rng(pose)
+        sun, sensor = self.draw(rng)
+        return expose(self.source.render(camera, pose, **sun), rng, **sensor)
