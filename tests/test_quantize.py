@@ -21,6 +21,7 @@ from trn.detect.model import CraterDetector, export_detector, load_detector
 from trn.detect.quantize import int8_path, load_int8, quantize_int8, save_int8
 
 SHIPPED = Path(__file__).resolve().parents[1] / "models" / "unetpp_cpu" / "detector.ckpt"
+REAL = Path(__file__).resolve().parents[1] / "models" / "unetpp_real_cpu" / "detector.ckpt"
 
 
 def crater_scene(seed: int, size: int = 256) -> np.ndarray:
@@ -109,3 +110,17 @@ def test_the_side_by_side_scores_on_constructed_detections():
     assert a["kept_fraction"] == 1.0 and a["count_ratio"] == 1.0 and a["centre_shift_std_px"] == 0.0
     b = agreement([exact], [shifted.iloc[:2]])
     assert b["kept_fraction"] == 0.0 and b["count_ratio"] == 0.5
+
+
+def test_a_centernet_checkpoint_quantizes_and_its_int8_peaks_stay_the_float_ones(tmp_path):
+    ckpt = Path(shutil.copy(REAL, tmp_path / "detector.ckpt"))
+    model = load_detector(ckpt)
+    assert model.head == "centernet"
+    save_int8(quantize_int8(model.net, torch.stack([to_tensors(crater_scene(s))["image"] for s in range(4)])), ckpt)
+    images = [crater_scene(s) for s in (30, 31)]
+    found = {p: CnnDetector(ckpt, center_threshold=0.3, precision=p).detect(images) for p in ("fp32", "int8")}
+    assert sum(map(len, found["fp32"])) >= 10  # the shaded bowls are found
+    for a, b in zip(found["fp32"], found["int8"], strict=True):
+        assert abs(len(a) - len(b)) <= max(2, 0.2 * len(a))
+        d = np.hypot(a.x.to_numpy()[:, None] - b.x.to_numpy()[None], a.y.to_numpy()[:, None] - b.y.to_numpy()[None])
+        assert np.median(d.min(axis=1)) < 1.0  # the same peaks, within a pixel

@@ -81,6 +81,23 @@ def test_scored_craters_follow_the_rules_and_unscored_hits_are_not_false_alarms(
     assert m_all["truth"] == 3 and m_all["recall"] == pytest.approx(1.0)
 
 
+def test_sized_precision_counts_only_the_false_alarms_of_the_scored_sizes():
+    truth = pd.DataFrame({"frame": 0, "x": [50.0, 150.0], "y": [50.0, 150.0], "a": [10.0, 2.0], "relief": 1.0})
+    # both craters found; false alarms: two small (r 2 px) where nothing is, one large (r 8 px), and on a frame
+    # with no catalog crater in view one small and one large
+    det = {0: pd.DataFrame({"x": [50.0, 150.0, 100.0, 200.0, 30.0], "y": [50.0, 150.0, 100.0, 30.0, 200.0],
+                            "a": [10.0, 2.0, 2.0, 2.0, 8.0]}),
+           1: pd.DataFrame({"x": [10.0, 90.0], "y": [10.0, 90.0], "a": [2.0, 6.0]})}  # fmt: skip
+    table, counts = crater_table(det, truth, 2.0, min_diameter_px=10.0)
+    assert list(counts["false_alarms"]) == [3, 2] and list(counts["sized_false_alarms"]) == [1, 1]
+    m, _ = metrics_from_table(table, counts, 10.0)
+    assert m["truth"] == 1 and m["recall"] == 1.0
+    assert m["precision"] == pytest.approx(1 / 6) and m["precision_sized"] == pytest.approx(1 / 3)
+    unsized = {k: d[["x", "y"]] for k, d in det.items()}  # detections without a size: every one counts
+    m_unsized, _ = metrics_from_table(*crater_table(unsized, truth, 2.0), 10.0)
+    assert m_unsized["precision_sized"] == m_unsized["precision"] == pytest.approx(1 / 6)
+
+
 def ring_map(rings, size=256, width=3):
     rim = np.zeros((size, size), np.uint8)
     for x, y, r in rings:

@@ -311,11 +311,14 @@ class CraterDetector(pl.LightningModule):
 
     def detect(self, images: list[np.ndarray], batch_size: int = 8, tta: str = "none", **extraction) -> list:
         """Detections (DataFrames of x, y, a, b, theta_deg, score) for grey uint8 images."""
-        maps = self.probabilities(images, batch_size, tta)
+        return [self.extract(p, **extraction) for p in self.probabilities(images, batch_size, tta)]
+
+    def extract(self, maps: np.ndarray, **extraction):
+        """One image's detections from its maps (`probabilities`), by this head's extractor."""
         if self.head == "centernet":
-            return [extract_peaks(p[1], p[2], rim=p[0], offset=p[3:5] if len(p) == 5 else None, **extraction)
-                    for p in maps]  # fmt: skip
-        return [extract_craters(p[0], p[1], **extraction) for p in maps]
+            return extract_peaks(maps[1], maps[2], rim=maps[0], offset=maps[3:5] if len(maps) == 5 else None,
+                                 **extraction)  # fmt: skip
+        return extract_craters(maps[0], maps[1], **extraction)
 
 
 #: Test-time augmentation views: (transpose, flipped dims) -- each undone on the maps in reverse order.

@@ -23,18 +23,23 @@ def match(det_xy: np.ndarray, true_xy: np.ndarray, tau_px: float) -> tuple[np.nd
 
 
 def crater_table(detections: dict[int, pd.DataFrame], truth: pd.DataFrame, tau_px: float = 2.0,
-                 size: tuple[int, int] = (256, 256)) -> tuple[pd.DataFrame, pd.DataFrame]:  # fmt: skip
+                 size: tuple[int, int] = (256, 256), min_diameter_px: float = 10.0,
+                 ) -> tuple[pd.DataFrame, pd.DataFrame]:  # fmt: skip
     """One row per true crater (frame, diameter_px, hit, dx, dy: detection - truth where matched; relief
     from the labels, NaN if unknown; in_frame: the whole rim inside the (width, height) image) and one row
     per image (frame, detections, false_alarms, off_centre: the false alarms that lie inside half the radius
     of a catalog crater, i.e. detections of a catalog crater with the centre off by more than tau -- a
-    detector's centring, not its finding, failed there). Tables of image subsets concatenate exactly."""
+    detector's centring, not its finding, failed there; sized_detections, sized_false_alarms: those of
+    detections at least min_diameter_px across, where a detection has a size). Tables of image subsets
+    concatenate exactly."""
     rows, counts = [], []
     for frame, tr in truth.groupby("frame"):
         det = detections.get(int(frame), pd.DataFrame(columns=["x", "y"]))
         P, T = det[["x", "y"]].to_numpy(float), tr[["x", "y"]].to_numpy(float)
         i, j = match(P, T, tau_px)
-        counts.append((int(frame), len(det), len(det) - len(i), _off_centre(P, i, T, tr["a"].to_numpy(float))))
+        big = _sized(det, min_diameter_px)
+        counts.append((int(frame), len(det), len(det) - len(i), _off_centre(P, i, T, tr["a"].to_numpy(float)),
+                       int(big.sum()), int(big.sum() - big[i].sum())))  # fmt: skip
         hit = np.zeros(len(tr), bool)
         hit[j] = True
         dx = np.full(len(tr), np.nan)
@@ -47,12 +52,21 @@ def crater_table(detections: dict[int, pd.DataFrame], truth: pd.DataFrame, tau_p
         rows.append(pd.DataFrame({"frame": int(frame), "diameter_px": 2.0 * a, "hit": hit, "dx": dx, "dy": dy,
                                   "relief": relief, "in_frame": in_frame}))  # fmt: skip
     for frame in sorted(set(detections) - set(truth["frame"].astype(int))):  # no catalog crater in view
-        counts.append((int(frame), len(detections[frame]), len(detections[frame]), 0))
+        n_big = int(_sized(detections[frame], min_diameter_px).sum())
+        counts.append((int(frame), len(detections[frame]), len(detections[frame]), 0, n_big, n_big))
     dtypes = {"frame": int, "diameter_px": float, "hit": bool, "dx": float, "dy": float, "relief": float,
               "in_frame": bool}  # fmt: skip
     empty = pd.DataFrame({c: pd.Series(dtype=t) for c, t in dtypes.items()})
     table = pd.concat(rows, ignore_index=True) if rows else empty
-    return table, pd.DataFrame(counts, columns=["frame", "detections", "false_alarms", "off_centre"])
+    columns = ["frame", "detections", "false_alarms", "off_centre", "sized_detections", "sized_false_alarms"]
+    return table, pd.DataFrame(counts, columns=columns)
+
+
+def _sized(det: pd.DataFrame, min_diameter_px: float) -> np.ndarray:
+    """Which detections are at least min_diameter_px across (all of them when they carry no size)."""
+    if "a" not in det:
+        return np.ones(len(det), bool)
+    return 2.0 * det["a"].to_numpy(float) >= min_diameter_px
 
 
 def _off_centre(P: np.ndarray, matched: np.ndarray, T: np.ndarray, a: np.ndarray) -> int:
@@ -91,6 +105,10 @@ def metrics_from_table(table: pd.DataFrame, counts: pd.DataFrame, min_diameter_p
     tp_big = int(big["hit"].sum())
     # Precision for the scored sizes: hits on scored craters against those hits plus the false alarms.
     precision = tp_big / (tp_big + n_fp) if (tp_big + n_fp) else float("nan")
+    # and against the false alarms of the scored sizes only (a saturated surface's many small detections of
+    # craters the catalog does not list, or centred more than tau off, weigh nothing on a >= 10 px score)
+    n_fp_sized = int(counts["sized_false_alarms"].sum()) if "sized_false_alarms" in counts else n_fp
+    precision_sized = tp_big / (tp_big + n_fp_sized) if (tp_big + n_fp_sized) else float("nan")
     recall = tp_big / len(big) if len(big) else float("nan")
     f1 = 2 * precision * recall / (precision + recall) if precision + recall > 0 else float("nan")
     hits = big[big["hit"]]
@@ -98,6 +116,7 @@ def metrics_from_table(table: pd.DataFrame, counts: pd.DataFrame, min_diameter_p
     nan = float("nan")
     metrics = {
         "precision": precision, "recall": recall, "f1": f1, "matches": float(len(hits)),
+        "precision_sized": precision_sized, "false_alarms_sized": float(n_fp_sized),
         "truth": float(len(big)), "detections": float(n_det), "false_alarms": float(n_fp),
         "false_detection_rate": n_fp / n_det if n_det else nan,
         # of the false alarms, those on a catalog crater with the centre off by more than tau
@@ -132,7 +151,7 @@ def score_images(
 ) -> tuple[dict[str, float], pd.DataFrame]:
     """Metrics over all images. `truth` has frame, x, y, a (semi-axis, px) and optionally relief;
     detections per frame have x, y."""
-    table, counts = crater_table(detections, truth, tau_px, size)
+    table, counts = crater_table(detections, truth, tau_px, size, min_diameter_px)
     return metrics_from_table(table, counts, min_diameter_px, min_relief, in_frame)
 
 

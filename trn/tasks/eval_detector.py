@@ -48,7 +48,7 @@ def scores(by_frame: dict, truth: pd.DataFrame, tau_px: float, min_diameter_px: 
            size: tuple[int, int]):  # fmt: skip
     """Metrics under the scoring rules (and, as catalog_*, for every crater), recall by size, and the
     per-crater table."""
-    table, counts = crater_table(by_frame, truth, tau_px, size)
+    table, counts = crater_table(by_frame, truth, tau_px, size, min_diameter_px)
     metrics, bins = metrics_from_table(table, counts, min_diameter_px, **rules)
     catalog, catalog_bins = metrics_from_table(table, counts, min_diameter_px)
     metrics.update({f"catalog_{k}": v for k, v in catalog.items()})
@@ -100,7 +100,7 @@ def every_drawn_scores(cfg: DictConfig, split: str, frames: pd.DataFrame, by_fra
     frames_all, truth_all = read_dataset(folder)
     if not frames_all["image"].equals(frames["image"]) or len(frames_all) != len(frames):
         raise RuntimeError(f"{folder}: its frames are not those of the listed catalog's {split} set")
-    table, counts = crater_table(by_frame, truth_all, tau_px, size)
+    table, counts = crater_table(by_frame, truth_all, tau_px, size, min_diameter_px)
     framed, _ = metrics_from_table(table, counts, min_diameter_px, in_frame=True)
     return {f"drawn_in_frame_{k}": v for k, v in framed.items()}
 
@@ -142,7 +142,9 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
     results[name].update(drawn)
     ours = results[name]
     table = pd.DataFrame(results).T
-    cols = ["recall", "precision", "f1", "radial_mean_px", "radial_std_px", "dx_mean_px", "dy_mean_px", "images_per_s"]
+    # precision_sized: against the false alarms >= the scored size only, beside the precision over all of them
+    cols = ["recall", "precision", "f1", "radial_mean_px", "radial_std_px", "precision_sized", "dx_mean_px",
+            "dy_mean_px", "images_per_s"]  # fmt: skip
     rule = " and ".join(r for r, on in [("whole rim in the frame", in_frame),
                                          (f"relief >= {min_relief:g} of a fresh crater's", min_relief is not None)]
                         if on) or "all"  # fmt: skip

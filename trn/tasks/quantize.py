@@ -22,7 +22,6 @@ from omegaconf import DictConfig
 from trn.data.catalog import CraterIndex
 from trn.data.maps import normalize_percentile
 from trn.detect.datasets import to_tensors
-from trn.detect.extract import extract_craters
 from trn.detect.quantize import quantize_int8, save_int8
 from trn.geo.cameras import nadir_pose
 from trn.workflow.publish import publish as publish_files
@@ -118,7 +117,7 @@ def run(cfg: DictConfig, tracker, n_calibration: int = 64, n_check: int = 64, ou
             start = time.perf_counter()
             maps = list(model.probabilities(check, detector.batch_size))
             rates[kind] = max(rates[kind], len(check) / (time.perf_counter() - start))
-            found[kind] = [extract_craters(p[0], p[1], **detector.thresholds) for p in maps]
+            found[kind] = [model.extract(p, **detector.thresholds) for p in maps]
     finally:
         torch.set_num_threads(threads)
         model.use_int8(None)
