@@ -127,6 +127,7 @@ def test_score_task_runs_detectors_and_writes_tables(tmp_path, outdir):
     )  # hough_alt, written inline
     res = run_trn("task=score", f"score.images={folder}", "detector=hough_alt", f"score.publish_dir={out}",
                   "score.publish=true", "+score.compare.hough2.detector=hough", f"+score.compare.inline={inline}",
+                  "+score.compare.dropped=null",  # an entry set to null (e.g. an inherited one) is not run
                   "score.overlays=1", output_dir=outdir)  # fmt: skip
     assert res.returncode == 0, res.stderr[-3000:]
     scores = pd.read_csv(out / "scores.csv", index_col=0)

@@ -10,7 +10,12 @@ from trn.tracking import store
 from trn.workflow.report import fill_generated_sections, write_reports
 
 #: hand-written documents with generated sections (<!-- trn-report: NAME --> ... <!-- /trn-report -->)
-DOCUMENTS = ["README.md", "models/unetpp_real_cpu/MODEL_CARD.md", "models/unetpp_cpu/MODEL_CARD.md"]
+DOCUMENTS = [
+    "README.md",
+    "models/unetpp_real_cpu/MODEL_CARD.md",
+    "models/unetpp_cpu/MODEL_CARD.md",
+    "models/unetpp_moon_cpu/MODEL_CARD.md",
+]
 
 
 def run(cfg: DictConfig, tracker, tracking_uri: str | None = None, experiments_dir: str | None = None) -> dict:

@@ -106,6 +106,8 @@ def run(cfg: DictConfig, tracker, images: str | None = None, detections: str | N
         given = read_nasa_csv(detections)
     runs = {name: (None if given is not None else instantiate(cfg.detector), scale)}
     for other, spec in (compare or {}).items():
+        if spec is None:  # `score.compare.NAME: null` drops an entry an experiment inherited
+            continue
         runs[other] = (_detector(cfg, spec.get("detector"), f"score.compare.{other}.detector"),
                        float(spec.get("scale", 1.0)))  # fmt: skip
     results, per_image, dets = {}, [], {}

@@ -277,8 +277,9 @@ MC_5KM_ROWS = [
 ]
 
 
-def detector_rows(who: str, label: str, drawn: bool = False) -> list[Row]:
-    """One detector's rows in an eval_detector table, its metrics prefixed `who_`."""
+def detector_rows(who: str, label: str, drawn: bool = False, sized: bool = False) -> list[Row]:
+    """One detector's rows in an eval_detector table, its metrics prefixed `who_` (sized: with the precision
+    against the false alarms of the scored sizes, which runs before 2026-12-22 lack)."""
     rows = [
         Row(f"{label}: recall (scored craters)", f"{who}_recall", "", "{:.3f}"),
         Row(f"{label}: precision", f"{who}_precision", "", "{:.3f}"),
@@ -290,6 +291,9 @@ def detector_rows(who: str, label: str, drawn: bool = False) -> list[Row]:
         ),
         Row(f"{label}: precision, the same", f"{who}_catalog_in_frame_precision", "", "{:.3f}"),
     ]
+    if sized:
+        rows.append(Row(f"{label}: precision against the false alarms >= 10 px only", f"{who}_precision_sized", "",
+                        "{:.3f}"))  # fmt: skip
     if drawn:
         rows += [
             Row(
@@ -570,6 +574,51 @@ REPORTS = [
            MC_5KM_ROWS,
            ["errors.png", "consistency.png", "error_autocorrelation.png"],
            MC_5KM_SENSED_NOTES),
+    Report("eval_real_moon", "The detector for both Moons on real LRO NAC images",
+           "Not in the paper (issue 15): eval_real's images, rule, pyramid and test-time flips for "
+           "models/unetpp_moon_cpu (the real-image network fine-tuned on the moonlike world's randomised patches "
+           "beside its scenes), at the threshold and radius scale of `+experiment=calibrate_real "
+           "detector=cnn_moon_pyramid` (chosen on these images, as eval_real's are). In the same run: the network it "
+           "started from as eval_real runs it (scenes only), the Hough baseline and the synthetic-Moon detector.",
+           "python -m trn.run +experiment=eval_real_moon",
+           [Row("F1 (6 <= r <= 60 px)", "f1", ">= 0.60 (issue 15 target)", "{:.3f}"),
+            Row("precision", "precision", "", "{:.3f}"),
+            Row("recall", "recall", "", "{:.3f}"),
+            Row("recall, r 6-10 px", "recall_r6-10", ">= 0.50 (target)", "{:.3f}"),
+            Row("recall, r 10-20 px", "recall_r10-20", ">= 0.50 (target)", "{:.3f}"),
+            Row("recall, r 20-60 px", "recall_r20-60", ">= 0.50 (target)", "{:.3f}"),
+            Row("centre error of matches (px, mean)", "center_error_px_mean", "", "{:.2f}"),
+            Row("NASA challenge score (x 100)", "challenge_score", "", "{:.2f}"),
+            Row("the network it started from (models/unetpp_real_cpu, as eval_real runs it): F1", "scenes_only_f1",
+                "", "{:.3f}"),
+            Row("the network it started from: recall, r 6-10 px", "scenes_only_recall_r6-10", "", "{:.3f}"),
+            Row("Hough baseline: F1", "hough_f1", "0.153 (../shared README)", "{:.3f}"),
+            Row("synthetic-Moon detector (models/unetpp_cpu): F1", "previous_f1", "0.079 (issue 15)", "{:.3f}"),
+            Row("labels scored", "labels", "", "{:,.0f}")],
+           ["by_size.png", "overlay_0.png", "overlay_1.png"]),
+    Report("eval_detector_moon", "The detector for both Moons on the candidate world's held-out band",
+           "Not in the paper (issue 15): eval_detector's 300 held-out patches (150-180 E) and rule on world=moonlike "
+           "(the highlands saturated to Trask's equilibrium from 1 km, a quarter of the roughness), rendered by "
+           "map=world_sensed (sun 120 deg azimuth, 15 deg elevation; the sensor model). The detector for both "
+           "Moons at one scale (detector=cnn_moon, models/unetpp_moon_cpu: fine-tuned on this world's train "
+           "patches outside the band, each under a random sun and sensor, beside the domain-randomised scenes), "
+           "the network it started from at its own threshold (cnn_real), the synthetic-Moon detector (cnn) and "
+           "the Hough baseline, on the same images.",
+           "python -m trn.run +experiment=eval_detector_moon",
+           [*detector_rows("cnn_moon", "detector for both Moons, one scale", drawn=True, sized=True),
+            *detector_rows("cnn_real", "the network it started from (cnn_real)", sized=True),
+            *detector_rows("cnn", "synthetic-Moon detector", sized=True),
+            Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
+            Row("Hough baseline: precision", "hough_precision", "", "{:.3f}"),
+            Row("scored craters", "cnn_moon_truth", "", "{:,.0f}")],
+           ["recall.png", "overlay.png"]),
+    Report("mc_5km_moon", "The 5 km Monte Carlo on the candidate world with the detector for both Moons",
+           "Not in the paper (issue 15): mc_5km_sensed (20 truths; one sun, 120 deg azimuth and 15 deg elevation; "
+           "the sensor model) on world=moonlike with detector=cnn_moon (models/unetpp_moon_cpu at one scale). The "
+           "filter's detector error model is measured on this detector's own detections, as mc_5km's is.",
+           "python -m trn.run +experiment=mc_5km_moon",
+           MC_5KM_ROWS,
+           ["errors.png", "consistency.png", "error_autocorrelation.png"]),
     Report("characterize_6500", "Global sensor characterization (6,500 images)",
            "Sec. IV-C: the detector on 6,500 images uniform over the sphere, matched to the catalog within 2 px "
            "(craters >= 10 px scored). Its per-axis sigma (sigma.json here) is the navigation experiments' "
