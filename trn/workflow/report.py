@@ -9,11 +9,13 @@ from pathlib import Path
 
 from trn.workflow.report_notes import (  # the prose, apart from the tables
     ERROR_MODEL_NOTES,
+    EVAL_DETECTOR_MOON_NOTES,
     EVAL_DETECTOR_REAL_NOTES,
     EVAL_DETECTOR_SENSED_NOTES,
     FIELD_REALIZATION_NOTES,
     GUARDED_SESSION15_NOTES,
     MC_1KM_GUARDED_PREDECESSOR,
+    MC_5KM_MOON_NOTES,
     MC_5KM_PREDECESSOR,
     MC_5KM_SENSED_NOTES,
     RADIAL_PULL_NOTES,
@@ -608,17 +610,22 @@ REPORTS = [
            [*detector_rows("cnn_moon", "detector for both Moons, one scale", drawn=True, sized=True),
             *detector_rows("cnn_real", "the network it started from (cnn_real)", sized=True),
             *detector_rows("cnn", "synthetic-Moon detector", sized=True),
+            Row("x bias of the matched centres, detector for both Moons (px; the sun at 120 deg azimuth, +x east)",
+                "cnn_moon_dx_mean_px", "", "{:+.3f}"),
+            Row("x bias of the matched centres, the network it started from (px)", "cnn_real_dx_mean_px", "",
+                "{:+.3f}"),
             Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
             Row("Hough baseline: precision", "hough_precision", "", "{:.3f}"),
             Row("scored craters", "cnn_moon_truth", "", "{:,.0f}")],
-           ["recall.png", "overlay.png"]),
+           ["recall.png", "overlay.png"], notes=EVAL_DETECTOR_MOON_NOTES),
     Report("mc_5km_moon", "The 5 km Monte Carlo on the candidate world with the detector for both Moons",
            "Not in the paper (issue 15): mc_5km_sensed (20 truths; one sun, 120 deg azimuth and 15 deg elevation; "
            "the sensor model) on world=moonlike with detector=cnn_moon (models/unetpp_moon_cpu at one scale). The "
            "filter's detector error model is measured on this detector's own detections, as mc_5km's is.",
            "python -m trn.run +experiment=mc_5km_moon",
            MC_5KM_ROWS,
-           ["errors.png", "consistency.png", "error_autocorrelation.png"]),
+           ["errors.png", "consistency.png", "error_autocorrelation.png"],
+           MC_5KM_MOON_NOTES),
     Report("characterize_6500", "Global sensor characterization (6,500 images)",
            "Sec. IV-C: the detector on 6,500 images uniform over the sphere, matched to the catalog within 2 px "
            "(craters >= 10 px scored). Its per-axis sigma (sigma.json here) is the navigation experiments' "

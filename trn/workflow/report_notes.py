@@ -571,3 +571,37 @@ SESSION18_NOTES = (
     "nothing: NEES in band 0.896, steady-state NEES 5.73, along-track velocity NEES 1.21, cross-track position "
     "1.28, inside 3 sigma 1.000 (the published run's 0.898, 5.73, 1.15, 1.35, 0.9998)."
 )
+
+MC_5KM_MOON_NOTES = (
+    "**What it shows (2026-12-22, session 26).** The candidate detector finds far more craters on this world than "
+    "the network it started from -- 32.8 matches a frame against 12.0 for cnn_real on the same world, truths and "
+    "filter (`python -m trn.run +experiment=mc_5km_sensed world=moonlike`, session 25: final 78.1 m) -- and the "
+    "navigation is worse for it: final error 168.4 m against 78.1 m. The cause is in the error model this run "
+    "fitted along its own frames (run.log): a common offset of every crater in every frame, constant, of 0.336 px "
+    "in x and 0.067 px in y. A constant offset common to every crater is a position offset to the filter (0.336 px "
+    "x 390.6 m = 131 m east-west) and no number of matches averages it away; the measured-error-model bound (153.8 m) "
+    "says as much, and the filter is consistent with it (NEES in band, one trial per truth, 0.98). The offset is "
+    "the detector's centring under this band's one sun (120 deg azimuth, 15 deg elevation): on the held-out band "
+    "its matched centres sit -0.35 px in x, away from the sun (experiments/eval_detector_moon), where cnn_real's "
+    "sat nearer the catalog. Trained under random suns, the network has learnt where a crater's centre lies on "
+    "average over suns, not given this one; the crater bias states (0.52 px) absorb the per-crater part but not "
+    "the part every crater shares. Next: give the training targets' centres the sun-conditioned truth (the network "
+    "sees the shading direction), or estimate the common offset against the altimeter-free geometry -- and a "
+    "detector is judged for navigation by this run, not by its recall."
+)
+
+EVAL_DETECTOR_MOON_NOTES = (
+    "**What it shows (2026-12-22, session 26).** One epoch on this world's own patches (under random suns and "
+    "sensors; none from the band) lifts the real-image network's recall on the saturated band from 0.462 to 0.781 "
+    "(10-20 px craters 0.38 -> 0.78), at a precision of 0.671 against every false alarm and 0.83 against those of "
+    "10 px and more (most false alarms are small detections the 2 px rule finds no catalog crater for). Issue 15's "
+    "targets for the band -- recall of every catalog crater >= 10 px with its rim in the frame >= 0.80, precision "
+    ">= 0.90, centre std <= 0.40 px -- are not met: 0.710, 0.674, 0.448. Two costs came with it: the matched "
+    "centres moved to -0.35 px in x (away from this band's sun; cnn_real's -0.05), which is what mc_5km_moon's "
+    "navigation pays for (its README), and nac_dev's F1 fell (experiments/eval_real_moon). The centre threshold "
+    "(0.4) was chosen on 100 untrained places outside the band before this run (models/unetpp_moon_cpu/"
+    "MODEL_CARD.md); at 0.5 there, recall 0.729 and precision 0.881. Epoch 2 of the same training (lower learning "
+    "rate) scored 0.747 / 0.821 / 0.436 px on this band at 0.5 (every catalog crater in the frame 0.677) with a lower "
+    "nac_dev F1, and was not kept. The synthetic-Moon detector's collapse here (precision 0.121) and Hough's are "
+    "what they were in experiments/eval_detector_sensed's moonlike run."
+)
