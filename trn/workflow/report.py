@@ -12,6 +12,7 @@ from trn.workflow.report_notes import (  # the prose, apart from the tables
     EVAL_DETECTOR_MOON_NOTES,
     EVAL_DETECTOR_REAL_NOTES,
     EVAL_DETECTOR_SENSED_NOTES,
+    EVAL_REAL_MOON_NOTES,
     FIELD_REALIZATION_NOTES,
     GUARDED_SESSION15_NOTES,
     MC_1KM_GUARDED_PREDECESSOR,
@@ -597,7 +598,7 @@ REPORTS = [
             Row("Hough baseline: F1", "hough_f1", "0.153 (../shared README)", "{:.3f}"),
             Row("synthetic-Moon detector (models/unetpp_cpu): F1", "previous_f1", "0.079 (issue 15)", "{:.3f}"),
             Row("labels scored", "labels", "", "{:,.0f}")],
-           ["by_size.png", "overlay_0.png", "overlay_1.png"]),
+           ["by_size.png", "overlay_0.png", "overlay_1.png"], notes=EVAL_REAL_MOON_NOTES),
     Report("eval_detector_moon", "The detector for both Moons on the candidate world's held-out band",
            "Not in the paper (issue 15): eval_detector's 300 held-out patches (150-180 E) and rule on world=moonlike "
            "(the highlands saturated to Trask's equilibrium from 1 km, a quarter of the roughness), rendered by "

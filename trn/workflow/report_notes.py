@@ -605,3 +605,16 @@ EVAL_DETECTOR_MOON_NOTES = (
     "nac_dev F1, and was not kept. The synthetic-Moon detector's collapse here (precision 0.121) and Hough's are "
     "what they were in experiments/eval_detector_sensed's moonlike run."
 )
+
+EVAL_REAL_MOON_NOTES = (
+    "**What it shows (2026-12-22, session 26).** The epoch of the fine-tuning with the best nac_dev F1 at one scale "
+    "(the rule the training declared: epoch 0 of 3, F1 0.427 / 0.375 / 0.388 by epoch), as the pyramid with flips "
+    "at its own calibrated threshold (0.35; `+experiment=calibrate_real detector=cnn_moon_pyramid "
+    "task.publish=false`, held-out check F1 0.587), scores F1 0.591: every radius bin at or above 0.50, the F1 "
+    "just under issue 15's 0.60, and below the network it started from (0.633, in the same run). At the starting "
+    "network's calibrated 0.4 it scored 0.595 (precision 0.719, recall 0.508, r 6-10 px 0.481). So the world's "
+    "patches that lift its recall on the saturated synthetic band (experiments/eval_detector_moon: 0.46 -> 0.78) "
+    "cost it on real images. Not tested: whether fewer world patches beside more scenes (the mix here: 1,900 "
+    "patches, 1,140 scenes) or a lower learning rate keeps both. The NASA challenge score falls more (33.2 -> 12.1): it rewards "
+    "ellipse fit and the share of the predictions matched, which the lower precision at 0.35 costs."
+)
