@@ -615,6 +615,7 @@ EVAL_REAL_MOON_NOTES = (
     "network's calibrated 0.4 it scored 0.595 (precision 0.719, recall 0.508, r 6-10 px 0.481). So the world's "
     "patches that lift its recall on the saturated synthetic band (experiments/eval_detector_moon: 0.46 -> 0.78) "
     "cost it on real images. Not tested: whether fewer world patches beside more scenes (the mix here: 1,900 "
-    "patches, 1,140 scenes) or a lower learning rate keeps both. The NASA challenge score falls more (33.2 -> 12.1): it rewards "
-    "ellipse fit and the share of the predictions matched, which the lower precision at 0.35 costs."
+    "patches, 1,140 scenes) or a lower learning rate keeps both. The NASA challenge score falls more (33.2 -> "
+    "12.1): it rewards ellipse fit and the share of the predictions matched, which the lower precision at 0.35 "
+    "costs."
 )
