@@ -280,6 +280,17 @@ MC_5KM_ROWS = [
 ]
 
 
+#: The head of a real-image score's table (task=score on nac_dev): F1, precision, recall and recall by radius bin.
+REAL_SCORE_ROWS = [
+    Row("F1 (6 <= r <= 60 px)", "f1", ">= 0.60 (issue 15 target)", "{:.3f}"),
+    Row("precision", "precision", "", "{:.3f}"),
+    Row("recall", "recall", "", "{:.3f}"),
+    Row("recall, r 6-10 px", "recall_r6-10", ">= 0.50 (target)", "{:.3f}"),
+    Row("recall, r 10-20 px", "recall_r10-20", ">= 0.50 (target)", "{:.3f}"),
+    Row("recall, r 20-60 px", "recall_r20-60", ">= 0.50 (target)", "{:.3f}"),
+]
+
+
 def detector_rows(who: str, label: str, drawn: bool = False, sized: bool = False) -> list[Row]:
     """One detector's rows in an eval_detector table, its metrics prefixed `who_` (sized: with the precision
     against the false alarms of the scored sizes, which runs before 2026-12-22 lack)."""
@@ -455,12 +466,7 @@ REPORTS = [
            "network's rim-crest radius into the labels' box convention. Other NAC observations of the region, "
            "kept apart, are the independent check.",
            "python -m trn.run +experiment=eval_real",
-           [Row("F1 (6 <= r <= 60 px)", "f1", ">= 0.60 (issue 15 target)", "{:.3f}"),
-            Row("precision", "precision", "", "{:.3f}"),
-            Row("recall", "recall", "", "{:.3f}"),
-            Row("recall, r 6-10 px", "recall_r6-10", ">= 0.50 (target)", "{:.3f}"),
-            Row("recall, r 10-20 px", "recall_r10-20", ">= 0.50 (target)", "{:.3f}"),
-            Row("recall, r 20-60 px", "recall_r20-60", ">= 0.50 (target)", "{:.3f}"),
+           [*REAL_SCORE_ROWS,
             Row("centre error of matches (px, mean)", "center_error_px_mean", "", "{:.2f}"),
             Row("radius error of matches (relative, mean abs)", "radius_error_rel_abs_mean", "", "{:.3f}"),
             Row("NASA challenge score (x 100)", "challenge_score", "", "{:.2f}"),
@@ -584,12 +590,7 @@ REPORTS = [
            "detector=cnn_moon_pyramid` (chosen on these images, as eval_real's are). In the same run: the network it "
            "started from as eval_real runs it (scenes only), the Hough baseline and the synthetic-Moon detector.",
            "python -m trn.run +experiment=eval_real_moon",
-           [Row("F1 (6 <= r <= 60 px)", "f1", ">= 0.60 (issue 15 target)", "{:.3f}"),
-            Row("precision", "precision", "", "{:.3f}"),
-            Row("recall", "recall", "", "{:.3f}"),
-            Row("recall, r 6-10 px", "recall_r6-10", ">= 0.50 (target)", "{:.3f}"),
-            Row("recall, r 10-20 px", "recall_r10-20", ">= 0.50 (target)", "{:.3f}"),
-            Row("recall, r 20-60 px", "recall_r20-60", ">= 0.50 (target)", "{:.3f}"),
+           [*REAL_SCORE_ROWS,
             Row("centre error of matches (px, mean)", "center_error_px_mean", "", "{:.2f}"),
             Row("NASA challenge score (x 100)", "challenge_score", "", "{:.2f}"),
             Row("the network it started from (models/unetpp_real_cpu, as eval_real runs it): F1", "scenes_only_f1",
