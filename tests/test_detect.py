@@ -287,6 +287,12 @@ def test_catalog_targets_put_each_craters_peak_and_radius_where_the_labels_say(t
     assert (len(mixed.train_set), len(mixed.val_set)) == (2 + 4, 1 + 2)
     batch = next(iter(mixed.train_dataloader()))
     assert batch["image"].shape == (2, 3, 256, 256) and batch["mask"].shape == (2, 6, 256, 256)
+    fewer = MixedDataModule(SceneDataModule(bank, val_fraction=0.34, batch_size=2), tiny_dataset, val_fraction=0.34,
+                            max_patches=1)  # fmt: skip
+    fewer.setup()
+    assert (len(fewer.train_set), len(fewer.val_set)) == (2 + 1, 1 + 2)  # the hold-out is untouched
+    with pytest.raises(ValueError, match="task.dataset_patches=0"):
+        MixedDataModule(SceneDataModule(bank), tiny_dataset, max_patches=0)
     broken = tmp_path / "broken"
     broken.mkdir()
     pd.read_parquet(tiny_dataset / "frames.parquet").to_parquet(broken / "frames.parquet")

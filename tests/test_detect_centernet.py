@@ -174,6 +174,8 @@ def test_test_time_augmentation_is_the_mean_of_the_unmirrored_views(tmp_path):
     expected = (maps[0] + maps[1][:, :, ::-1] + maps[2][:, ::-1] + maps[3][:, ::-1, ::-1]) / 4
     got = next(model.probabilities([im], tta="flips"))
     np.testing.assert_allclose(got, expected, atol=1e-5)
+    half_turn = next(model.probabilities([im], tta="rot180"))
+    np.testing.assert_allclose(half_turn, (maps[0] + maps[3][:, ::-1, ::-1]) / 2, atol=1e-5)
     square = rng.integers(0, 255, (64, 64), dtype=np.uint8)
     eight = next(model.probabilities([square], tta="dihedral"))
     transposed = [np.ascontiguousarray(v.T) for v in (square, square[:, ::-1], square[::-1], square[::-1, ::-1])]
@@ -262,11 +264,13 @@ def test_test_time_augmentation_turns_the_offset_back_with_each_mirror_and_trans
     im = np.zeros((64, 64), np.uint8)
     im[20, 37] = 255
     plain = next(model.probabilities([im], tta="none"))
-    for tta in ("flips", "dihedral"):
+    for tta in ("rot180", "flips", "dihedral"):
         np.testing.assert_allclose(next(model.probabilities([im], tta=tta))[3:], plain[3:], atol=0.31)
-    # the mirrored views' grid offsets (+0.3, -0.2) average out; each view's vote is still exact
-    got = model.detect([im], tta="dihedral", center_threshold=0.5)[0]
-    assert len(got) == 1 and abs(got["x"].iloc[0] - 37.0) < 1e-4 and abs(got["y"].iloc[0] - 20.0) < 1e-4
+    # the mirrored views' grid offsets (+0.3, -0.2) average out; each view's vote is still exact. A half
+    # turn alone cancels both axes' offsets (the navigation camera's 2x TTA, detector=cnn_moon)
+    for tta in ("rot180", "dihedral"):
+        got = model.detect([im], tta=tta, center_threshold=0.5)[0]
+        assert len(got) == 1 and abs(got["x"].iloc[0] - 37.0) < 1e-4 and abs(got["y"].iloc[0] - 20.0) < 1e-4
     one = model.detect([im], tta="none", center_threshold=0.5)[0]
     np.testing.assert_allclose(one[["x", "y"]].to_numpy(), [[37.3, 19.8]], atol=1e-4)
 

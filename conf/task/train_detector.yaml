@@ -11,6 +11,7 @@ early_stopping_patience: null  # e.g. 15: stop when val_loss has not improved fo
 resume_from: null  # a previous run's folder (or a .ckpt): continue from its last.ckpt (epoch, optimizer, schedule)
 data_source: dataset  # dataset: the `train` dataset folder (masks head); scenes: a scene bank (centernet head);
 # scenes+dataset: the scene bank and the `train` folder's patches, centernet targets from its catalog
+dataset_patches: null  # with scenes+dataset: train on this many of the folder's patches (a seeded choice; null: all)
 scene_bank: {}  # with data_source=scenes: n, seed, size, workers, folder (null: cached by content)
 select_on_images: null  # a folder of labelled images: checkpoint on their F1 (real_f1) instead of val_loss
 select_every_n_epochs: 1

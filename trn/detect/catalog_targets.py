@@ -65,19 +65,25 @@ class CatalogTargetsDataset(Dataset):
 
 class MixedDataModule(pl.LightningDataModule):
     """A scene bank's data module with a dataset folder's patches added to both of its parts: the folder's
-    seeded `val_fraction` hold-out joins the scenes' validation set, the rest their training set."""
+    seeded `val_fraction` hold-out joins the scenes' validation set, the rest their training set -- or, with
+    `max_patches`, that many of the rest (a seeded choice): how much of each epoch the world's patches weigh
+    against the scenes (a fine-tune that keeps what the scenes taught needs fewer)."""
 
     def __init__(self, scenes: SceneDataModule, folder: str | Path, val_fraction: float = 0.05,
-                 min_relief: float = 0.2, seed: int = 0):  # fmt: skip
+                 min_relief: float = 0.2, seed: int = 0, max_patches: int | None = None):  # fmt: skip
         super().__init__()
+        if max_patches is not None and int(max_patches) < 1:
+            raise ValueError(f"task.dataset_patches={max_patches}: expected >= 1 (null: every patch)")
         self.scenes, self.folder, self.val_fraction = scenes, Path(folder), val_fraction
         self.min_relief, self.seed = min_relief, seed
+        self.max_patches = None if max_patches is None else int(max_patches)
 
     def setup(self, stage: str | None = None) -> None:
         self.scenes.setup(stage)
         targets = self.scenes.relief.get("targets")
         n = len(pd.read_parquet(self.folder / "frames.parquet"))
         train_rows, val_rows = holdout_split(n, self.val_fraction, self.seed)
+        train_rows = train_rows[: self.max_patches]  # holdout_split's rows are already in a seeded random order
         patches = CatalogTargetsDataset(self.folder, train_rows, self.min_relief, augment=True, seed=self.seed,
                                         targets=targets)  # fmt: skip
         held = CatalogTargetsDataset(self.folder, val_rows, self.min_relief, targets=targets)

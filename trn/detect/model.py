@@ -285,8 +285,10 @@ class CraterDetector(pl.LightningModule):
         head), or rim, centre heat and log-radius (3, H, W) (centernet head; + dx, dy (5, H, W) with its
         centre-offset outputs).
 
-        tta (test-time augmentation): "none", "flips" (the mean of the maps of the image and its three mirror
-        images, un-mirrored: 4x the work) or "dihedral" (also the four transposed ones: 8x). The training
+        tta (test-time augmentation): "none", "rot180" (the mean of the image's maps and its half-turned copy's,
+        turned back: 2x the work; it cancels any constant centre offset the network has in its own frame, in x
+        and y), "flips" (the mean of the maps of the image and its three mirror images, un-mirrored: 4x) or
+        "dihedral" (also the four transposed ones: 8x). The training
         draws any sun azimuth and flips, so every mirror image is a fair sample; the mean is a cheap ensemble."""
         check_tta(tta)
         self.eval()
@@ -324,6 +326,7 @@ class CraterDetector(pl.LightningModule):
 #: Test-time augmentation views: (transpose, flipped dims) -- each undone on the maps in reverse order.
 TTA_VIEWS = {
     "none": [(False, ())],
+    "rot180": [(False, ()), (False, (-2, -1))],
     "flips": [(False, ()), (False, (-1,)), (False, (-2,)), (False, (-2, -1))],
     "dihedral": [(t, f) for t in (False, True) for f in ((), (-1,), (-2,), (-2, -1))],
 }

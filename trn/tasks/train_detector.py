@@ -38,7 +38,7 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         early_stopping_patience: int | None = None, resume_from: str | None = None, data_source: str = "dataset",
         scene_bank: dict | None = None, select_on_images: str | None = None, select_every_n_epochs: int = 1,
         select_extraction: dict | None = None, scene_render: dict | None = None, scene_targets: dict | None = None,
-        keep_epochs: bool = False) -> dict[str, float]:  # fmt: skip
+        keep_epochs: bool = False, dataset_patches: int | None = None) -> dict[str, float]:  # fmt: skip
     if threads:
         torch.set_num_threads(int(threads))
     model = instantiate(cfg.model)
@@ -51,7 +51,8 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         data = SceneDataModule(bank, val_fraction, batch_size, num_workers, render=render, targets=targets)
         if data_source == "scenes+dataset":  # and the world's `train` patches, centernet targets from its catalog
             folder, _ = dataset_folder(cfg, "train")
-            data = MixedDataModule(data, folder, val_fraction, min_relief=float(cfg.data.labels.min_relief))
+            data = MixedDataModule(data, folder, val_fraction, min_relief=float(cfg.data.labels.min_relief),
+                                   max_patches=dataset_patches)  # fmt: skip
     elif data_source == "dataset":
         folder, _ = dataset_folder(cfg, "train")
         data = CraterDataModule(folder, val_fraction, batch_size, crop, num_workers, seed=0,
