@@ -47,7 +47,13 @@ def test_there_are_experiments():
 
 #: Experiments whose objects take long to build (a ResNet-50 U-Net++ from scratch: ~40 s here; world=moonlike's
 #: catalog of 1.84 M craters, ~3 min, built when the catalog is made): `make test-slow`.
-SLOW_TO_BUILD = {"train_challenge", "eval_detector_moon", "mc_5km_moon", "train_detector_world"}
+SLOW_TO_BUILD = {
+    "train_challenge",
+    "eval_detector_moon",
+    "mc_5km_moon",
+    "train_detector_world",
+    "train_detector_world_light",
+}
 
 
 @pytest.mark.parametrize(

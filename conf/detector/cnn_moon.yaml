@@ -3,8 +3,9 @@
 # chosen on 100 places outside the held-out band that no training drew (the recall-precision knee:
 # models/unetpp_moon_cpu/MODEL_CARD.md), higher than cnn_real's, which was chosen for nac_dev's boxes.
 # Each frame is also run half-turned (tta: rot180, 2x the network's work) and the maps averaged: the fine-tuned
-# network has a centre offset of its own (-0.2 px in x on the band, which turns with the image: it flips sign
-# when the image is mirrored), and a half turn cancels a constant offset in x and y alike (the model card).
+# network has a centre offset of its own frame, and a half turn cancels such an offset in x and y alike (one
+# from the shading it would not: the turned image's sun is turned too). On the band: x bias -0.35 -> -0.08 px
+# (experiments/eval_detector_moon).
 defaults:
   - cnn_real
   - _self_

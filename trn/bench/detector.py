@@ -24,6 +24,9 @@ MODELS = {
 
 SHIPPED = Path(__file__).resolve().parents[2] / "models" / "unetpp_real_cpu" / "detector.ckpt"
 SHIPPED_THRESHOLD = 0.3
+#: the detector for both Moons as the navigation camera runs it (detector=cnn_moon: one scale, the image and its
+#: half-turned copy averaged)
+BOTH_MOONS = SHIPPED.parents[1] / "unetpp_moon_cpu" / "detector.ckpt"
 
 
 def _rate(fn, n_images: int, repeats: int) -> float:
@@ -116,4 +119,10 @@ def run(batch: int = 8) -> dict[str, float]:
         print(f"  shipped detector as eval_real runs it (pyramid + test-time flips): {rate:7.2f} input img/s "
               f"({shipped / rate:.0f}x the cost of one pass)")  # fmt: skip
         out["shipped_pyramid_tta_img_s"] = rate
+        if BOTH_MOONS.is_file():
+            both = CnnDetector(BOTH_MOONS, center_threshold=0.4, tta="rot180")
+            rate = _rate(lambda: both.detect(scenes * 4), 16, 2)
+            print(f"  detector for both Moons ({BOTH_MOONS.parent.name}) as the navigation camera runs it (+ half "
+                  f"turn): {rate:7.1f} img/s ({rate / 20.0:.2f}x the 20 img/s target)")  # fmt: skip
+            out["both_moons_rot180_img_s"] = rate
     return out

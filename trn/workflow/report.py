@@ -605,7 +605,8 @@ REPORTS = [
            "(the highlands saturated to Trask's equilibrium from 1 km, a quarter of the roughness), rendered by "
            "map=world_sensed (sun 120 deg azimuth, 15 deg elevation; the sensor model). The detector for both "
            "Moons at one scale (detector=cnn_moon, models/unetpp_moon_cpu: fine-tuned on this world's train "
-           "patches outside the band, each under a random sun and sensor, beside the domain-randomised scenes), "
+           "patches outside the band, each under a random sun and sensor, beside the domain-randomised scenes; "
+           "each image's maps averaged with its half-turned copy's), "
            "the network it started from at its own threshold (cnn_real), the synthetic-Moon detector (cnn) and "
            "the Hough baseline, on the same images.",
            "python -m trn.run +experiment=eval_detector_moon",
@@ -622,7 +623,8 @@ REPORTS = [
            ["recall.png", "overlay.png"], notes=EVAL_DETECTOR_MOON_NOTES),
     Report("mc_5km_moon", "The 5 km Monte Carlo on the candidate world with the detector for both Moons",
            "Not in the paper (issue 15): mc_5km_sensed (20 truths; one sun, 120 deg azimuth and 15 deg elevation; "
-           "the sensor model) on world=moonlike with detector=cnn_moon (models/unetpp_moon_cpu at one scale). The "
+           "the sensor model) on world=moonlike with detector=cnn_moon (models/unetpp_moon_cpu at one scale, each "
+           "frame averaged with its half-turned copy). The "
            "filter's detector error model is measured on this detector's own detections, as mc_5km's is.",
            "python -m trn.run +experiment=mc_5km_moon",
            MC_5KM_ROWS,
