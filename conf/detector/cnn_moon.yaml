@@ -5,11 +5,11 @@
 # Each frame is also run half-turned (tta: rot180, 2x the network's work) and the maps averaged: the fine-tuned
 # network has a centre offset of its own frame, and a half turn cancels such an offset in x and y alike (one
 # from the shading it would not: the turned image's sun is turned too). On the band: x bias -0.35 -> -0.08 px
-# (experiments/eval_detector_moon).
+# (session 26's network; experiments/eval_detector_moon).
 defaults:
   - cnn_real
   - _self_
 
 checkpoint: ${paths.root_dir}/models/unetpp_moon_cpu/detector.ckpt
-center_threshold: 0.4
+center_threshold: 0.35
 tta: rot180
