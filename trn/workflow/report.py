@@ -280,6 +280,10 @@ MC_5KM_ROWS = [
 ]
 
 
+#: The figures every Monte Carlo report shows.
+MC_FIGURES = ["errors.png", "consistency.png", "error_autocorrelation.png"]
+
+
 #: The head of a real-image score's table (task=score on nac_dev): F1, precision, recall and recall by radius bin.
 REAL_SCORE_ROWS = [
     Row("F1 (6 <= r <= 60 px)", "f1", ">= 0.60 (issue 15 target)", "{:.3f}"),
@@ -341,7 +345,7 @@ REPORTS = [
            "detections.",
            "make mc    # = python -m trn.run +experiment=mc_5km",
            MC_5KM_ROWS,
-           ["errors.png", "consistency.png", "error_autocorrelation.png"],
+           MC_FIGURES,
            TRUTH_NOTES + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
            + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES + SESSION17_NOTES
            + SESSION18_NOTES + SESSION19_CATALOG_NOTES + SESSION19_MC5KM_NOTES + SESSION23_MC5KM_NOTES),
@@ -374,7 +378,7 @@ REPORTS = [
            "mc_1km_500_guarded.",
            "make mc-1km    # = python -m trn.run +experiment=mc_1km_500",
            MC_1KM_ROWS,
-           ["errors.png", "consistency.png", "error_autocorrelation.png"],
+           MC_FIGURES,
            TRUTH_NOTES + " With the truths spread over the band and the filter's degree-2 field (2026-12-18, session "
            "14; experiments/mc_5km_white has why) the bare quadrant spread lost lock on 0.318 of the trials, "
            "where it lost 0.182 with every truth on one pass (git 54b194f): more of the band's terrain to "
@@ -401,7 +405,7 @@ REPORTS = [
            "(r_scale 1, crater and common-offset states) where the paper's form inflates a white R by 2.",
            "make mc-1km-guarded    # = python -m trn.run +experiment=mc_1km_500_guarded",
            MC_1KM_ROWS,
-           ["errors.png", "consistency.png", "error_autocorrelation.png"],
+           MC_FIGURES,
            TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES
            + GUARDED_SESSION15_NOTES + SESSION17_NOTES + SESSION18_NOTES + SESSION19_CATALOG_NOTES
            + SESSION19_GUARDED_NOTES + SESSION20_GUARDED_NOTES + SESSION21_GUARDED_NOTES
@@ -581,7 +585,7 @@ REPORTS = [
            "model is measured on this detector's own detections, as mc_5km's is.",
            "python -m trn.run +experiment=mc_5km_sensed",
            MC_5KM_ROWS,
-           ["errors.png", "consistency.png", "error_autocorrelation.png"],
+           MC_FIGURES,
            MC_5KM_SENSED_NOTES),
     Report("eval_real_moon", "The detector for both Moons on real LRO NAC images",
            "Not in the paper (issue 15): eval_real's images, rule, pyramid and test-time flips for "
@@ -628,7 +632,7 @@ REPORTS = [
            "filter's detector error model is measured on this detector's own detections, as mc_5km's is.",
            "python -m trn.run +experiment=mc_5km_moon",
            MC_5KM_ROWS,
-           ["errors.png", "consistency.png", "error_autocorrelation.png"],
+           MC_FIGURES,
            MC_5KM_MOON_NOTES),
     Report("characterize_6500", "Global sensor characterization (6,500 images)",
            "Sec. IV-C: the detector on 6,500 images uniform over the sphere, matched to the catalog within 2 px "
