@@ -24,8 +24,8 @@ MODELS = {
 
 SHIPPED = Path(__file__).resolve().parents[2] / "models" / "unetpp_real_cpu" / "detector.ckpt"
 SHIPPED_THRESHOLD = 0.3
-#: the detector for both Moons as the navigation camera runs it (detector=cnn_moon: one scale, the image and its
-#: half-turned copy averaged)
+#: the detector for both Moons, timed as conf/detector/cnn_moon.yaml configures it for the navigation camera (one
+#: scale, the image and its half-turned copy averaged)
 BOTH_MOONS = SHIPPED.parents[1] / "unetpp_moon_cpu" / "detector.ckpt"
 
 
@@ -120,9 +120,19 @@ def run(batch: int = 8) -> dict[str, float]:
               f"({shipped / rate:.0f}x the cost of one pass)")  # fmt: skip
         out["shipped_pyramid_tta_img_s"] = rate
         if BOTH_MOONS.is_file():
-            both = CnnDetector(BOTH_MOONS, center_threshold=0.4, tta="rot180")
+            from hydra.utils import instantiate
+
+            from trn.bench.navigation import _compose
+
+            both = instantiate(_compose(["detector=cnn_moon", "logger=none"]).detector)
             rate = _rate(lambda: both.detect(scenes * 4), 16, 2)
             print(f"  detector for both Moons ({BOTH_MOONS.parent.name}) as the navigation camera runs it (+ half "
                   f"turn): {rate:7.1f} img/s ({rate / 20.0:.2f}x the 20 img/s target)")  # fmt: skip
             out["both_moons_rot180_img_s"] = rate
+            # its extraction's share: the same without the rim-circle refinement of large peaks
+            peaks_only = {k: v for k, v in both.extraction.items() if not k.startswith("rim_")}
+            plain = CnnDetector(BOTH_MOONS, center_threshold=both.center_threshold, tta=both.tta, extraction=peaks_only)
+            bare = _rate(lambda: plain.detect(scenes * 4), 16, 2)
+            print(f"    the same without the rim-circle refinement: {bare:7.1f} img/s ({bare / rate:.1f}x)")
+            out["both_moons_rot180_no_rim_refine_img_s"] = bare
     return out
