@@ -24,7 +24,6 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pandas as pd
-from scipy.ndimage import map_coordinates
 
 from trn.detect.extract import COLUMNS, ring_fit_at
 
@@ -159,11 +158,14 @@ def refine_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, rim_
 def _mean_rim_along(rim: np.ndarray, cx: np.ndarray, cy: np.ndarray, R: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Mean rim probability (bilinear) along each circle (cx, cy, R), over its points inside the image; -1
     where less than half of the circle is inside. (Not `trn.detect.extract.circle_support`, the fraction of
-    one circle above a threshold: here every probability counts, for many circles at once.)"""
-    xs = cx[:, None] + R[:, None] * np.cos(angles)
-    ys = cy[:, None] + R[:, None] * np.sin(angles)
-    v = map_coordinates(rim, [ys.ravel(), xs.ravel()], order=1, mode="constant", cval=np.nan).reshape(xs.shape)
-    inside = np.isfinite(v)
+    one circle above a threshold: here every probability counts, for many circles at once.)
+    cv2.remap samples them: ~6x faster than scipy's map_coordinates, which made the refinement most of a
+    frame's detection time; its bilinear weights are quantised to 1/32 px, below the search's finest step."""
+    xs = (cx[:, None] + R[:, None] * np.cos(angles)).astype(np.float32)
+    ys = (cy[:, None] + R[:, None] * np.sin(angles)).astype(np.float32)
+    H, W = rim.shape
+    inside = (xs >= 0) & (xs <= W - 1) & (ys >= 0) & (ys <= H - 1)
+    v = cv2.remap(rim, xs, ys, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     mean = np.where(inside, v, 0.0).sum(axis=1) / np.maximum(inside.sum(axis=1), 1)
     return np.where(inside.mean(axis=1) >= 0.5, mean, -1.0)
 
@@ -173,6 +175,7 @@ def circle_fit_on_rim(rim: np.ndarray, x: float, y: float, r: float, search: flo
     """The circle (cx, cy, R) within `search` x r of (x, y) and radii x r along which the mean rim probability
     is highest, and that mean: a grid of step max(0.5, r/15) px, then twice a grid a quarter as fine around its best."""
     angles = np.linspace(0.0, 2.0 * np.pi, n_angles, endpoint=False)
+    rim = np.ascontiguousarray(rim, np.float32)  # cv2.remap's input
     step = max(0.5, r / 15.0)
     offsets = np.arange(-search * r, search * r + 1e-9, step)
     sizes = np.arange(radii[0] * r, radii[1] * r + 1e-9, step)
