@@ -104,11 +104,18 @@ def near_trajectory(index: CraterIndex, camera, r: np.ndarray, min_diameter_px: 
 
 def render_key(map_cfg) -> object:
     """A map config as what its images depend on: a world's catalog listing (`world.listing`) decides which
-    drawn craters the catalog lists, not one pixel of a tile, so it is left out."""
-    m = _pick(map_cfg)
-    if isinstance(m, dict) and isinstance(m.get("world"), dict):
-        m = {**m, "world": {k: v for k, v in m["world"].items() if k != "listing"}}
-    return m
+    drawn craters the catalog lists, not one pixel of a tile, so it is left out -- wherever the world sits (a
+    sensed map holds it in its `source`)."""
+    return _without_listing(_pick(map_cfg))
+
+
+def _without_listing(node: object) -> object:
+    if not isinstance(node, dict):
+        return node
+    out = {k: _without_listing(v) for k, v in node.items()}
+    if isinstance(out.get("world"), dict):
+        out["world"] = {k: v for k, v in out["world"].items() if k != "listing"}
+    return out
 
 
 def _detections_key(cfg: DictConfig, truth: dict, phi: np.ndarray) -> dict:
