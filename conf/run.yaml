@@ -9,9 +9,9 @@ defaults:
   - camera: ortho
   - map: lroc_color
   - catalog: lroc_head
-  - world: synthetic
+  - world: moonlike  # its map is world_sensed (conf/world/moonlike.yaml); world=synthetic: the Moon before issue 15
   - data: paper
-  - detector: cnn
+  - detector: cnn_moon  # the detector for both Moons (models/unetpp_moon_cpu); detector=cnn: the synthetic-Moon one
   - measurement: simulated
   - matcher: hungarian
   - filter: ekf

@@ -29,7 +29,9 @@ GSD = 390.625  # the detector's training scale, m/px
 def scene(tmp_path_factory):
     """A 256 px patch and a 1000 px scene at the training scale over held-out terrain, with their truth."""
     out = tmp_path_factory.mktemp("detect_scene")
-    cfg = _compose([f"paths.output_dir={out / 'outputs'}"])
+    # world=synthetic: this fixture builds in 15 s where the default world takes 150 s (no craters under 2 km), and
+    # these tests are about the detect task's files and tiles, which the default detector reads on either Moon
+    cfg = _compose(["world=synthetic", f"paths.output_dir={out / 'outputs'}"])
     world_map = instantiate(cfg.map)
     index = CraterIndex(instantiate(cfg.catalog))
     pose = nadir_pose(latlonalt_to_xyz(np.radians(12.0), np.radians(166.0), 100e3))

@@ -32,10 +32,12 @@ def target_nodes(node, path: str = ""):
             yield from target_nodes(node[key], f"{path}.{key}" if path else str(key))
 
 
-def compose_experiment(name: str, tmp_path: Path) -> DictConfig:
+def compose_experiment(name: str, tmp_path: Path, *overrides: str) -> DictConfig:
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose(
-            "run", overrides=[f"+experiment={name}", f"paths.output_dir={tmp_path}"], return_hydra_config=True
+            "run",
+            overrides=[f"+experiment={name}", f"paths.output_dir={tmp_path}", *overrides],
+            return_hydra_config=True,
         )
     HydraConfig.instance().set_config(cfg)
     return cfg
@@ -45,22 +47,23 @@ def test_there_are_experiments():
     assert EXPERIMENTS, "conf/experiment/ is empty"
 
 
-#: Experiments whose objects take long to build (a ResNet-50 U-Net++ from scratch: ~40 s here; world=moonlike's
-#: catalog of 1.84 M craters, ~3 min, built when the catalog is made): `make test-slow`.
-SLOW_TO_BUILD = {
-    "train_challenge",
-    "eval_detector_moon",
-    "mc_5km_moon",
-    "train_detector_world",
-    "train_detector_world_light",
-}
+#: Experiments whose objects take long to build even on the tiny world (a ResNet-50 U-Net++ from scratch: ~40 s
+#: here): `make test-slow`.
+SLOW_TO_BUILD = {"train_challenge"}
+
+#: The world the fast suite builds every experiment's objects on: the default world's catalog (world=moonlike,
+#: 1.8 M craters) takes ~2 min to draw on a fresh clone, once per test process. The slow suite builds each on
+#: its own world.
+FAST_WORLD = "world=synthetic_tiny"
 
 
 @pytest.mark.parametrize(
-    "name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_TO_BUILD else n for n in EXPERIMENTS]
+    "name,own_world",
+    [pytest.param(n, False, marks=pytest.mark.slow) if n in SLOW_TO_BUILD else (n, False) for n in EXPERIMENTS]
+    + [pytest.param(n, True, marks=pytest.mark.slow) for n in EXPERIMENTS],
 )
-def test_experiment_composes_and_instantiates(name: str, tmp_path: Path):
-    cfg = compose_experiment(name, tmp_path)
+def test_experiment_composes_and_instantiates(name: str, own_world: bool, tmp_path: Path):
+    cfg = compose_experiment(name, tmp_path, *(() if own_world else (FAST_WORLD,)))
     assert cfg.hydra.runtime.choices.experiment == name
     assert str(cfg.hydra.run.dir).startswith(str(tmp_path))
     job_cfg = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
@@ -96,8 +99,8 @@ def test_the_catalog_listing_changes_the_trials_key_not_the_detections(tmp_path:
     cfg = compose_experiment("mc_5km", tmp_path)
     other = cfg.copy()
     other.world.listing.max_rim_erased = None
-    assert cfg.map.world.listing.max_rim_erased == 0.5  # the default world's rule
-    assert "listing" not in render_key(cfg.map)["world"] and render_key(cfg.map) == render_key(other.map)
+    assert cfg.map.source.world.listing.max_rim_erased == 0.5  # the default world's rule (its sensed map's source)
+    assert "listing" not in render_key(cfg.map)["source"]["world"] and render_key(cfg.map) == render_key(other.map)
     job = ({"n": 2}, np.zeros(3))
     assert _detections_key(cfg, *job) == _detections_key(other, *job)
     setup = setup_of(cfg.task)

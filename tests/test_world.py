@@ -392,12 +392,12 @@ def test_tiles_carry_their_code_and_a_tile_built_by_other_code_is_reported(world
 def test_the_moonlike_world_draws_its_highlands_to_the_equilibrium_density_it_cites():
     """world=moonlike: on a wholly highland surface the small craters follow Trask's N(>= D) = 10^-1.1 D^-2
     per km^2 (the maria's production-shaped share plus the equilibrium-shaped excess), within 10 % from 1 to
-    4 km; the default world draws the production function, far below it at 4 km; the roughness is a quarter."""
+    4 km; world=synthetic draws the production function, far below it at 4 km; the roughness is a quarter."""
     from trn.bench.navigation import _compose
     from trn.world.catalog import MOON_AREA_KM2, draw_craters
     from trn.world.scene import EQUILIBRIUM_K
 
-    cfg, default = _compose(["world=moonlike"]).world, _compose([]).world
+    cfg, default = _compose(["world=moonlike"]).world, _compose(["world=synthetic"]).world
     assert cfg.roughness.amplitude_m == default.roughness.amplitude_m / 4
     highland = lambda lat, lon: np.ones_like(lat)  # noqa: E731
 

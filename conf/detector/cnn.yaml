@@ -1,4 +1,5 @@
-# The trained U-Net++ (the shipped checkpoint by default).
+# The synthetic-Moon U-Net++ (models/unetpp_cpu): the default detector until 2026-12-24, trained on world=synthetic's
+# WAC-like mosaic (sun due east); on real images and the default world it fails (models/unetpp_moon_cpu/MODEL_CARD.md).
 _target_: trn.detect.detectors.CnnDetector
 checkpoint: ${paths.root_dir}/models/unetpp_cpu/detector.ckpt
 rim_threshold: 0.5

@@ -1,6 +1,7 @@
-# The shipped detector (detector=cnn) run through its int8 network (models/unetpp_cpu/detector_int8.pt,
-# trn.detect.quantize; `make quantize` remakes it and compares it with the float one): ~1.9x the float
-# network's frames/s on a CPU. mc_5km's detector, for its 25,000 frames.
+# The synthetic-Moon detector (detector=cnn, the default until 2026-12-24) run through its int8 network
+# (models/unetpp_cpu/detector_int8.pt, trn.detect.quantize; `make quantize` remakes it and compares it with the
+# float one): ~1.9x the float network's frames/s on a CPU. mc_5km's detector until 2026-12-24, for its 25,000
+# frames; the experiments still on world=synthetic run it.
 defaults:
   - cnn
   - _self_

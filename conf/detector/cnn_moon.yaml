@@ -1,4 +1,4 @@
-# The detector for both Moons (models/unetpp_moon_cpu: the real-image network fine-tuned on the moonlike world's
+# The default detector since 2026-12-24: the detector for both Moons (models/unetpp_moon_cpu: the real-image network fine-tuned on the moonlike world's
 # randomised patches beside its scenes) at one scale, as a navigation camera runs it. Its centre threshold was
 # chosen on 100 places outside the held-out band that no training drew (the recall-precision knee:
 # models/unetpp_moon_cpu/MODEL_CARD.md), higher than cnn_real's, which was chosen for nac_dev's boxes.

@@ -1,7 +1,10 @@
 # @package _global_
 # `python -m trn.run +experiment=eval_detector` (the shipped detector) or
 # `... detector.checkpoint=PATH`, `detector=hough`, `detector=simulated detector.sigma_px=0.3`.
+# Since 2026-12-24 on the default world (world=moonlike, map=world_sensed) with the detector for both Moons
+# (detector=cnn_moon), beside the synthetic-Moon detector that was the default until then (cnn).
 defaults:
+  - /detector@task.also.cnn: cnn
   - override /task: eval_detector
 
 name: eval_detector

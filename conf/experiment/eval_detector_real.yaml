@@ -4,6 +4,9 @@
 defaults:
   - override /task: eval_detector
   - override /detector: cnn_real_pyramid
+  # still on the Moon before issue 15's default switch (2026-12-24), as its published numbers are: world=moonlike
+  # reruns it on the default
+  - override /world: synthetic
 
 name: eval_detector_real
 

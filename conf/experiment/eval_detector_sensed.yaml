@@ -8,6 +8,9 @@ defaults:
   - /detector@task.also.cnn_real_nav: cnn_real_nav
   - /detector@task.also.cnn: cnn
   - override /task: eval_detector
+  # still on the Moon before issue 15's default switch (2026-12-24), as its published numbers are: world=moonlike
+  # reruns it on the default
+  - override /world: synthetic
   - override /map: world_sensed
   - override /detector: cnn_real
   - _self_

@@ -11,9 +11,8 @@ defaults:
   - override /camera: pinhole
   - override /measurement: cnn
   - override /matcher: quadrant
-  # mc_5km's detector: the shipped network in int8, no rim-only search (conf/detector/cnn_int8.yaml), so the
-  # 25,000 frames render + detect at ~50 frames/s rather than ~15 (detector=cnn: the float network)
-  - override /detector: cnn_int8
+  # the default world and detector (world=moonlike, detector=cnn_moon) since 2026-12-24; the synthetic Moon's:
+  # world=synthetic detector=cnn_int8
 
 name: mc_1km_500
 

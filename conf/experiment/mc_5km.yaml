@@ -2,18 +2,17 @@
 # The paper's first navigation experiment (Sec. IV-A/B): 50 trials from a fixed 5 km initial error in a
 # random direction (velocity 10 m/s per axis), orthographic 100 km patches along a 100 km orbit, the
 # shipped CNN detector, linear assignment + consensus (relaxed, then tight), altimeter sigma 1 m.
+# The default world and detector (since 2026-12-24): world=moonlike as a camera sees it (map=world_sensed)
+# and the detector for both Moons (detector=cnn_moon, float: its int8 copy lost a tenth of the recall,
+# experiments/mc_5km/README.md), ~16 frames/s render + detect on 2 cores.
 #   python -m trn.run +experiment=mc_5km                      (make mc)
 #   python -m trn.run +experiment=mc_5km measurement=simulated matcher=quadrant
+#   python -m trn.run +experiment=mc_5km world=synthetic detector=cnn_int8    (the Moon and detector until 2026-12-24)
 defaults:
   - override /task: monte_carlo
   - override /camera: ortho
   - override /measurement: cnn
   - override /matcher: hungarian
-  # The shipped detector's int8 network (trn.detect.quantize): ~1.9x the float network's frames/s on a CPU, so
-  # the 25,000 frames fit `make mc`'s time. Its detections differ a little from the float network's
-  # (models/unetpp_cpu/MODEL_CARD.md); the filter's error model is measured along these very frames, whatever
-  # detector made them. detector=cnn: the float network.
-  - override /detector: cnn_int8
 
 name: mc_5km
 

@@ -9,6 +9,9 @@
 #   python -m trn.run +experiment=mc_5km_sensed detector=cnn_int8   (the synthetic-Moon detector on these images)
 defaults:
   - mc_5km
+  # still on the Moon before issue 15's default switch (2026-12-24), as its published numbers are: world=moonlike
+  # reruns it on the default
+  - override /world: synthetic
   - override /map: world_sensed
   - override /detector: cnn_real
   - _self_

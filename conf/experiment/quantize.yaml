@@ -5,6 +5,10 @@
 #   python -m trn.run +experiment=quantize      (make quantize)
 defaults:
   - override /task: quantize
+  # still on the Moon before issue 15's default switch (2026-12-24), as its published numbers are: world=moonlike
+  # (with detector=cnn_moon) reruns it on the default
+  - override /world: synthetic
+  - override /detector: cnn
 
 name: quantize
 task:

@@ -7,6 +7,9 @@ defaults:
   - /model: challenge
   - /trainer: cpu
   - override /task: train_detector
+  # still on the Moon before issue 15's default switch (2026-12-24), as its published numbers are: world=moonlike
+  # reruns it on the default
+  - override /world: synthetic
 
 name: train_challenge
 

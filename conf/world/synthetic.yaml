@@ -1,5 +1,5 @@
 # @package _global_
-# The embedded default world: a synthetic Moon at 78 px/deg (389 m/px at the equator, finer than the
+# The synthetic Moon as first drawn (the default world until 2026-12-24; world=moonlike now): 78 px/deg (389 m/px at the equator, finer than the
 # 390.6 m patch pixel), built tile by tile on first use and cached under outputs/cache/worlds/.
 defaults:
   - override /map: world_shaded

@@ -10,6 +10,7 @@ from pathlib import Path
 from trn.workflow.report_notes import (  # the prose, apart from the tables
     ERROR_MODEL_NOTES,
     EVAL_DETECTOR_MOON_NOTES,
+    EVAL_DETECTOR_NOTES,
     EVAL_DETECTOR_REAL_NOTES,
     EVAL_DETECTOR_SENSED_NOTES,
     EVAL_REAL_MOON_NOTES,
@@ -335,14 +336,15 @@ REPORTS = [
     Report("mc_5km", "Monte Carlo from a 5 km initial error (50 trials)",
            "Sec. IV-A/B of the paper: orthographic 100 km patches along a 100 km orbit, the CNN detector, linear "
            "assignment + consensus (relaxed, then tight), altimeter sigma 1 m; initial error 5 km in a random "
-           "direction, velocity 10 m/s per axis. Deviations, both for the 25,000 frames' time: the detector is the "
-           "shipped network's int8 copy (detector=cnn_int8; models/unetpp_cpu/MODEL_CARD.md compares it with the "
-           "float network), without the rim-only circle search (craters the rim map shows with no centre "
-           "detection: 3 % of the detections for three quarters of the extraction's time; conf/detector/"
-           "cnn_int8.yaml; with it, `python -m trn.run +experiment=mc_5km detector.extraction.rim_only_min_px=8 "
-           "detector.extraction.rim_only_max_px=64 task.publish=false`, published until 2026-12-17 at git 302e174: "
-           "final 65.1 m, NEES in band 0.832); the filter's detector error model below is measured on its own "
-           "detections.",
+           "direction, velocity 10 m/s per axis. Since 2026-12-24 on the default world (world=moonlike: the highlands "
+           "saturated to Trask's equilibrium from 1 km) as a camera sees it (map=world_sensed: the sun 120 deg in "
+           "azimuth, 15 deg up; blur, noise, gamma, 8 bits) with the detector for both Moons (detector=cnn_moon, "
+           "models/unetpp_moon_cpu: float, each frame's maps averaged with its half-turned copy's, centres refined "
+           "on the rim map); until then on world=synthetic's WAC-like mosaic with the synthetic-Moon detector's int8 "
+           "copy (`python -m trn.run +experiment=mc_5km world=synthetic detector=cnn_int8 task.publish=false`; its "
+           "numbers in the notes). The int8 copy of the new detector was measured and refused (a tenth of the "
+           "recall: experiments/quantize has the synthetic one's), so these 25,000 frames take ~16 frames/s on 2 "
+           "cores. The filter's detector error model below is measured on its own detections.",
            "make mc    # = python -m trn.run +experiment=mc_5km",
            MC_5KM_ROWS,
            MC_FIGURES,
@@ -427,35 +429,45 @@ REPORTS = [
             Row("final 3D position error (m, mean)", "final_pos_mean_m")],
            ["errors.png"]),
     Report("eval_detector", "The crater detector on held-out terrain",
-           "Sec. II-B/C: the shipped U-Net++ (models/unetpp_cpu) and the OpenCV Hough baseline on 300 patches of the "
-           "150-180 E band never used in training, matched within 2 px. Scored: craters >= 10 px whose rim is "
-           "wholly in the frame (the challenge's 'fully observable' rule, which the paper supervises with) and that "
-           "keep >= 20 % of a fresh crater's rim-to-floor relief in the DEM (the labels' rule); the 'every catalog "
-           "crater' rows count them whatever their relief (issue 15's target: those whose whole rim is in the "
-           "frame). The catalog lists the craters that keep at least half their rim (world.listing, "
-           "experiments/world/README.md); the 'every drawn crater' rows score against all the world drew. A "
-           "detection of any catalog crater is a match.",
+           "Sec. II-B/C: the shipped detector and the OpenCV Hough baseline on 300 patches of the 150-180 E band "
+           "never used in training, matched within 2 px. Since 2026-12-24 the default world (world=moonlike: the "
+           "highlands saturated to Trask's equilibrium from 1 km) as a camera sees it (map=world_sensed: sun 120 deg "
+           "azimuth, 15 deg elevation, the sensor model) and the detector for both Moons (detector=cnn_moon, "
+           "models/unetpp_moon_cpu, each image's maps averaged with its half-turned copy's), beside the "
+           "synthetic-Moon detector that was the default until then (detector=cnn, models/unetpp_cpu). Scored: "
+           "craters >= 10 px whose rim is wholly in the frame (the challenge's 'fully observable' rule, which the "
+           "paper supervises with) and that keep >= 20 % of a fresh crater's rim-to-floor relief in the DEM (the "
+           "labels' rule); the 'every catalog crater' rows count them whatever their relief (issue 15's target: "
+           "those whose whole rim is in the frame). The catalog lists the craters that keep at least half their "
+           "rim (world.listing, experiments/world/README.md); the 'every drawn crater' rows score against all the "
+           "world drew. A detection of any catalog crater is a match.",
            "python -m trn.run +experiment=eval_detector",
-           [Row("recall (scored craters)", "cnn_recall", ">= 0.90 (target)", "{:.3f}"),
-            Row("precision", "cnn_precision", ">= 0.90 (target)", "{:.3f}"),
-            Row("center error, mean radial (px)", "cnn_radial_mean_px", "0.8163", "{:.3f}"),
-            Row("center error, std of radial (px)", "cnn_radial_std_px", "0.4285 (target <= 0.43)", "{:.3f}"),
-            Row("scored craters", "cnn_truth", "", "{:,.0f}"),
-            Row("recall, every catalog crater >= 10 px, whole rim in the frame", "cnn_catalog_in_frame_recall",
+           [Row("recall (scored craters)", "cnn_moon_recall", ">= 0.90 (target)", "{:.3f}"),
+            Row("precision", "cnn_moon_precision", ">= 0.90 (target)", "{:.3f}"),
+            Row("precision against the false alarms >= 10 px only", "cnn_moon_precision_sized", "", "{:.3f}"),
+            Row("center error, mean radial (px)", "cnn_moon_radial_mean_px", "0.8163", "{:.3f}"),
+            Row("center error, std of radial (px)", "cnn_moon_radial_std_px", "0.4285 (target <= 0.43)", "{:.3f}"),
+            Row("scored craters", "cnn_moon_truth", "", "{:,.0f}"),
+            Row("recall, every catalog crater >= 10 px, whole rim in the frame", "cnn_moon_catalog_in_frame_recall",
                 ">= 0.80 (issue 15)", "{:.3f}"),
-            Row("precision, the same", "cnn_catalog_in_frame_precision", "", "{:.3f}"),
+            Row("precision, the same", "cnn_moon_catalog_in_frame_precision", ">= 0.90 (issue 15)", "{:.3f}"),
             Row("recall, every drawn crater >= 10 px, whole rim in the frame (listed in the catalog or not)",
-                "cnn_drawn_in_frame_recall", "", "{:.3f}"),
-            Row("precision, the same", "cnn_drawn_in_frame_precision", "", "{:.3f}"),
-            Row("recall, every catalog crater >= 10 px, in the frame or not", "cnn_catalog_recall", "", "{:.3f}"),
-            Row("precision, every catalog crater >= 10 px", "cnn_catalog_precision", "", "{:.3f}"),
-            Row("false alarms", "cnn_false_alarms", "", "{:,.0f}"),
+                "cnn_moon_drawn_in_frame_recall", "", "{:.3f}"),
+            Row("precision, the same", "cnn_moon_drawn_in_frame_precision", "", "{:.3f}"),
+            Row("recall, every catalog crater >= 10 px, in the frame or not", "cnn_moon_catalog_recall", "",
+                "{:.3f}"),
+            Row("precision, every catalog crater >= 10 px", "cnn_moon_catalog_precision", "", "{:.3f}"),
+            Row("x bias of the matched centres (px; the sun at 120 deg azimuth, +x east)", "cnn_moon_dx_mean_px",
+                "", "{:+.3f}"),
+            Row("y bias of the matched centres (px; +y south)", "cnn_moon_dy_mean_px", "", "{:+.3f}"),
+            Row("false alarms", "cnn_moon_false_alarms", "", "{:,.0f}"),
             Row("of them off-centre: on a catalog crater, centre off by > 2 px (fraction)",
-                "cnn_off_centre_fraction", "", "{:.3f}"),
+                "cnn_moon_off_centre_fraction", "", "{:.3f}"),
+            Row("images per second (this run, 2 cores)", "cnn_moon_images_per_s", "", "{:.1f}"),
+            *detector_rows("cnn", "synthetic-Moon detector (the default until 2026-12-24)", sized=True),
             Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
-            Row("Hough baseline: precision", "hough_precision", "", "{:.3f}"),
-            Row("images per second (this run)", "cnn_images_per_s", "", "{:.1f}")],
-           ["recall.png", "overlay.png"]),
+            Row("Hough baseline: precision", "hough_precision", "", "{:.3f}")],
+           ["recall.png", "overlay.png"], notes=EVAL_DETECTOR_NOTES),
     Report("eval_real", "The crater detector on real LRO NAC images",
            "Not in the paper (it scores on its own synthetic images): the shipped detector on 8 real LRO NAC images "
            "near the Chang'e-4 site (../shared/data/real/nac_dev, CraterDANet labels, 8,412 craters; GPL-3.0, read in "

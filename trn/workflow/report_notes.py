@@ -626,3 +626,14 @@ EVAL_REAL_MOON_NOTES = (
     "(experiments/eval_detector_moon). The NASA challenge score (15.5 against the starting network's 33.2) rewards "
     "ellipse fit and the share of the predictions matched, which the lower precision at 0.35 costs."
 )
+
+EVAL_DETECTOR_NOTES = (
+    "**The default switch (2026-12-24, session 28).** Until 2026-12-24 this band was world=synthetic's WAC-like "
+    "mosaic (sun due east at 20 deg, no sensor) scored with the synthetic-Moon detector: recall 0.950, precision "
+    "0.925, centre std 0.367 px, every catalog crater with its rim in the frame 0.878 (git 21facdf; `python -m "
+    "trn.run +experiment=eval_detector world=synthetic detector=cnn '~task.also' task.publish=false`). Those "
+    "numbers held only on the Moon that detector was drawn from and trained on: on real images it scored F1 0.079 "
+    "(experiments/eval_real). The rows above are the default world's band, harder (saturated highlands, a low "
+    "sun off the image axes, blur and noise) and nearer the real Moon; the synthetic-Moon detector's collapse "
+    "on it is in its rows."
+)
