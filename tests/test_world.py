@@ -413,3 +413,29 @@ def test_the_moonlike_world_draws_its_highlands_to_the_equilibrium_density_it_ci
     assert drawn_density(default.small_craters, 4.0) + tail < 0.2 * EQUILIBRIUM_K * 4.0**-2
     with pytest.raises(ValueError, match="world.small_craters.shape='saturated'"):
         World(small_craters={"shape": "saturated"})
+
+
+def test_the_world_figure_shows_the_map_the_experiments_fly_beside_the_mosaic(world):
+    """make world's figure: a column for the default world's camera view (map=world_sensed), none for a world
+    whose experiments fly its own mosaic; that column is the sensed map's image, not the mosaic's."""
+    import matplotlib.pyplot as plt
+
+    from trn.bench.navigation import _compose
+    from trn.tasks.build_world import _flown_map, patches_figure
+    from trn.world.sensor import SensorMap
+
+    assert _flown_map(_compose(["world=synthetic"])) == (None, "")
+    flown, name = _flown_map(_compose(["world=moonlike"]))
+    assert isinstance(flown, SensorMap) and "120° az 15° el" in name
+    places, labels = [(-35.0, 123.0, "test")], {"min_diameter_km": 1.5}
+    with WorldMap(world, "dem") as dem, WorldMap(world, "albedo") as albedo:
+        source = DemSunMap(dem, albedo, sun_azimuth_deg=120.0, sun_elevation_deg=15.0)
+        sensed = SensorMap(source, {"psf_sigma_px": 0.7}, seed=0)
+        fig = patches_figure(world, OrthoCamera(), places, [10.0], labels, flown=sensed, flown_name="sensed")
+        expected = sensed.render(OrthoCamera(), pose_at(-35.0, 123.0))
+    axes = fig.get_axes()
+    assert [a.get_title() for a in axes][1] == "as flown: sensed" and len(axes) == 4
+    shown = axes[1].get_images()[0].get_array()
+    assert np.corrcoef(np.asarray(shown, float).ravel(), expected.astype(float).ravel())[0, 1] > 0.99
+    plt.close(fig)
+    flown.close()

@@ -24,17 +24,20 @@ from trn.world.tiles import peak_rss_mb
 log = logging.getLogger(__name__)
 
 
-def patches_figure(world: World, camera, places, elevations, labels: dict, catalog=None):
-    """Rows: places; columns: the WAC-like mosaic, dem+sun at each elevation, and the labels."""
+def patches_figure(world: World, camera, places, elevations, labels: dict, catalog=None, flown=None, flown_name=""):
+    """Rows: places; columns: the WAC-like mosaic, the map the experiments fly (`flown`, when it is not that
+    mosaic: e.g. map=world_sensed's camera view), dem+sun at each elevation, and the labels."""
     shaded = WorldMap(world, "shaded")
     dem, albedo = WorldMap(world, "dem"), WorldMap(world, "albedo")
     index = CraterIndex(catalog if catalog is not None else world_catalog(world))
-    ncol = 2 + len(elevations)
+    ncol = 2 + len(elevations) + (flown is not None)
     fig, axes = plt.subplots(len(places), ncol, figsize=(2.6 * ncol, 2.6 * len(places)), squeeze=False)
     for i, (lat, lon, title) in enumerate(places):
         pose = nadir_pose(latlonalt_to_xyz(np.radians(lat), np.radians(lon), 100e3))
         mosaic = normalize_percentile(shaded.render(camera, pose))
         panels = [(mosaic, f"{title}\nmosaic, sun E 20°")]
+        if flown is not None:
+            panels.append((normalize_percentile(flown.render(camera, pose)), f"as flown: {flown_name}"))
         for el in elevations:
             sun = DemSunMap(dem, albedo, sun_azimuth_deg=90.0, sun_elevation_deg=el)
             panels.append((normalize_percentile(sun.render(camera, pose)), f"dem+sun, E {el:g}°"))
@@ -49,9 +52,22 @@ def patches_figure(world: World, camera, places, elevations, labels: dict, catal
             ax.set_title(name, fontsize=7)
             ax.set_xticks([])
             ax.set_yticks([])
-    fig.suptitle("trn synthetic Moon: 100 km orthographic patches (256 px, 390 m/px)", fontsize=9)
+    fig.suptitle(f"trn synthetic Moon, world={world.name}: 100 km orthographic patches (256 px, 390 m/px)", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def _flown_map(cfg: DictConfig):
+    """The experiments' map when it renders something other than the world's own mosaic (the default world's is
+    map=world_sensed: a sun off the image axes and the sensor model), with a short name; else (None, "")."""
+    target = str(cfg.map.get("_target_", ""))
+    if target.endswith(("world_map", "WorldMap")) and cfg.map.get("layer", "shaded") == "shaded":
+        return None, ""
+    sun = cfg.map.get("source", cfg.map)
+    name = target.rsplit(".", 1)[-1]
+    if "sun_azimuth_deg" in sun:
+        name += f", sun {float(sun.sun_azimuth_deg):g}° az {float(sun.sun_elevation_deg):g}° el"
+    return instantiate(cfg.map), name
 
 
 def run(cfg: DictConfig, tracker, tiles: str = "all", figure: str | None = None, places=(), elevations=()) -> dict:
@@ -84,11 +100,15 @@ def run(cfg: DictConfig, tracker, tiles: str = "all", figure: str | None = None,
     metrics.update({f"craters_{k}": float(v) for k, v in counts.items()})
     if figure:
         camera = instantiate(cfg.camera)
-        fig = patches_figure(world, camera, [tuple(p) for p in places], list(elevations), dict(cfg.data.labels))
+        flown, flown_name = _flown_map(cfg)
+        fig = patches_figure(world, camera, [tuple(p) for p in places], list(elevations), dict(cfg.data.labels),
+                             flown=flown, flown_name=flown_name)  # fmt: skip
         out = Path(figure)
         out.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(out, dpi=110)
         tracker.log_figure(fig, out.name)
         plt.close(fig)
+        if flown is not None and hasattr(flown, "close"):
+            flown.close()
         print(f"  figure: {out}")
     return metrics
