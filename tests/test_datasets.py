@@ -101,3 +101,53 @@ def test_unknown_split_is_named(outdir: Path):
     proc = run_trn("+experiment=make_datasets", "world=synthetic_tiny", "logger=none", "task.splits=[tran]",
                    output_dir=outdir)  # fmt: skip
     assert proc.returncode != 0 and "task.splits names ['tran']" in proc.stderr
+
+
+def _slow_build_into_cache(args: tuple[str, str]) -> str:
+    """One sweep job asking for a dataset folder nobody has built: its build writes 20 files slowly and
+    records that it ran."""
+    import os
+    import time
+
+    from trn.data.cache import cached_folder
+
+    root, log = args
+
+    def build(tmp: Path) -> None:
+        with open(log, "a") as f:
+            f.write(f"{os.getpid()}\n")
+        for i in range(20):
+            (tmp / f"{i}.txt").write_text(str(i) * 1000)
+            time.sleep(0.01)
+
+    folder, _ = cached_folder(root, "characterization", {"n": 20}, build)
+    return str(folder)
+
+
+def test_jobs_wanting_the_same_dataset_at_once_build_it_once_and_all_read_it(tmp_path):
+    # A joblib sweep's characterize shards on a fresh cache (2026-12-24): both built the characterization split
+    # into one '.partial' folder, and one job read the other's half-written craters.parquet.
+    import multiprocessing as mp
+
+    from trn.data.cache import cached_folder
+
+    root, log = tmp_path / "datasets", tmp_path / "builds.log"
+    (root / "characterization-stale.partial").mkdir(parents=True)  # another world's leftover: not touched
+    with mp.get_context("spawn").Pool(3) as pool:
+        folders = pool.map(_slow_build_into_cache, [(str(root), str(log))] * 3)
+    assert len(set(folders)) == 1
+    assert len(log.read_text().split()) == 1, "the folder was built more than once"
+    folder = Path(folders[0])
+    assert (folder / ".complete").is_file() and sorted(p.name for p in folder.glob("*.txt")) == sorted(
+        f"{i}.txt" for i in range(20)
+    )
+    assert all((folder / f"{i}.txt").read_text() == str(i) * 1000 for i in range(20))
+    assert not list(root.glob(folder.name + ".partial*")) and (root / "characterization-stale.partial").is_dir()
+    # a job that died mid-build left its scratch folder: the next build clears it and completes
+    (root / (folder.name + ".partial-99999")).mkdir()
+    import shutil
+
+    shutil.rmtree(folder)
+    again, cached = cached_folder(root, "characterization", {"n": 20}, lambda tmp: (tmp / "x").write_text("1"))
+    assert not cached and again == folder and (folder / "x").is_file()
+    assert not list(root.glob(folder.name + ".partial*"))

@@ -9,6 +9,7 @@ import json
 import os
 import shutil
 from collections.abc import Callable
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -44,17 +45,41 @@ _DIGESTS: dict[tuple, str] = {}
 
 
 def cached_folder(root: str | Path, name: str, tree: Any, build: Callable[[Path], None]) -> tuple[Path, bool]:
-    """The folder for (name, config); built by `build(tmp_folder)` if absent. Returns (folder, was_cached)."""
+    """The folder for (name, config); built by `build(tmp_folder)` if absent. Returns (folder, was_cached).
+    Jobs wanting the same folder at once (a sweep's shards on a fresh cache) build it once: the others wait on
+    its lock and then read it. They used to share one '.partial' folder and write over each other's files."""
     final = Path(root) / f"{name}-{config_hash(tree)}"
     if (final / ".complete").is_file():
         return final, True
-    tmp = final.with_name(final.name + ".partial")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    build(tmp)
-    plain = OmegaConf.to_container(tree, resolve=True) if isinstance(tree, DictConfig) else tree
-    (tmp / "config.json").write_text(json.dumps(plain, indent=2, default=str))
-    (tmp / ".complete").write_text(config_hash(tree) + "\n")
-    shutil.rmtree(final, ignore_errors=True)
-    tmp.rename(final)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    with _build_lock(final.with_name(final.name + ".lock")):
+        if (final / ".complete").is_file():  # another job built it while this one waited
+            return final, True
+        for stale in final.parent.glob(final.name + ".partial*"):  # left by a job that died: none runs now
+            shutil.rmtree(stale, ignore_errors=True)
+        tmp = final.with_name(f"{final.name}.partial-{os.getpid()}")
+        tmp.mkdir(parents=True)
+        build(tmp)
+        plain = OmegaConf.to_container(tree, resolve=True) if isinstance(tree, DictConfig) else tree
+        (tmp / "config.json").write_text(json.dumps(plain, indent=2, default=str))
+        (tmp / ".complete").write_text(config_hash(tree) + "\n")
+        shutil.rmtree(final, ignore_errors=True)  # an incomplete leftover
+        tmp.rename(final)
     return final, False
+
+
+@contextmanager
+def _build_lock(path: Path):
+    """An exclusive lock on `path` for as long as the block runs (released if the process dies). Where the
+    platform has no fcntl (Windows) there is none: each job then builds into its own scratch folder."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not on the reference machines
+        yield
+        return
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
