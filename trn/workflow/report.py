@@ -616,8 +616,10 @@ REPORTS = [
             Row("synthetic-Moon detector (models/unetpp_cpu): F1", "previous_f1", "0.079 (issue 15)", "{:.3f}"),
             Row("labels scored", "labels", "", "{:,.0f}")],
            ["by_size.png", "overlay_0.png", "overlay_1.png"], notes=EVAL_REAL_MOON_NOTES),
-    Report("eval_detector_moon", "The detector for both Moons on the candidate world's held-out band",
-           "Not in the paper (issue 15): eval_detector's 300 held-out patches (150-180 E) and rule on world=moonlike "
+    Report("eval_detector_moon", "The detector for both Moons on the moonlike world's held-out band (session 27)",
+           "Not in the paper (issue 15; since 2026-12-24 eval_detector itself runs this world and detector, "
+           "without cnn_real): "
+           "eval_detector's 300 held-out patches (150-180 E) and rule on world=moonlike "
            "(the highlands saturated to Trask's equilibrium from 1 km, a quarter of the roughness), rendered by "
            "map=world_sensed (sun 120 deg azimuth, 15 deg elevation; the sensor model). The detector for both "
            "Moons at one scale (detector=cnn_moon, models/unetpp_moon_cpu: fine-tuned on this world's train "
@@ -637,8 +639,9 @@ REPORTS = [
             Row("Hough baseline: precision", "hough_precision", "", "{:.3f}"),
             Row("scored craters", "cnn_moon_truth", "", "{:,.0f}")],
            ["recall.png", "overlay.png"], notes=EVAL_DETECTOR_MOON_NOTES),
-    Report("mc_5km_moon", "The 5 km Monte Carlo on the candidate world with the detector for both Moons",
-           "Not in the paper (issue 15): mc_5km_sensed (20 truths; one sun, 120 deg azimuth and 15 deg elevation; "
+    Report("mc_5km_moon", "The 5 km Monte Carlo on the moonlike world with the detector for both Moons (20 truths)",
+           "Not in the paper (issue 15; since 2026-12-24 mc_5km itself flies this world and detector, on 50 truths): "
+           "mc_5km_sensed (20 truths; one sun, 120 deg azimuth and 15 deg elevation; "
            "the sensor model) on world=moonlike with detector=cnn_moon (models/unetpp_moon_cpu at one scale, each "
            "frame averaged with its half-turned copy). The "
            "filter's detector error model is measured on this detector's own detections, as mc_5km's is.",
