@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from trn.workflow.report_notes import (  # the prose, apart from the tables
+    CHARACTERIZE_NOTES,
     ERROR_MODEL_NOTES,
     EVAL_DETECTOR_MOON_NOTES,
     EVAL_DETECTOR_NOTES,
@@ -652,7 +653,8 @@ REPORTS = [
     Report("characterize_6500", "Global sensor characterization (6,500 images)",
            "Sec. IV-C: the detector on 6,500 images uniform over the sphere, matched to the catalog within 2 px "
            "(craters >= 10 px scored). Its per-axis sigma (sigma.json here) is the navigation experiments' "
-           "measurement noise (`measurement=cnn` reads it).",
+           "measurement noise (`measurement=cnn` reads it). Since 2026-12-24 on the default world as a camera sees "
+           "it (world=moonlike, map=world_sensed) with the detector for both Moons (detector=cnn_moon).",
            "make characterize    # = python -m trn.run +experiment=characterize_6500",
            [Row("matches", "matches", "80,293", "{:,.0f}"),
             Row("mean radial error (px)", "radial_mean_px", "0.8163", "{:.4f}"),
@@ -662,8 +664,12 @@ REPORTS = [
             Row("per-axis sigma (px)", "sigma_px", "", "{:.4f}"),
             Row("recall (craters >= 10 px)", "recall", "", "{:.3f}"),
             Row("false-detection rate", "false_detection_rate", "", "{:.3f}"),
+            Row("held-out terrain (images sharing no ground with the detector's training patches): images",
+                "held_out_images", "", "{:,.0f}"),
+            Row("held-out: per-axis sigma, 2 px gate (px)", "held_out_sigma_px", "", "{:.4f}"),
+            Row("held-out: recall", "held_out_recall", "", "{:.3f}"),
             Row("wall time (s)", "seconds", "", "{:.0f}")],
-           ["errors.png"]),
+           ["errors.png"], notes=CHARACTERIZE_NOTES),
     Report("fault_matrix", "Sensor faults in the navigation loop",
            "Robustness (not in the paper): mc_5km's set-up with the simulated detector and faults injected -- false "
            "alarms, misses, 20-frame blackouts, a 2 px bias, planted wrong matches. table.csv has every case.",

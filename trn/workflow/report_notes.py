@@ -637,3 +637,20 @@ EVAL_DETECTOR_NOTES = (
     "sun off the image axes, blur and noise) and nearer the real Moon; the synthetic-Moon detector's collapse "
     "on it is in its rows."
 )
+
+CHARACTERIZE_NOTES = (
+    "**The default switch (2026-12-24, session 28).** Since 2026-12-24 the 6,500 images are the default world "
+    "(world=moonlike) as a camera sees it (map=world_sensed: sun 120 deg azimuth, 15 deg elevation; the sensor "
+    "model) and the detector is the one for both Moons (detector=cnn_moon). Until then: world=synthetic's "
+    "WAC-like mosaic (sun due east) and the synthetic-Moon detector, which gave 40,126 matches, mean radial error "
+    "0.4786 px, std 0.3975 px, x bias +0.0154 px, per-axis sigma 0.4399 px, recall 0.740, false-detection rate "
+    "0.019 (git 21facdf; `python -m trn.run +experiment=characterize_6500 world=synthetic detector=cnn "
+    "characterize.publish=false`). The new numbers are worse where they are more honest: the old detector was "
+    "scored on the Moon it was drawn from and trained on, and fails on real images (F1 0.079, experiments/eval_real). "
+    "The match count more than doubles (the saturated highlands hold more craters >= 10 px) and now exceeds the "
+    "paper's 80,293; the mean error (0.60 px) sits nearer the paper's 0.8163 than the old 0.48. The x bias of "
+    "-0.10 px points away from the sun (120 deg azimuth: +0.87 x in the image), mostly from the craters of "
+    "10-15 px (-0.18 px; by_diameter.csv): a shading offset the half turn cannot cancel. The held-out rows (the "
+    "images sharing no ground with the detector's training patches) are the honest ones for a Moon it has not "
+    "seen: a wider sigma and a lower recall. Craters above 80 px are found 0.31 of the time (by_diameter.csv)."
+)
