@@ -22,11 +22,12 @@ MODELS = {
 }
 
 
-SHIPPED = Path(__file__).resolve().parents[2] / "models" / "unetpp_real_cpu" / "detector.ckpt"
-SHIPPED_THRESHOLD = 0.3
-#: the detector for both Moons, timed as conf/detector/cnn_moon.yaml configures it for the navigation camera (one
-#: scale, the image and its half-turned copy averaged)
-BOTH_MOONS = SHIPPED.parents[1] / "unetpp_moon_cpu" / "detector.ckpt"
+MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+#: the default detector since 2026-12-24 (detector=cnn_moon), timed as conf/detector/cnn_moon.yaml configures it
+DEFAULT = MODELS_DIR / "unetpp_moon_cpu" / "detector.ckpt"
+#: the real-image network it was fine-tuned from, at eval_real's single-pass threshold
+REAL = MODELS_DIR / "unetpp_real_cpu" / "detector.ckpt"
+REAL_THRESHOLD = 0.3
 
 
 def _rate(fn, n_images: int, repeats: int) -> float:
@@ -92,9 +93,12 @@ def run(batch: int = 8) -> dict[str, float]:
         f"({plain / full:.1f}x the cost)"
     )
     out["extract_centers_img_s"], out["extract_full_img_s"] = plain, full
-    if SHIPPED.is_file():  # the shipped detector end to end: network + its extraction, on lunar-looking scenes
+    if DEFAULT.is_file() and REAL.is_file():  # the detectors end to end: network + extraction, lunar-looking scenes
+        from hydra.utils import instantiate
+
+        from trn.bench.navigation import _compose
         from trn.data.maps import normalize_percentile
-        from trn.detect.detectors import CnnDetector
+        from trn.detect.detectors import CnnDetector, MultiScaleDetector
         from trn.world.scene import make_scene, shade_scene
         from trn.world.sensor import expose
 
@@ -103,36 +107,32 @@ def run(batch: int = 8) -> dict[str, float]:
             sc = make_scene(rng, mare=False)
             counts = expose(shade_scene(sc, rng.uniform(0, 360), 20.0), rng)
             scenes.append(normalize_percentile(counts.astype(np.float32)))
-        detector = CnnDetector(SHIPPED, center_threshold=SHIPPED_THRESHOLD)
-        shipped = _rate(lambda: detector.detect(scenes * 4), 16, 2)
-        print(
-            f"  shipped detector ({SHIPPED.parent.name}), network + extraction: {shipped:7.1f} img/s "
-            f"(target >= 20 img/s on 2 cores; {shipped / 20.0:.2f}x)"
-        )
-        out["shipped_detect_img_s"] = shipped
-        from trn.detect.detectors import MultiScaleDetector
-
+        # the default detector (conf/run.yaml: detector=cnn_moon) as its config runs it for the navigation camera
+        default = instantiate(_compose(["logger=none"]).detector)
+        rate = _rate(lambda: default.detect(scenes * 4), 16, 2)
+        print(f"  default detector ({DEFAULT.parent.name}, detector=cnn_moon: one scale + half turn + rim-circle "
+              f"refinement): {rate:7.1f} img/s (target >= 20 img/s on 2 cores; {rate / 20.0:.2f}x)")  # fmt: skip
+        out["default_detect_img_s"] = rate
+        # its parts' shares: without the rim-circle refinement of large peaks, and without the half turn as well
+        peaks_only = {k: v for k, v in default.extraction.items() if not k.startswith("rim_")}
+        plain = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta, extraction=peaks_only)
+        bare = _rate(lambda: plain.detect(scenes * 4), 16, 2)
+        print(f"    the same without the rim-circle refinement: {bare:7.1f} img/s ({bare / rate:.1f}x)")
+        out["default_no_rim_refine_img_s"] = bare
+        once = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta="none", extraction=peaks_only)
+        single = _rate(lambda: once.detect(scenes * 4), 16, 2)
+        print(f"    ... and without the half turn (one pass of the network): {single:7.1f} img/s "
+              f"({single / rate:.1f}x)")  # fmt: skip
+        out["default_single_pass_img_s"] = single
+        real = CnnDetector(REAL, center_threshold=REAL_THRESHOLD)
+        shipped = _rate(lambda: real.detect(scenes * 4), 16, 2)
+        print(f"  real-image detector ({REAL.parent.name}), one pass + the extractor's defaults: {shipped:7.1f} img/s")
+        out["real_detect_img_s"] = shipped
         # as eval_real runs it (detector=cnn_real_pyramid): the enlarged pass (4 tiles per tile) and test-time
         # flips (4 views each): ~20x the work of one pass, the price of its recall on small real craters
-        pyramid = MultiScaleDetector(CnnDetector(SHIPPED, center_threshold=0.4, tta="flips"), 2.0, 10.0, 1.4)
+        pyramid = MultiScaleDetector(CnnDetector(REAL, center_threshold=0.4, tta="flips"), 2.0, 10.0, 1.4)
         rate = _rate(lambda: pyramid.detect(scenes), 4, 1)
-        print(f"  shipped detector as eval_real runs it (pyramid + test-time flips): {rate:7.2f} input img/s "
+        print(f"  real-image detector as eval_real runs it (pyramid + test-time flips): {rate:7.2f} input img/s "
               f"({shipped / rate:.0f}x the cost of one pass)")  # fmt: skip
-        out["shipped_pyramid_tta_img_s"] = rate
-        if BOTH_MOONS.is_file():
-            from hydra.utils import instantiate
-
-            from trn.bench.navigation import _compose
-
-            both = instantiate(_compose(["detector=cnn_moon", "logger=none"]).detector)
-            rate = _rate(lambda: both.detect(scenes * 4), 16, 2)
-            print(f"  detector for both Moons ({BOTH_MOONS.parent.name}) as the navigation camera runs it (+ half "
-                  f"turn): {rate:7.1f} img/s ({rate / 20.0:.2f}x the 20 img/s target)")  # fmt: skip
-            out["both_moons_rot180_img_s"] = rate
-            # its extraction's share: the same without the rim-circle refinement of large peaks
-            peaks_only = {k: v for k, v in both.extraction.items() if not k.startswith("rim_")}
-            plain = CnnDetector(BOTH_MOONS, center_threshold=both.center_threshold, tta=both.tta, extraction=peaks_only)
-            bare = _rate(lambda: plain.detect(scenes * 4), 16, 2)
-            print(f"    the same without the rim-circle refinement: {bare:7.1f} img/s ({bare / rate:.1f}x)")
-            out["both_moons_rot180_no_rim_refine_img_s"] = bare
+        out["real_pyramid_tta_img_s"] = rate
     return out
