@@ -21,6 +21,7 @@ from trn.workflow.report_notes import (  # the prose, apart from the tables
     MC_5KM_MOON_NOTES,
     MC_5KM_PREDECESSOR,
     MC_5KM_SENSED_NOTES,
+    MC_5KM_SWITCH_NOTES,
     RADIAL_PULL_NOTES,
     SESSION17_NOTES,
     SESSION18_NOTES,
@@ -349,7 +350,8 @@ REPORTS = [
            "make mc    # = python -m trn.run +experiment=mc_5km",
            MC_5KM_ROWS,
            MC_FIGURES,
-           TRUTH_NOTES + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
+           MC_5KM_SWITCH_NOTES.strip() + "\n\n" + TRUTH_NOTES
+           + " R: the paper used a fixed pixel covariance; trn models the detector's measured errors."
            + ERROR_MODEL_NOTES + MC_5KM_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES + SESSION17_NOTES
            + SESSION18_NOTES + SESSION19_CATALOG_NOTES + SESSION19_MC5KM_NOTES + SESSION23_MC5KM_NOTES),
     Report("mc_5km_white", "The filter on white pixel errors: consistency and the bound (mc_5km's truths)",
