@@ -99,6 +99,8 @@ def run(batch: int = 8) -> dict[str, float]:
         from trn.bench.navigation import _compose
         from trn.data.maps import normalize_percentile
         from trn.detect.detectors import CnnDetector, MultiScaleDetector
+        from trn.geo.cameras import nadir_pose
+        from trn.geo.frames import latlonalt_to_xyz
         from trn.world.scene import make_scene, shade_scene
         from trn.world.sensor import expose
 
@@ -113,6 +115,22 @@ def run(batch: int = 8) -> dict[str, float]:
         print(f"  default detector ({DEFAULT.parent.name}, detector=cnn_moon: one scale + half turn + rim-circle "
               f"refinement): {rate:7.1f} img/s (target >= 20 img/s on 2 cores; {rate / 20.0:.2f}x)")  # fmt: skip
         out["default_detect_img_s"] = rate
+        # the same on what it navigates over: 16 patches of the default world's held-out band as its camera renders
+        # them (a fresh clone draws the world's catalog and these tiles first, ~2 min). The scenes above are
+        # NAC-like: many more craters of >= 10 px per image, each a rim-circle search; these are the target's.
+        cfg = _compose(["logger=none"])
+        world_map, camera = instantiate(cfg.map), instantiate(cfg.camera)
+        rng_band = np.random.default_rng(1)
+        patches = []
+        for lat, lon in zip(rng_band.uniform(-25, 25, 16), rng_band.uniform(150, 180, 16), strict=True):
+            pose = nadir_pose(latlonalt_to_xyz(np.radians(lat), np.radians(lon), 100e3))
+            patches.append(normalize_percentile(world_map.render(camera, pose), **cfg.data.normalize))
+        if hasattr(world_map, "close"):
+            world_map.close()
+        band = _rate(lambda: default.detect(patches), 16, 2)
+        print(f"    the same on 16 patches of the default world's held-out band as flown (world=moonlike, "
+              f"map=world_sensed): {band:7.1f} img/s ({band / 20.0:.2f}x the target)")  # fmt: skip
+        out["default_detect_band_img_s"] = band
         # its parts' shares: without the rim-circle refinement of large peaks, and without the half turn as well
         peaks_only = {k: v for k, v in default.extraction.items() if not k.startswith("rim_")}
         plain = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta, extraction=peaks_only)

@@ -378,9 +378,11 @@ REPORTS = [
            "Sec. IV-D: a 500 s descent (trn: from the apolune of a 100 x 15 km descent orbit; the paper does not state "
            "the profile), R from the characterised sigma (2-sigma bound) with adaptive scaling, the bare quadrant-"
            "spread association, no altimeter. Run with the pinhole camera (an orthographic patch cannot observe "
-           "altitude; see mc_ortho_no_altimeter), and mc_5km's detector (the shipped network in int8, no rim-only "
-           "search: conf/detector/cnn_int8.yaml; the float network until 2026-12-17). trn's guarded variant: "
-           "mc_1km_500_guarded.",
+           "altitude; see mc_ortho_no_altimeter). Since 2026-12-24 on the default world as a camera sees it "
+           "(world=moonlike, map=world_sensed) with the default detector (detector=cnn_moon), as mc_5km; until then "
+           "world=synthetic's WAC-like mosaic with the synthetic-Moon network's int8 copy "
+           "(conf/detector/cnn_int8.yaml; the float network until 2026-12-17). trn's guarded variant: "
+           "mc_1km_500_guarded (still on the old world).",
            "make mc-1km    # = python -m trn.run +experiment=mc_1km_500",
            MC_1KM_ROWS,
            MC_FIGURES,
