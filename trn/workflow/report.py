@@ -18,6 +18,7 @@ from trn.workflow.report_notes import (  # the prose, apart from the tables
     FIELD_REALIZATION_NOTES,
     GUARDED_SESSION15_NOTES,
     MC_1KM_GUARDED_PREDECESSOR,
+    MC_1KM_SWITCH_NOTES,
     MC_5KM_MOON_NOTES,
     MC_5KM_PREDECESSOR,
     MC_5KM_SENSED_NOTES,
@@ -386,7 +387,8 @@ REPORTS = [
            "make mc-1km    # = python -m trn.run +experiment=mc_1km_500",
            MC_1KM_ROWS,
            MC_FIGURES,
-           TRUTH_NOTES + " With the truths spread over the band and the filter's degree-2 field (2026-12-18, session "
+           MC_1KM_SWITCH_NOTES + "\n\n" + TRUTH_NOTES
+           + " With the truths spread over the band and the filter's degree-2 field (2026-12-18, session "
            "14; experiments/mc_5km_white has why) the bare quadrant spread lost lock on 0.318 of the trials, "
            "where it lost 0.182 with every truth on one pass (git 54b194f): more of the band's terrain to "
            "mismatch on, or the filter; not analysed. Since session 15 (the Gauss-Markov sigma per local axis, the "

@@ -690,3 +690,22 @@ MC_5KM_SWITCH_NOTES = (
     "(18.1 min; the trials 42 s), where the int8 synthetic-Moon detector on the WAC-like mosaic ran at 52.3. "
     "Session 27's mc_5km_moon (this set-up on 20 truths) ended at 88.5 m."
 )
+
+MC_1KM_SWITCH_NOTES = (
+    "**The default switch (2026-12-24, session 28).** Rerun on the default world as a camera sees it with the "
+    "detector for both Moons (the rows above; `make mc-1km`): lock lost on 0.244 of the 500 trials, the "
+    "converged runs' final error 118.8 m (mean), steady-state velocity error 2.75 m/s (the paper: about 2.5), "
+    "steady-state NEES 172 and NEES in band on 0.01 of the frames; 2.01 matches a frame, 0.951 of them right. On "
+    "world=synthetic with the synthetic-Moon int8 detector (published until then, git 21facdf: `python -m "
+    "trn.run +experiment=mc_1km_500 world=synthetic detector=cnn_int8 task.publish=false`): lock lost 0.342, "
+    "118.1 m, 3.27 m/s, NEES 84 (in band 0.05), 1.38 matches a frame, 0.974 right. The denser default world gives "
+    "the bare quadrant spread more craters to fix on -- more trials converge -- and more near neighbours to take "
+    "for them: the share of wrong fixes rose from 0.026 to 0.049, the steady state's trial-frames whose last 60 "
+    "frames used right fixes only fell from 0.53 to 0.18, and the filter, which this form does not guard, is "
+    "twice as overconfident (NEES 172 against 84; 13.3 over the right-fix frames alone). The steady-state mean "
+    "error over all trials (1,224 m, the paper's 50-100 m) is the lost trials'. The guarded variant, which "
+    "refuses such fixes, is still on the old world (mc_1km_500_guarded: 250,000 frames, ~4.5 h here with this "
+    "detector); its first 50 truths are no longer this experiment's (another world). The 25,000 pinhole frames "
+    "rendered and detected at 13.3 frames/s on 2 cores (31 min, with the test suite and benchmarks beside it for "
+    "part of the time); the 500 trials 182 s."
+)
