@@ -9,10 +9,6 @@
 defaults:
   - mc_5km
   - override /measurement: simulated
-  # still on the Moon before issue 15's default switch (2026-12-24), as its published numbers are: world=moonlike
-  # (with detector=cnn_moon) reruns it on the default
-  - override /world: synthetic
-  - override /detector: cnn_int8
   - _self_
 
 name: mc_5km_white

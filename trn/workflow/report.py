@@ -17,6 +17,7 @@ from trn.workflow.report_notes import (  # the prose, apart from the tables
     EVAL_REAL_MOON_NOTES,
     FIELD_REALIZATION_NOTES,
     GUARDED_SESSION15_NOTES,
+    KNOWN_FIELD_SWITCH_NOTES,
     MC_1KM_GUARDED_PREDECESSOR,
     MC_1KM_SWITCH_NOTES,
     MC_5KM_MOON_NOTES,
@@ -38,6 +39,7 @@ from trn.workflow.report_notes import (  # the prose, apart from the tables
     SPREAD_NOTES,
     TRUTH_NOTES,
     WHITE_Q_NOTES,
+    WHITE_SWITCH_NOTES,
 )
 
 
@@ -365,7 +367,7 @@ REPORTS = [
            "python -m trn.run +experiment=mc_5km_white",
            WHITE_ROWS,
            ["errors.png", "consistency.png"],
-           WHITE_Q_NOTES + FIELD_REALIZATION_NOTES),
+           WHITE_SWITCH_NOTES + "\n\n" + WHITE_Q_NOTES + FIELD_REALIZATION_NOTES),
     Report("mc_5km_white_known_field", "The white check with the filter knowing the truth's field",
            "Not in the paper: mc_5km_white with the filter's gravity the truth's own (GRGM900C to degree 20) and no "
            "Gauss-Markov states -- issue 17's first check as it was first posed, when truth and filter shared the "
@@ -374,7 +376,8 @@ REPORTS = [
            WHITE_ROWS,
            ["errors.png", "consistency.png"],
            " The filter's dynamics here are the truth's: this checks the filter's measurement model, not the "
-           "navigation a mission would get (mc_5km_white, and mc_5km with the CNN detector, do that)."),
+           "navigation a mission would get (mc_5km_white, and mc_5km with the CNN detector, do that)."
+           + KNOWN_FIELD_SWITCH_NOTES),
     Report("mc_1km_500", "Bearing-only descent Monte Carlo from 1 km per axis (500 trials), as the paper wrote it",
            "Sec. IV-D: a 500 s descent (trn: from the apolune of a 100 x 15 km descent orbit; the paper does not state "
            "the profile), R from the characterised sigma (2-sigma bound) with adaptive scaling, the bare quadrant-"

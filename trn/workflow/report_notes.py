@@ -709,3 +709,26 @@ MC_1KM_SWITCH_NOTES = (
     "rendered and detected at 13.3 frames/s on 2 cores (31 min, with the test suite and benchmarks beside it for "
     "part of the time); the 500 trials 182 s."
 )
+
+WHITE_SWITCH_NOTES = (
+    "**The default switch (2026-12-24, session 28).** Rerun on the default world (world=moonlike: its denser "
+    "catalog is what the simulated detector projects, at the same white sigma, 0.4285 px per axis; nothing is "
+    "rendered here): more craters >= 10 px in view, so more fixes and a tighter bound. Final "
+    "error 5.4 m, steady-state RMS 5.5 m, 1.48x the white-error bound (3.7 m) and 1.00x the bound with the field "
+    "beyond the filter's unknown (5.5 m); NEES inside its band on 0.952 of the frames; 25.6 fixes a frame. On "
+    "world=synthetic (published until then, git 21facdf: `python -m trn.run +experiment=mc_5km_white "
+    "world=synthetic task.publish=false`): 7.5 m final, 8.5 m RMS, 1.63x its bound (5.2 m), 1.16x the second "
+    "bound, NEES in band 1.000. Issue 17's consistency target (NEES in band >= 0.85) holds; its 1.25x of the "
+    "white bound still does not (1.48x): the filter knows the field to degree 2 only, and the second bound, which "
+    "has the rest as the filter's own prior, it now meets."
+)
+
+KNOWN_FIELD_SWITCH_NOTES = (
+    " **The default switch (2026-12-24, session 28).** Rerun on the default world (its denser catalog; the same "
+    "white sigma; see mc_5km_white): final 2.8 m, steady-state RMS 3.5 m, 0.92x the white-error bound (3.7 m), "
+    "NEES inside its band on 0.846 of the frames -- just under the 0.85 target -- and on 0.56 of the steady "
+    "state's, its steady-state NEES 5.16 sitting at the band's lower edge (6 expected): the filter is a little "
+    "under-confident here, and its RMS lies below the bound, which a 50-trial RMS over strongly correlated frames "
+    "can do by chance; not analysed further. On world=synthetic (git 21facdf): 4.8 m final, 5.8 m RMS, 1.11x the "
+    "bound (5.2 m), NEES in band 0.994."
+)
