@@ -5,10 +5,6 @@ defaults:
   - mc_5km
   - override /measurement: simulated
   - override /task: fault_matrix
-  # still on the Moon before issue 15's default switch (2026-12-24), as its published numbers are: world=moonlike
-  # (with detector=cnn_moon) reruns it on the default
-  - override /world: synthetic
-  - override /detector: cnn_int8
 
 name: fault_matrix
 

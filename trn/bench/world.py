@@ -1,12 +1,14 @@
-"""The default synthetic world's build: time and peak memory on this machine against the targets
-(10 minutes, 8 GB). Builds a latitude-stratified sample -- 2 tiles of every 10-degree tile row, so
-polar rows (the costliest) weigh as in the whole -- in a fresh cache, with the default parallelism,
-and extrapolates to all tiles. `make world` prints the full build's own numbers."""
+"""The default world's build (conf/run.yaml's `world`: world=moonlike since 2026-12-24): time and peak
+memory on this machine against the targets (10 minutes, 8 GB). Builds a latitude-stratified sample -- 2 tiles of
+every 10-degree tile row, so polar rows (the costliest) weigh as in the whole -- in a fresh cache, with the default
+parallelism, and extrapolates to all tiles. `make world` prints the full build's own numbers."""
 
 from __future__ import annotations
 
 import tempfile
 import time
+
+from hydra.utils import instantiate
 
 from trn.world import World
 from trn.world.tiles import peak_rss_mb
@@ -16,7 +18,9 @@ TARGET_S, TARGET_MB = 600.0, 8192.0
 
 def run(columns: tuple[int, ...] = (3, 21)) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
-        world = World(cache_dir=tmp)
+        from trn.bench.navigation import _compose
+
+        world: World = instantiate(_compose(["logger=none"]).world, cache_dir=tmp)
         start = time.perf_counter()
         world.prepare()
         prepare_s = time.perf_counter() - start
@@ -28,7 +32,7 @@ def run(columns: tuple[int, ...] = (3, 21)) -> dict[str, float]:
     full_s = prepare_s + report["seconds"] * (nr * nc) / len(sample)
     total_mb = parent_mb + world.n_jobs * child_mb
     print(
-        f"world: default synthetic Moon ({world.spec.width}x{world.spec.height} px, {nr * nc} tiles), "
+        f"world: the default world, {world.name} ({world.spec.width}x{world.spec.height} px, {nr * nc} tiles), "
         f"{world.n_jobs} worker processes"
     )
     print(

@@ -692,7 +692,11 @@ REPORTS = [
             Row("bounded cases (of all)", "bounded_cases", fmt="{:.0f}")],
            ["errors.png"],
            "A constant bias common to all craters is indistinguishable from a position offset (2 px = 781 m): no "
-           "gate can see it, so that case is expected to fail the 3x criterion; calibrate biases out."),
+           "gate can see it, so that case is expected to fail the 3x criterion; calibrate biases out. **The default "
+           "switch (2026-12-24, session 28).** Rerun on the default world (the simulated detector projects its "
+           "denser catalog: 25.6 fixes a frame fault-free, 12.9 before): fault-free 47.6 m, every case but the bias "
+           "bounded as before. On world=synthetic (git 21facdf; `python -m trn.run +experiment=fault_matrix "
+           "world=synthetic task.publish=false`): fault-free 56.3 m, the 2 px bias 819.7 m, the others 54.5-55.8 m."),
 ]  # fmt: skip
 
 
