@@ -143,6 +143,7 @@ def test_jobs_wanting_the_same_dataset_at_once_build_it_once_and_all_read_it(tmp
     )
     assert all((folder / f"{i}.txt").read_text() == str(i) * 1000 for i in range(20))
     assert not list(root.glob(folder.name + ".partial*")) and (root / "characterization-stale.partial").is_dir()
+    assert not list(root.glob("*.lock")), "a lock file was left beside the folders"
     # a job that died mid-build left its scratch folder: the next build clears it and completes
     (root / (folder.name + ".partial-99999")).mkdir()
     import shutil

@@ -52,7 +52,8 @@ def cached_folder(root: str | Path, name: str, tree: Any, build: Callable[[Path]
     if (final / ".complete").is_file():
         return final, True
     final.parent.mkdir(parents=True, exist_ok=True)
-    with _build_lock(final.with_name(final.name + ".lock")):
+    lock = final.with_name(final.name + ".lock")
+    with _build_lock(lock):
         if (final / ".complete").is_file():  # another job built it while this one waited
             return final, True
         for stale in final.parent.glob(final.name + ".partial*"):  # left by a job that died: none runs now
@@ -65,6 +66,9 @@ def cached_folder(root: str | Path, name: str, tree: Any, build: Callable[[Path]
         (tmp / ".complete").write_text(config_hash(tree) + "\n")
         shutil.rmtree(final, ignore_errors=True)  # an incomplete leftover
         tmp.rename(final)
+        # no lock file left beside the folders: a job that waits on it sees '.complete' once it holds it, and
+        # one arriving later sees '.complete' before it looks for a lock
+        lock.unlink(missing_ok=True)
     return final, False
 
 
