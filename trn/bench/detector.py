@@ -110,7 +110,8 @@ def run(batch: int = 8) -> dict[str, float]:
             counts = expose(shade_scene(sc, rng.uniform(0, 360), 20.0), rng)
             scenes.append(normalize_percentile(counts.astype(np.float32)))
         # the default detector (conf/run.yaml: detector=cnn_moon) as its config runs it for the navigation camera
-        default = instantiate(_compose(["logger=none"]).detector)
+        cfg = _compose(["logger=none"])
+        default = instantiate(cfg.detector)
         rate = _rate(lambda: default.detect(scenes * 4), 16, 2)
         print(f"  default detector ({DEFAULT.parent.name}, detector=cnn_moon: one scale + half turn + rim-circle "
               f"refinement): {rate:7.1f} img/s (target >= 20 img/s on 2 cores; {rate / 20.0:.2f}x)")  # fmt: skip
@@ -118,7 +119,6 @@ def run(batch: int = 8) -> dict[str, float]:
         # the same on what it navigates over: 16 patches of the default world's held-out band as its camera renders
         # them (a fresh clone draws the world's catalog and these tiles first, ~2 min). The scenes above are
         # NAC-like: many more craters of >= 10 px per image, each a rim-circle search; these are the target's.
-        cfg = _compose(["logger=none"])
         world_map, camera = instantiate(cfg.map), instantiate(cfg.camera)
         rng_band = np.random.default_rng(1)
         patches = []

@@ -10,6 +10,7 @@ import time
 
 from hydra.utils import instantiate
 
+from trn.bench.navigation import _compose
 from trn.world import World
 from trn.world.tiles import peak_rss_mb
 
@@ -18,8 +19,6 @@ TARGET_S, TARGET_MB = 600.0, 8192.0
 
 def run(columns: tuple[int, ...] = (3, 21)) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
-        from trn.bench.navigation import _compose
-
         world: World = instantiate(_compose(["logger=none"]).world, cache_dir=tmp)
         start = time.perf_counter()
         world.prepare()
