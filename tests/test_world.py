@@ -415,7 +415,7 @@ def test_the_moonlike_world_draws_its_highlands_to_the_equilibrium_density_it_ci
         World(small_craters={"shape": "saturated"})
 
 
-def test_the_world_figure_shows_the_map_the_experiments_fly_beside_the_mosaic(world):
+def test_the_world_figure_shows_the_map_the_experiments_fly_beside_the_mosaic(world, tmp_path):
     """make world's figure: a column for the default world's camera view (map=world_sensed), none for a world
     whose experiments fly its own mosaic; that column is the sensed map's image, not the mosaic's."""
     import matplotlib.pyplot as plt
@@ -425,7 +425,10 @@ def test_the_world_figure_shows_the_map_the_experiments_fly_beside_the_mosaic(wo
     from trn.world.sensor import SensorMap
 
     assert _flown_map(_compose(["world=synthetic"])) == (None, "")
-    flown, name = _flown_map(_compose(["world=moonlike"]))
+    # the default world flies its sensed map; built here on the tiny world (in this test's cache): the default
+    # world's 1.8 M-crater catalog would be drawn into the repo's outputs/ on a fresh clone
+    assert _compose(["world=moonlike"]).map._target_ == "trn.world.sensor.SensorMap"
+    flown, name = _flown_map(_compose(["world=synthetic_tiny", "map=world_sensed", f"paths.output_dir={tmp_path}"]))
     assert isinstance(flown, SensorMap) and "120° az 15° el" in name
     places, labels = [(-35.0, 123.0, "test")], {"min_diameter_km": 1.5}
     with WorldMap(world, "dem") as dem, WorldMap(world, "albedo") as albedo:
