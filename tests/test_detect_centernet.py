@@ -80,6 +80,36 @@ def test_the_circle_search_centres_a_faint_broken_rim_the_thresholded_fit_cannot
         extract_peaks(heat, logr, rim=rim, rim_refine_min_px=10.0, rim_blend_px=12.0)
 
 
+def test_the_rim_mean_along_circles_inside_and_cut_by_the_frame_matches_its_definition():
+    # the fast path (every circle inside the image) and the masked one (some cut by the edge) against the
+    # definition: the mean of the bilinear samples inside the image, -1 with less than half of them inside
+    from trn.detect.peaks import _mean_rim_along
+
+    rng = np.random.default_rng(4)
+    rim = rng.random((64, 80)).astype(np.float32)
+    angles = np.linspace(0.0, 2.0 * np.pi, 64, endpoint=False)
+
+    def definition(cx, cy, R):
+        out = []
+        for x0, y0, r0 in zip(cx, cy, R, strict=True):
+            xs, ys = x0 + r0 * np.cos(angles), y0 + r0 * np.sin(angles)
+            inside = (xs >= 0) & (xs <= 79) & (ys >= 0) & (ys <= 63)
+            x, y = xs[inside], ys[inside]
+            i, j = np.floor(x).astype(int), np.floor(y).astype(int)
+            i1, j1 = np.minimum(i + 1, 79), np.minimum(j + 1, 63)
+            fx, fy = x - i, y - j
+            v = (rim[j, i] * (1 - fx) * (1 - fy) + rim[j, i1] * fx * (1 - fy) + rim[j1, i] * (1 - fx) * fy
+                 + rim[j1, i1] * fx * fy)  # fmt: skip
+            out.append(v.mean() if inside.mean() >= 0.5 else -1.0)
+        return np.array(out)
+
+    inside = (np.array([40.0, 30.3]), np.array([30.0, 31.7]), np.array([20.0, 12.5]))
+    cut = (np.array([5.0, 78.0, 40.0]), np.array([30.0, 2.0, 30.0]), np.array([10.0, 12.0, 20.0]))
+    for cx, cy, R in (inside, cut):
+        np.testing.assert_allclose(_mean_rim_along(rim, cx, cy, R, angles), definition(cx, cy, R), atol=2e-3)
+    assert _mean_rim_along(rim, *cut, angles)[1] == -1.0  # a quarter of that circle is in the frame
+
+
 def test_peaks_give_sub_pixel_centres_and_radii():
     centres = [(30.3, 40.7, 6.0), (90.6, 30.2, 15.0), (64.1, 100.45, 4.0)]
     det = extract_peaks(*_heatmap(centres), center_threshold=0.3).sort_values("x").reset_index(drop=True)

@@ -160,12 +160,17 @@ def _mean_rim_along(rim: np.ndarray, cx: np.ndarray, cy: np.ndarray, R: np.ndarr
     where less than half of the circle is inside. (Not `trn.detect.extract.circle_support`, the fraction of
     one circle above a threshold: here every probability counts, for many circles at once.)
     cv2.remap samples them: ~6x faster than scipy's map_coordinates, which made the refinement most of a
-    frame's detection time; its bilinear weights are quantised to 1/32 px, below the search's finest step."""
-    xs = (cx[:, None] + R[:, None] * np.cos(angles)).astype(np.float32)
-    ys = (cy[:, None] + R[:, None] * np.sin(angles)).astype(np.float32)
+    frame's detection time; its bilinear weights are quantised to 1/32 px, below the search's finest step.
+    The points are computed in float32 (what remap takes: float64 then a cast cost 4x the sampling), and
+    circles wholly inside the image -- nearly all -- skip the per-point inside mask."""
+    cx, cy, R = (np.asarray(v, np.float32)[:, None] for v in (cx, cy, R))
+    xs = cx + R * np.cos(angles).astype(np.float32)
+    ys = cy + R * np.sin(angles).astype(np.float32)
     H, W = rim.shape
-    inside = (xs >= 0) & (xs <= W - 1) & (ys >= 0) & (ys <= H - 1)
     v = cv2.remap(rim, xs, ys, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    if ((cx - R >= 0) & (cx + R <= W - 1) & (cy - R >= 0) & (cy + R <= H - 1)).all():
+        return v.mean(axis=1)
+    inside = (xs >= 0) & (xs <= W - 1) & (ys >= 0) & (ys <= H - 1)
     mean = np.where(inside, v, 0.0).sum(axis=1) / np.maximum(inside.sum(axis=1), 1)
     return np.where(inside.mean(axis=1) >= 0.5, mean, -1.0)
 
