@@ -131,6 +131,16 @@ def run(batch: int = 8) -> dict[str, float]:
         print(f"    the same on 16 patches of the default world's held-out band as flown (world=moonlike, "
               f"map=world_sensed): {band:7.1f} img/s ({band / 20.0:.2f}x the target)")  # fmt: skip
         out["default_detect_band_img_s"] = band
+        # as the Monte Carlo's render + detect path runs it (trn.sim.setup): the network traced and frozen once
+        # (batch norms folded, convolution + activation fused), for thousands of frames of one size
+        default.frozen_inference = True
+        frozen = _rate(lambda: default.detect(scenes * 4), 16, 2)
+        frozen_band = _rate(lambda: default.detect(patches), 16, 2)
+        default.frozen_inference = False
+        print(f"    the same frozen, as the Monte Carlo runs it: {frozen:7.1f} img/s on the scenes "
+              f"({frozen / 20.0:.2f}x the target), {frozen_band:7.1f} img/s on the band patches "
+              f"({frozen_band / 20.0:.2f}x)")  # fmt: skip
+        out["default_detect_frozen_img_s"], out["default_detect_band_frozen_img_s"] = frozen, frozen_band
         # its parts' shares: without the rim-circle refinement of large peaks, and without the half turn as well
         peaks_only = {k: v for k, v in default.extraction.items() if not k.startswith("rim_")}
         plain = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta, extraction=peaks_only)
