@@ -1,0 +1,29 @@
+# @package _global_
+# The navigation camera's detector (issue 15's synthetic-band targets): the detector for both Moons
+# (models/unetpp_moon_cpu) fine-tuned further with the moonlike world's patches as most of each epoch -- 3,000
+# places outside the held-out 150-180 E band (against 600 of 2,000), each under its own random sun and sensor
+# (map=world_sensed_random, the training scenes' ranges), beside 400 domain-randomised scenes that keep some of
+# the real-image variety. Selection is not on nac_dev: every epoch is kept and scored afterwards on 100 places
+# outside the band that no training drew (data.datasets.train.seed=7). The rule, declared before training: the
+# epoch and centre threshold (0.3-0.5) with the best F1 over every catalog crater >= 10 px with its whole rim
+# in the frame (issue 15's band measure), the half turn on and off alike; the band itself is scored once, by
+# eval_detector, after the choice.
+#   python -m trn.run +experiment=train_detector_nav task.threads=2
+defaults:
+  - train_detector_world
+  - _self_
+
+name: train_detector_nav
+data:
+  datasets:
+    train: {n: 3000}
+task:
+  scene_bank: {n: 400}
+  init_from: ${paths.root_dir}/models/unetpp_moon_cpu/detector.ckpt
+  select_on_images: null  # val_loss picks best.ckpt; the declared rule picks among the kept epochs
+  threads: 2
+model:
+  lr: 3.0e-4
+trainer:
+  max_epochs: 6
+  max_time: "00:01:15:00"
