@@ -4,10 +4,12 @@
 # places outside the held-out 150-180 E band (against 600 of 2,000), each under its own random sun and sensor
 # (map=world_sensed_random, the training scenes' ranges), beside 400 domain-randomised scenes that keep some of
 # the real-image variety. Selection is not on nac_dev: every epoch is kept and scored afterwards on 100 places
-# outside the band that no training drew (data.datasets.train.seed=7). The rule, declared before training: the
-# epoch and centre threshold (0.3-0.5) with the best F1 over every catalog crater >= 10 px with its whole rim
-# in the frame (issue 15's band measure), the half turn on and off alike; the band itself is scored once, by
-# eval_detector, after the choice.
+# outside the band that no training drew (data.datasets.train.seed=7). The rule, declared before any epoch was
+# scored: by the F1 over every catalog crater >= 10 px with its whole rim in the frame (issue 15's band measure),
+# (1) the epoch, each at cnn_moon's settings (half turn, centre threshold 0.35); (2) for it, the centre threshold
+# (0.3-0.5 by 0.05), with and without the half turn -- one pass when its best F1 is within 0.01 of the half
+# turn's and its mean centre offsets within 0.15 px in x and y (the half turn doubles the network's cost). The
+# band itself is scored once, by eval_detector, after the choice.
 #   python -m trn.run +experiment=train_detector_nav task.threads=2
 defaults:
   - train_detector_world
