@@ -110,6 +110,23 @@ def test_the_rim_mean_along_circles_inside_and_cut_by_the_frame_matches_its_defi
     assert _mean_rim_along(rim, *cut, angles)[1] == -1.0  # a quarter of that circle is in the frame
 
 
+def test_a_higher_centre_threshold_keeps_the_peaks_a_lower_one_found_above_it():
+    # what eval_detector's threshold sweep rests on: peaks at t are the peaks at a lower threshold scoring >= t
+    rng = np.random.default_rng(2)
+    heat, logr = np.zeros((128, 128), np.float32), np.zeros((128, 128), np.float32)
+    for x, y, r, amplitude in zip(*rng.uniform([10, 10, 3, 0.35], [118, 118, 25, 1.0], (40, 4)).T, strict=True):
+        h, lr = _heatmap([(x, y, r)])  # uneven peaks, some close together
+        better = amplitude * h > heat
+        heat[better], logr[better] = amplitude * h[better], lr[better]
+    rim = rng.random(heat.shape).astype(np.float32)
+    ext = {"rim": rim, "rim_refine_min_px": 8.0, "rim_refine": "circle", "rim_blend_px": 12.0}
+    low = extract_peaks(heat, logr, center_threshold=0.3, **ext)
+    for t in (0.5, 0.7, 0.9):
+        at = extract_peaks(heat, logr, center_threshold=t, **ext)
+        assert 0 < len(at) < len(low)
+        pd.testing.assert_frame_equal(at.reset_index(drop=True), low[low["score"] >= t].reset_index(drop=True))
+
+
 def test_peaks_give_sub_pixel_centres_and_radii():
     centres = [(30.3, 40.7, 6.0), (90.6, 30.2, 15.0), (64.1, 100.45, 4.0)]
     det = extract_peaks(*_heatmap(centres), center_threshold=0.3).sort_values("x").reset_index(drop=True)

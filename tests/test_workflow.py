@@ -208,11 +208,19 @@ def test_eval_detector_scores_other_detectors_beside_on_the_sensed_world(tmp_pat
 
     out = tmp_path / "outputs"
     exact = "+task.also.exact={_target_: trn.detect.detectors.SimulatedDetector, sigma_px: 0.0}"
+    # false alarms at score 0.5, true detections at 1: the threshold sweep above 0.5 drops every random one
     p = run_trn("+experiment=eval_detector", "world=synthetic_tiny", "map=world_sensed", "detector=simulated",
-                "detector.sigma_px=1.5", "task.baseline=null", "data.datasets.test.n=8", "task.min_diameter_px=2",
-                "task.publish=false", exact, output_dir=out, timeout=600)  # fmt: skip
+                "detector.sigma_px=1.5", "detector.false_alarm_rate=0.5", "task.baseline=null",
+                "data.datasets.test.n=8", "task.min_diameter_px=2", "task.publish=false", "task.thresholds=[0.75,0.3]",
+                exact, output_dir=out, timeout=600)  # fmt: skip
     assert p.returncode == 0, p.stderr[-3000:]
     (metrics,) = [json.loads(f.read_text()) for f in out.glob("runs/*/*/metrics.json")]
+    low, high = "simulated_at0.30_catalog_in_frame_", "simulated_at0.75_catalog_in_frame_"
+    assert metrics[low + "f1"] == metrics["simulated_catalog_in_frame_f1"]  # every detection scores >= 0.3
+    # left: the true detections 1.5 px per axis put beyond the 2 px rule
+    assert metrics["simulated_catalog_in_frame_precision"] + 0.1 < metrics[high + "precision"]
+    assert metrics[high + "recall"] == metrics[low + "recall"]  # no true detection lost
+    assert "at higher centre thresholds" in p.stdout and list(out.glob("runs/*/*/thresholds.csv"))
     assert metrics["exact_truth"] == metrics["simulated_truth"] > 0  # the same images, the same scored craters
     assert "no crater relief in the labels" not in p.stderr  # the sensed map's DEM measured the relief
     assert metrics["exact_recall"] == 1.0 and metrics["exact_radial_mean_px"] < 1e-6

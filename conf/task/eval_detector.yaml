@@ -16,4 +16,8 @@ publish_dir: null  # also write scores.csv, recall_by_size.csv and the figures h
 # Other detectors scored beside `detector` on the same images, by name (their metrics: NAME_recall, ...): in an
 # experiment's defaults, `- /detector@task.also.NAME: cnn` (conf/experiment/eval_detector_sensed.yaml).
 also: {}
+# Also score `detector` at these centre thresholds (e.g. [0.3,0.4,0.5]), from its one run: its detections with a
+# peak score >= t (what a one-scale CNN run at t finds; trn.tasks.eval_detector.threshold_sweep). Run the
+# detector at or below the lowest. null: none.
+thresholds: null
 publish: null      # null: only the experiment's canonical run publishes (trn/workflow/publish.py) | true | false

@@ -105,9 +105,32 @@ def every_drawn_scores(cfg: DictConfig, split: str, frames: pd.DataFrame, by_fra
     return {f"drawn_in_frame_{k}": v for k, v in framed.items()}
 
 
+#: The threshold sweep's columns: the headline rule's and issue 15's band measure (every catalog crater in frame)
+SWEEP_COLUMNS = ["recall", "precision", "f1", "catalog_in_frame_recall", "catalog_in_frame_precision",
+                 "catalog_in_frame_f1", "radial_std_px", "dx_mean_px", "dy_mean_px"]  # fmt: skip
+
+
+def threshold_sweep(by_frame: dict, truth: pd.DataFrame, tau_px: float, min_diameter_px: float, rules: dict,
+                    size: tuple[int, int], thresholds: list[float]) -> pd.DataFrame:  # fmt: skip
+    """The detector's scores at each centre threshold t, from one run: its detections with a peak score >= t.
+    For a one-scale CNN detector run at a threshold <= t that is what a run at t finds -- its non-maximum
+    suppression lets only a stronger peak remove one -- so the knee is read off one pass of the network."""
+    rows = {}
+    for t in sorted(float(t) for t in thresholds):
+        kept = {}
+        for f, d in by_frame.items():
+            if "score" not in d:
+                raise ValueError(f"task.thresholds: the detector's detections have no score column (frame {f})")
+            kept[f] = d[d["score"].to_numpy(float) >= t]
+        m, _, _ = scores(kept, truth, tau_px, min_diameter_px, rules, size)
+        rows[t] = {c: m[c] for c in SWEEP_COLUMNS}
+    return pd.DataFrame.from_dict(rows, orient="index")
+
+
 def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: float, baseline: HoughDetector | None,
         min_relief: float | None, in_frame: bool, publish_dir: str | None,
-        publish: bool | None = None, also: dict | None = None) -> dict[str, float]:  # fmt: skip
+        publish: bool | None = None, also: dict | None = None,
+        thresholds: list[float] | None = None) -> dict[str, float]:  # fmt: skip
     # The settings and their defaults: conf/task/eval_detector.yaml; `baseline` is conf/detector/hough.yaml.
     folder, _ = dataset_folder(cfg, split)
     frames, truth = read_dataset(folder)
@@ -138,6 +161,11 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
     for who, (by_frame, secs) in runs.items():
         results[who], by_size[who], tables[who] = scores(by_frame, truth, tau_px, min_diameter_px, rules, size)
         results[who]["images_per_s"] = len(images) / secs
+    below = [t for t in thresholds or [] if t < getattr(detector, "center_threshold", -np.inf)]
+    if below:
+        log.warning("task.thresholds %s: below detector.center_threshold=%s, whose peaks alone were kept", below,
+                    detector.center_threshold)  # fmt: skip
+    sweep = threshold_sweep(runs[name][0], truth, tau_px, min_diameter_px, rules, size, thresholds or [])
     drawn = every_drawn_scores(cfg, split, frames, runs[name][0], tau_px, min_diameter_px, size)
     results[name].update(drawn)
     ours = results[name]
@@ -167,11 +195,17 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
     print(f"paper: radial mean {PAPER['radial_mean_px']} px, std {PAPER['radial_std_px']} px; "
           "targets: recall >= 0.90, precision >= 0.90, std <= 0.43 px")  # fmt: skip
     print(f"\n{name} recall by diameter (px):\n" + by_size[name].to_string(float_format=lambda v: f"{v:.3f}"))
+    if len(sweep):
+        print(f"\n{name} at higher centre thresholds (its detections with a peak score >= t):\n"
+              + sweep.to_string(float_format=fmt))  # fmt: skip
+        results[name].update({f"at{t:.2f}_{c}": float(v) for t, row in sweep.iterrows() for c, v in row.items()})
     k = int(np.argmax(frames["n_craters"].to_numpy()))
     files = {"scores.csv": (table, {"index_label": "detector"}),
              "recall_by_size.csv": (pd.concat(by_size, names=["detector"]), {}),
              "overlay.png": overlay(images[k], truth[truth["frame"] == frames["frame"].iloc[k]], dets[k]),
              "recall.png": recall_figure(tables, min_diameter_px, min_relief)}  # fmt: skip
+    if len(sweep):
+        files["thresholds.csv"] = (sweep, {"index_label": "center_threshold"})
     out = publishing.publish(tracker, publish_dir, files, flag=publish)
     named = [d.assign(image=n) for d, n in zip(dets, frames["image"], strict=True) if len(d)]  # frames with some
     named = named or [dets[0].assign(image=frames["image"].iloc[0])]  # none anywhere: the empty table's columns
