@@ -9,7 +9,9 @@
 # measure), (1) the epoch, each with the half turn at its best centre threshold in 0.3-0.55 (by 0.05; one run at
 # 0.3 and eval_detector's task.thresholds sweep); (2) for it, the same without the half turn -- one pass when its
 # best F1 is within 0.01 of the half turn's and its mean centre offsets within 0.15 px in x and y (the half turn
-# doubles the network's cost). The band itself is scored once, by eval_detector, after the choice. (First
+# doubles the network's cost); (3) for those, the smallest radius reported (detector.extraction.min_radius_px
+# 2, 2.5, 3: most false alarms are peaks of craters under the catalog's 1.5 km), the smaller within 0.005. The
+# band itself is scored once, by eval_detector, after the choice. (First
 # declared with every epoch at cnn_moon's threshold 0.35; amended after epoch 0 alone was scored, which showed
 # the fine-tune moved the heat's scale: at 0.35 its precision fell to 0.61, at 0.5 it was 0.89.)
 #   python -m trn.run +experiment=train_detector_nav task.threads=2
