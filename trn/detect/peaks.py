@@ -178,7 +178,9 @@ def _mean_rim_along(rim: np.ndarray, cx: np.ndarray, cy: np.ndarray, R: np.ndarr
 def circle_fit_on_rim(rim: np.ndarray, x: float, y: float, r: float, search: float = 0.35,
                       radii: tuple[float, float] = (0.7, 1.3), n_angles: int = 64) -> tuple[float, ...]:  # fmt: skip
     """The circle (cx, cy, R) within `search` x r of (x, y) and radii x r along which the mean rim probability
-    is highest, and that mean: a grid of step max(0.5, r/15) px, then twice a grid a quarter as fine around its best."""
+    is highest, and that mean: a grid of step max(0.5, r/15) px, then three 5 x 5 x 5 grids around the best so
+    far, each a quarter as fine as the one before (from half the step: +-1 step, then +-1/4, +-1/16) -- a
+    sixth of the circles two 9 x 9 x 9 grids took, which were over half of the search's."""
     angles = np.linspace(0.0, 2.0 * np.pi, n_angles, endpoint=False)
     rim = np.ascontiguousarray(rim, np.float32)  # cv2.remap's input
     step = max(0.5, r / 15.0)
@@ -192,8 +194,8 @@ def circle_fit_on_rim(rim: np.ndarray, x: float, y: float, r: float, search: flo
 
     dx, dy, R = (g.ravel() for g in np.meshgrid(offsets, offsets, sizes, indexing="ij"))
     best = best_of(x + dx, y + dy, R)
-    for scale in (0.25, 0.0625):  # a quarter as fine each time, around the best so far
-        d = np.arange(-4.0, 4.0 + 1e-9) * scale * step
+    for scale in (0.5, 0.125, 0.03125):  # a quarter as fine each time, around the best so far
+        d = np.arange(-2.0, 2.0 + 1e-9) * scale * step
         dx, dy, dr = (g.ravel() for g in np.meshgrid(d, d, d, indexing="ij"))
         best = best_of(best[0] + dx, best[1] + dy, np.maximum(best[2] + dr, 1.0))
     return best
