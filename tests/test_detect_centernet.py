@@ -127,24 +127,6 @@ def test_a_higher_centre_threshold_keeps_the_peaks_a_lower_one_found_above_it():
         pd.testing.assert_frame_equal(at.reset_index(drop=True), low[low["score"] >= t].reset_index(drop=True))
 
 
-def test_the_sun_lean_comes_off_the_centres_along_the_suns_direction_in_the_image():
-    from trn.detect.detectors import CnnDetector, MultiScaleDetector, unlean
-
-    det = pd.DataFrame({"x": [10.0, 50.0], "y": [20.0, 60.0], "a": 12.0, "b": 12.0, "theta_deg": 0.0,
-                        "score": 0.9})  # fmt: skip
-    # centres leaning 0.2 px away from a sun in the east (azimuth 90: +x) move 0.2 px toward it
-    east = unlean(det, 90.0, -0.2)
-    np.testing.assert_allclose(east["x"], det["x"] + 0.2)
-    np.testing.assert_allclose(east["y"], det["y"], atol=1e-12)
-    south = unlean(det, 180.0, -0.2)  # azimuth 180: the sun due south, +y in a north-up image
-    np.testing.assert_allclose(south[["x", "y"]].to_numpy(), det[["x", "y"]].to_numpy() + [0.0, 0.2], atol=1e-12)
-    pd.testing.assert_frame_equal(unlean(det, None, -0.2), det)  # no sun known: no correction
-    with pytest.raises(ValueError, match="sun_lean_px=-0.1: needs detector.sun_azimuth_deg"):
-        CnnDetector("any.ckpt", sun_lean_px=-0.1)
-    with pytest.raises(ValueError, match="a pyramid's levels"):
-        MultiScaleDetector(CnnDetector("any.ckpt", sun_azimuth_deg=120.0, sun_lean_px=-0.1))
-
-
 def test_peaks_give_sub_pixel_centres_and_radii():
     centres = [(30.3, 40.7, 6.0), (90.6, 30.2, 15.0), (64.1, 100.45, 4.0)]
     det = extract_peaks(*_heatmap(centres), center_threshold=0.3).sort_values("x").reset_index(drop=True)

@@ -48,8 +48,7 @@ class CnnDetector:
 
     def __init__(self, checkpoint: str | Path, rim_threshold: float = 0.5, center_threshold: float = 0.5,
                  batch_size: int = 8, extraction: dict | None = None, tta: str = "none",
-                 radius_scale: float = 1.0, precision: str = "fp32", sun_azimuth_deg: float | None = None,
-                 sun_lean_px: float = 0.0):  # fmt: skip
+                 radius_scale: float = 1.0, precision: str = "fp32"):  # fmt: skip
         from trn.detect.model import check_tta  # torch: imported when a CNN detector is configured, not before
 
         check_tta(tta)
@@ -62,16 +61,6 @@ class CnnDetector:
         # tta: test-time augmentation (trn.detect.model.CraterDetector.probabilities). radius_scale: reported
         # radii x this -- a labelling convention (e.g. boxes drawn around a crater's outer rim), not geometry.
         self.tta, self.radius_scale = str(tta), checked_radius_scale(radius_scale)
-        # sun_lean_px: the mean offset of the network's centres toward the sun (negative: away from it), measured
-        # on terrain it does not navigate over, taken off every centre along the image's sun direction (north-up
-        # images, +x east, +y south; azimuth clockwise from north). Shading shifts a crater's apparent centre
-        # away from the light, and every crater of a frame shares it: the filter reads it as a position error.
-        # Needs the sun's azimuth (on a spacecraft: ephemeris and attitude); none, no correction.
-        self.sun_azimuth_deg = None if sun_azimuth_deg is None else float(sun_azimuth_deg)
-        self.sun_lean_px = float(sun_lean_px)
-        if self.sun_lean_px and self.sun_azimuth_deg is None:
-            raise ValueError(f"detector.sun_lean_px={sun_lean_px}: needs detector.sun_azimuth_deg (the sun's "
-                             "azimuth in the images)")  # fmt: skip
         self.extraction = dict(extraction or {})
         unknown = sorted(set(self.extraction) - set().union(*EXTRACTION_KEYS.values()))
         if unknown:
@@ -108,15 +97,7 @@ class CnnDetector:
 
     def detect(self, images: Sequence[np.ndarray], truths=None, keys=None) -> list[pd.DataFrame]:
         out = self.model.detect(list(images), batch_size=self.batch_size, tta=self.tta, **self.thresholds)
-        return [unlean(scale_radii(d, self.radius_scale), self.sun_azimuth_deg, self.sun_lean_px) for d in out]
-
-
-def unlean(det: pd.DataFrame, sun_azimuth_deg: float | None, lean_px: float) -> pd.DataFrame:
-    """Detections with `lean_px` x the unit vector toward the sun (sin az, -cos az) taken off their centres."""
-    if not lean_px or sun_azimuth_deg is None or not len(det):
-        return det
-    az = np.radians(sun_azimuth_deg)
-    return det.assign(x=det["x"] - lean_px * np.sin(az), y=det["y"] + lean_px * np.cos(az))
+        return [scale_radii(d, self.radius_scale) for d in out]
 
 
 def checked_radius_scale(value) -> float:
@@ -142,9 +123,6 @@ class MultiScaleDetector:
     def __init__(self, detector, zoom: float = 2.0, split_radius_px: float = 10.0, radius_scale: float = 1.0):
         if zoom <= 1.0:
             raise ValueError(f"detector.zoom={zoom}: expected > 1 (the enlarged pass)")
-        if getattr(detector, "sun_lean_px", 0.0):  # measured at one scale, in the image's pixels
-            raise ValueError("detector.detector.sun_lean_px: a pyramid's levels see the image at two scales; "
-                             "set it on a one-scale detector")  # fmt: skip
         self.detector, self.zoom, self.split = detector, float(zoom), float(split_radius_px)
         # the reported radii x this, after the split and the duplicate suppression (as CnnDetector's)
         self.radius_scale = checked_radius_scale(radius_scale)
