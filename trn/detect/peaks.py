@@ -164,8 +164,10 @@ def _mean_rim_along(rim: np.ndarray, cx: np.ndarray, cy: np.ndarray, R: np.ndarr
     The points are computed in float32 (what remap takes: float64 then a cast cost 4x the sampling), and
     circles wholly inside the image -- nearly all -- skip the per-point inside mask."""
     cx, cy, R = (np.asarray(v, np.float32)[:, None] for v in (cx, cy, R))
-    xs = cx + R * np.cos(angles).astype(np.float32)
-    ys = cy + R * np.sin(angles).astype(np.float32)
+    xs = R * np.cos(angles).astype(np.float32)
+    xs += cx  # in place: one (circles, angles) array a coordinate, not two
+    ys = R * np.sin(angles).astype(np.float32)
+    ys += cy
     H, W = rim.shape
     v = cv2.remap(rim, xs, ys, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     if ((cx - R >= 0) & (cx + R <= W - 1) & (cy - R >= 0) & (cy + R <= H - 1)).all():

@@ -49,7 +49,8 @@ SETUP_KEYS = ("seed", "frames", "initial_error", "altimeter_sigma_m", "realizati
 #: fitted over when the truths spread over a region.
 PLAN_ARCS = 24
 #: Bump when the in-memory render + detect path changes what it produces (cached detections are keyed by it).
-RENDER_VERSION = 1
+#: 2: the rim-circle search's lighter refinement grids (trn.detect.peaks.circle_fit_on_rim, 2026-12-24).
+RENDER_VERSION = 2
 
 
 def _pick(node) -> object:
