@@ -11,3 +11,5 @@ name: eval_detector
 
 task:
   publish_dir: ${paths.root_dir}/experiments/eval_detector
+  # the recall-precision trade along the centre threshold, from the same run (detector=cnn_moon runs at 0.35)
+  thresholds: [0.35, 0.4, 0.45, 0.5]

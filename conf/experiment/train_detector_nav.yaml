@@ -15,6 +15,8 @@
 # declared with every epoch at cnn_moon's threshold 0.35; amended after epoch 0 alone was scored, which showed
 # the fine-tune moved the heat's scale: at 0.35 its precision fell to 0.61, at 0.5 it was 0.89.)
 #   python -m trn.run +experiment=train_detector_nav task.threads=2
+# Tried in session 29 and not shipped (at most +0.011 F1 there, a worse centre): models/unetpp_moon_cpu's card,
+# "Tried and not shipped".
 defaults:
   - train_detector_world
   - _self_

@@ -474,6 +474,11 @@ REPORTS = [
             Row("of them off-centre: on a catalog crater, centre off by > 2 px (fraction)",
                 "cnn_moon_off_centre_fraction", "", "{:.3f}"),
             Row("images per second (this run, 2 cores)", "cnn_moon_images_per_s", "", "{:.1f}"),
+            *[r for t in ("0.40", "0.45", "0.50") for r in (  # the same run's detections with a peak >= t
+                Row(f"at centre threshold {t}: recall, every catalog crater >= 10 px, whole rim in the frame",
+                    f"cnn_moon_at{t}_catalog_in_frame_recall", ">= 0.80 (issue 15)", "{:.3f}"),
+                Row(f"at centre threshold {t}: precision, the same", f"cnn_moon_at{t}_catalog_in_frame_precision",
+                    ">= 0.90 (issue 15)", "{:.3f}"))],
             *detector_rows("cnn", "synthetic-Moon detector (the default until 2026-12-24)", sized=True),
             Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
             Row("Hough baseline: precision", "hough_precision", "", "{:.3f}")],
