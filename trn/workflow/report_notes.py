@@ -688,15 +688,22 @@ MC_5KM_SWITCH_NOTES = (
     "also works on real images (F1 0.608 on nac_dev against 0.079); the filter is better matched to its errors "
     "than before. Most of the growth is one error the truths share: steady-state cross-track position -58.9 m "
     "+/- 7.4 m (standard error over the 50 truths; was -2.4 +/- 8.7 m), along track +21.5 +/- 6.6 m (+15.2). It "
-    "has the size and sign of the detector's bias across the sun: -0.10 px in image x (east, near cross track on "
+    "has the size and sign of the detector's x bias: -0.10 px in image x (east, near cross track on "
     "these 85 deg tracks) in experiments/characterize_6500, 40 m at 390.6 m/px -- an offset every crater of every "
     "frame shares, which the filter can barely tell from a position error over these arcs (its common-offset "
-    "state takes a frame's shared error about the mean; this one is the mean). The next gain is there: a "
-    "detector whose centres do not lean away from the sun (the x bias grows for the 10-15 px craters, -0.18 px), "
-    "or the sun's direction "
-    "as a known bias the filter removes. The 25,000 frames rendered and detected at 23.0 frames/s on 2 cores "
+    "state takes a frame's shared error about the mean; this one is the mean). The next gain is there, but not "
+    "as a lean away from the sun: turned to 210 deg, most of the bias stays in image x (experiments/"
+    "eval_detector's notes), so a sun-frame correction would be the wrong model (session 29 wrote one and "
+    "reverted it); its source -- the heat peaks lean -0.18 px at 10-15 px, the rim circles +0.14 px at 20-30 px -- "
+    "is open. The 25,000 frames rendered and detected at 23.0 frames/s on 2 cores "
     "(18.1 min; the trials 42 s), where the int8 synthetic-Moon detector on the WAC-like mosaic ran at 52.3. "
-    "Session 27's mc_5km_moon (this set-up on 20 truths) ended at 88.5 m."
+    "Session 27's mc_5km_moon (this set-up on 20 truths) ended at 88.5 m. **Rerun in session 29** with the "
+    "lighter rim-circle grids (git 7ae7abc; the rows above): final 86.5 m (session 28: 86.2), steady state 87.8 "
+    "(87.6), RMS 1.20x the correlated bound (1.19x), NEES in band 0.970, cross track -59.2 +/- 7.5 m: the same to "
+    "within a truth's spread. Its render + detect ran at 12.9 frames/s (32 min; eval_detector beside it for its "
+    "first 3 min) where session 28's ran at 23.0, though make bench's detector section got faster the same day "
+    "(19.9 img/s on band patches against 17.4-18.0): the slowdown is outside the detector's extraction (the "
+    "render path or this machine's speed), not found this session."
 )
 
 MC_1KM_SWITCH_NOTES = (
@@ -715,7 +722,10 @@ MC_1KM_SWITCH_NOTES = (
     "refuses such fixes, is still on the old world (mc_1km_500_guarded: 250,000 frames, ~4.5 h here with this "
     "detector); its first 50 truths are no longer this experiment's (another world). The 25,000 pinhole frames "
     "rendered and detected at 13.3 frames/s on 2 cores (31 min, with the test suite and benchmarks beside it for "
-    "part of the time); the 500 trials 182 s."
+    "part of the time); the 500 trials 182 s. **Not rerun since session 29's lighter rim-circle grids** (git "
+    "7ae7abc, RENDER_VERSION 2): these rows are session 28's detections; a fresh `make mc-1km` redoes them with "
+    "the new search (on the band's patches it moved eval_detector's rows by at most 0.001 and mc_5km's as its "
+    "README says) -- ~35 min on 2 cores, left for the next session."
 )
 
 WHITE_SWITCH_NOTES = (
