@@ -652,8 +652,9 @@ EVAL_DETECTOR_NOTES = (
     "-0.044) px (`python -m trn.run +experiment=eval_detector task.split=train data.datasets.train.n=100 "
     "data.datasets.train.seed=7 task.publish=false task.baseline=null '~task.also'`, with and without "
     "`map.source.sun_azimuth_deg=210`): its y part turns with the sun, a larger x part (~-0.09 px) stays in image "
-    "x; its source is open. The images per second here are for these patches, whose few large craters keep the "
-    "refinement cheap; make bench's scenes hold many more (README)."
+    "x; its source is open. The images per second here (10.6; session 28: 23.2) fell with the machine, not the "
+    "code: the synthetic-Moon detector beside it, whose code did not change, fell from 34.5 to 17.6 the same "
+    "way (the rim-circle search itself got faster: make bench, README)."
 )
 
 CHARACTERIZE_NOTES = (
@@ -702,8 +703,9 @@ MC_5KM_SWITCH_NOTES = (
     "(87.6), RMS 1.20x the correlated bound (1.19x), NEES in band 0.970, cross track -59.2 +/- 7.5 m: the same to "
     "within a truth's spread. Its render + detect ran at 12.9 frames/s (32 min; eval_detector beside it for its "
     "first 3 min) where session 28's ran at 23.0, though make bench's detector section got faster the same day "
-    "(19.9 img/s on band patches against 17.4-18.0): the slowdown is outside the detector's extraction (the "
-    "render path or this machine's speed), not found this session."
+    "(19.9 img/s on band patches against 17.4-18.0). The machine, not the code: the synthetic-Moon detector, "
+    "whose code did not change, ran at half its session-28 speed in the same evening's eval_detector (17.6 "
+    "against 34.5 img/s), while make bench's short runs kept theirs -- a slowdown under sustained load."
 )
 
 MC_1KM_SWITCH_NOTES = (
