@@ -48,7 +48,8 @@ SETUP_KEYS = ("seed", "frames", "initial_error", "altimeter_sigma_m", "realizati
 #: Planned arcs (the nominal and this many less one drawn like the truths) the Gauss-Markov acceleration model is
 #: fitted over when the truths spread over a region.
 PLAN_ARCS = 24
-#: Bump when the in-memory render + detect path changes what it produces (cached detections are keyed by it).
+#: Bump when the render + detect path changes what it produces: the cached detections are keyed by it (the
+#: Monte Carlo's here, characterize's in trn.tasks.characterize), their code is not.
 #: 2: the rim-circle search's lighter refinement grids (trn.detect.peaks.circle_fit_on_rim, 2026-12-24).
 RENDER_VERSION = 2
 

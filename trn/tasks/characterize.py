@@ -20,6 +20,7 @@ from trn.data.dataset_folder import read_dataset
 from trn.data.splits import dataset_folder
 from trn.eval import characterize as ch
 from trn.geo.cameras import nadir_pose
+from trn.sim.setup import RENDER_VERSION
 from trn.workflow.publish import publish
 
 log = logging.getLogger(__name__)
@@ -30,7 +31,7 @@ def _work_folder(cfg: DictConfig, dataset: Path, n_images: int) -> Path:
     c = cfg.characterize
     det = OmegaConf.to_container(cfg.detector, resolve=True)
     key = {"dataset": dataset.name, "detector": det, "tau_px": c.get("wide_tau_px") or c.tau_px,
-           "chunk_size": c.chunk_size, "n": n_images}  # fmt: skip
+           "chunk_size": c.chunk_size, "n": n_images, "render": RENDER_VERSION}  # fmt: skip
     if "checkpoint" in det:
         key["checkpoint_sha256"] = file_digest(Path(det["checkpoint"]))
     return Path(cfg.paths.cache_dir) / "characterize" / f"{cfg.get('name', 'characterize')}-{config_hash(key)}"
