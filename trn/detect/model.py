@@ -287,8 +287,9 @@ class CraterDetector(pl.LightningModule):
 
         tta (test-time augmentation): "none", "rot180" (the mean of the image's maps and its half-turned copy's,
         turned back: 2x the work; it cancels any constant centre offset the network has in its own frame, in x
-        and y), "flips" (the mean of the maps of the image and its three mirror images, un-mirrored: 4x) or
-        "dihedral" (also the four transposed ones: 8x). The training
+        and y), "hflip" (with its left-right mirror image: 2x; it cancels a constant offset in x alone, and any
+        x offset that follows the sun's north-south part), "flips" (the mean of the maps of the image and its
+        three mirror images, un-mirrored: 4x) or "dihedral" (also the four transposed ones: 8x). The training
         draws any sun azimuth and flips, so every mirror image is a fair sample; the mean is a cheap ensemble."""
         check_tta(tta)
         self.eval()
@@ -296,10 +297,7 @@ class CraterDetector(pl.LightningModule):
             batch = torch.stack([to_tensors(im)["image"] for im in images[start : start + batch_size]])
             batch = batch.to(self.device)
             out = 0.0
-            for transpose, flip in TTA_VIEWS[tta]:
-                view = batch.transpose(-1, -2) if transpose else batch
-                view = view.flip(flip) if flip else view
-                maps = self._maps(view.contiguous())
+            for (transpose, flip), maps in zip(TTA_VIEWS[tta], self._views_maps(batch, TTA_VIEWS[tta]), strict=True):
                 if flip:
                     maps = maps.flip(flip)
                     if maps.shape[1] == 5:  # a mirrored view's offset points the other way along that axis
@@ -310,6 +308,26 @@ class CraterDetector(pl.LightningModule):
                         maps = maps[:, [0, 1, 2, 4, 3]]
                 out = out + maps
             yield from (out / len(TTA_VIEWS[tta])).cpu().numpy()
+
+    def _views_maps(self, batch: torch.Tensor, views: list[tuple]) -> list[torch.Tensor]:
+        """The maps of each view (transposed and/or flipped) of `batch`, in the views' frames. Two views of
+        one shape share a forward pass (a batch twice the size: 1.1-1.2x the images/s of two passes on 2
+        CPU cores, for twice the activation memory of one)."""
+        seen = []
+        for transpose, flip in views:
+            view = batch.transpose(-1, -2) if transpose else batch
+            seen.append(view.flip(flip) if flip else view)
+        maps: list[torch.Tensor | None] = [None] * len(seen)
+        k = 0
+        while k < len(seen):
+            if k + 1 < len(seen) and seen[k + 1].shape == seen[k].shape:
+                both = self._maps(torch.cat([seen[k], seen[k + 1]]).contiguous())
+                maps[k], maps[k + 1] = both[: len(batch)], both[len(batch) :]
+                k += 2
+            else:
+                maps[k] = self._maps(seen[k].contiguous())
+                k += 1
+        return maps
 
     def detect(self, images: list[np.ndarray], batch_size: int = 8, tta: str = "none", **extraction) -> list:
         """Detections (DataFrames of x, y, a, b, theta_deg, score) for grey uint8 images."""
@@ -327,6 +345,7 @@ class CraterDetector(pl.LightningModule):
 TTA_VIEWS = {
     "none": [(False, ())],
     "rot180": [(False, ()), (False, (-2, -1))],
+    "hflip": [(False, ()), (False, (-1,))],
     "flips": [(False, ()), (False, (-1,)), (False, (-2,)), (False, (-2, -1))],
     "dihedral": [(t, f) for t in (False, True) for f in ((), (-1,), (-2,), (-2, -1))],
 }
