@@ -225,11 +225,6 @@ def test_test_time_augmentation_is_the_mean_of_the_unmirrored_views(tmp_path):
     np.testing.assert_allclose(half_turn, (maps[0] + maps[3][:, ::-1, ::-1]) / 2, atol=1e-5)
     mirror = next(model.probabilities([im], tta="hflip"))
     np.testing.assert_allclose(mirror, (maps[0] + maps[1][:, :, ::-1]) / 2, atol=1e-5)
-    # two views share a forward pass: the same maps as one pass per view, for every image of a batch
-    batch = [im, views[3]]
-    paired = np.stack(list(model.probabilities([np.ascontiguousarray(v) for v in batch], tta="rot180")))
-    alone = np.stack([next(model.probabilities([np.ascontiguousarray(v)], tta="rot180")) for v in batch])
-    np.testing.assert_allclose(paired, alone, atol=1e-5)
     square = rng.integers(0, 255, (64, 64), dtype=np.uint8)
     eight = next(model.probabilities([square], tta="dihedral"))
     transposed = [np.ascontiguousarray(v.T) for v in (square, square[:, ::-1], square[::-1], square[::-1, ::-1])]

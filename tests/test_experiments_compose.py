@@ -105,3 +105,22 @@ def test_the_catalog_listing_changes_the_trials_key_not_the_detections(tmp_path:
     assert _detections_key(cfg, *job) == _detections_key(other, *job)
     setup = setup_of(cfg.task)
     assert trial_folder(cfg, setup, "mc_5km") != trial_folder(other, setup, "mc_5km")
+
+
+def test_a_detectors_batch_size_changes_no_cache_key_its_threshold_does(tmp_path: Path):
+    """How many images a forward pass takes changes the speed, not the detections: Monte Carlo and characterize
+    caches made at one batch size serve another; a centre threshold is a different detector."""
+    import numpy as np
+
+    from trn.sim.setup import _detections_key, detector_key
+
+    cfg = compose_experiment("mc_5km", tmp_path)
+    job = ({"n": 2}, np.zeros(3))
+    other = cfg.copy()
+    other.detector.batch_size = 64
+    assert _detections_key(cfg, *job) == _detections_key(other, *job)
+    threshold = cfg.copy()
+    threshold.detector.center_threshold = 0.9
+    assert _detections_key(cfg, *job) != _detections_key(threshold, *job)
+    wrapped = {"_target_": "MultiScaleDetector", "zoom": 2.0, "detector": {"checkpoint": "x", "batch_size": 16}}
+    assert detector_key(wrapped) == {"_target_": "MultiScaleDetector", "zoom": 2.0, "detector": {"checkpoint": "x"}}

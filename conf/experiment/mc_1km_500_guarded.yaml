@@ -6,21 +6,17 @@
 # what trn recommends.
 defaults:
   - mc_1km_500
-  # Still on the Moon and detector before issue 15's default switch (2026-12-24): its 250,000 frames take ~50 min
-  # with this int8 synthetic-Moon detector on the WAC-like mosaic, and ~4.5 h with the default world's camera
-  # and the detector for both Moons (~16 frames/s on 2 cores) -- more than a session here. Rerun on the
-  # default with `world=moonlike detector=cnn_moon` where the machine time is.
-  - override /world: synthetic
-  - override /detector: cnn_int8
+  # On the default world and detector (world=moonlike, detector=cnn_moon) since session 30; until then the
+  # synthetic Moon's (`world=synthetic detector=cnn_int8 task.realizations=500` reruns that form).
   - _self_
 
 name: mc_1km_500_guarded
 
 task:
-  # a truth per trial (issue 17's independent realizations): 250,000 frames to render and detect, cached per truth
-  # (an interrupted run resumes); the bare mc_1km_500 shared these truths' first 50 (task.realizations: 50) until
-  # it moved to the default world on 2026-12-24: the two now fly different Moons and detectors
-  realizations: 500
+  # The bare form's 50 truths (10 initial errors each), whose frames it has rendered and detected already: a
+  # truth per trial (issue 17's independent realizations, task.realizations=500) is 250,000 frames of the default
+  # world's camera and detector, ~5 h on 2 cores. On world=synthetic it ran 500 (until session 30).
+  realizations: 50
   publish_dir: ${paths.root_dir}/experiments/mc_1km_500_guarded
 
 matcher:

@@ -5,10 +5,8 @@
 defaults:
   - mc_1km_500
   - override /camera: ortho
-  # still on the Moon before issue 15's default switch (2026-12-24), as its published numbers are: world=moonlike
-  # (with detector=cnn_moon) reruns it on the default
-  - override /world: synthetic
-  - override /detector: cnn_int8
+  # on the default world and detector (world=moonlike, detector=cnn_moon) since session 30; until then
+  # `world=synthetic detector=cnn_int8`
 
 name: mc_ortho_no_altimeter
 

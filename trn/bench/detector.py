@@ -141,6 +141,14 @@ def run(batch: int = 8) -> dict[str, float]:
               f"({frozen / 20.0:.2f}x the target), {frozen_band:7.1f} img/s on the band patches "
               f"({frozen_band / 20.0:.2f}x)")  # fmt: skip
         out["default_detect_frozen_img_s"], out["default_detect_band_frozen_img_s"] = frozen, frozen_band
+        # the forward pass's batch: detector=cnn_moon runs 4 images at a time (16 until session 30: on 2 cores the
+        # larger batch's activations outgrow the caches)
+        big = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta,
+                          extraction=dict(default.extraction), batch_size=16)  # fmt: skip
+        big_band = _rate(lambda: big.detect(patches), 16, 2)
+        print(f"    the same in batches of 16 (the setting until session 30) on the band patches: {big_band:7.1f} "
+              f"img/s (batches of {default.batch_size}: {band / big_band:.2f}x that)")  # fmt: skip
+        out["default_detect_band_batch16_img_s"] = big_band
         # its parts' shares: without the rim-circle refinement of large peaks, and without the half turn as well
         peaks_only = {k: v for k, v in default.extraction.items() if not k.startswith("rim_")}
         plain = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta, extraction=peaks_only)

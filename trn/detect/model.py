@@ -297,7 +297,10 @@ class CraterDetector(pl.LightningModule):
             batch = torch.stack([to_tensors(im)["image"] for im in images[start : start + batch_size]])
             batch = batch.to(self.device)
             out = 0.0
-            for (transpose, flip), maps in zip(TTA_VIEWS[tta], self._views_maps(batch, TTA_VIEWS[tta]), strict=True):
+            for transpose, flip in TTA_VIEWS[tta]:
+                view = batch.transpose(-1, -2) if transpose else batch
+                view = view.flip(flip) if flip else view
+                maps = self._maps(view.contiguous())
                 if flip:
                     maps = maps.flip(flip)
                     if maps.shape[1] == 5:  # a mirrored view's offset points the other way along that axis
@@ -308,26 +311,6 @@ class CraterDetector(pl.LightningModule):
                         maps = maps[:, [0, 1, 2, 4, 3]]
                 out = out + maps
             yield from (out / len(TTA_VIEWS[tta])).cpu().numpy()
-
-    def _views_maps(self, batch: torch.Tensor, views: list[tuple]) -> list[torch.Tensor]:
-        """The maps of each view (transposed and/or flipped) of `batch`, in the views' frames. Two views of
-        one shape share a forward pass (a batch twice the size: 1.1-1.2x the images/s of two passes on 2
-        CPU cores, for twice the activation memory of one)."""
-        seen = []
-        for transpose, flip in views:
-            view = batch.transpose(-1, -2) if transpose else batch
-            seen.append(view.flip(flip) if flip else view)
-        maps: list[torch.Tensor | None] = [None] * len(seen)
-        k = 0
-        while k < len(seen):
-            if k + 1 < len(seen) and seen[k + 1].shape == seen[k].shape:
-                both = self._maps(torch.cat([seen[k], seen[k + 1]]).contiguous())
-                maps[k], maps[k + 1] = both[: len(batch)], both[len(batch) :]
-                k += 2
-            else:
-                maps[k] = self._maps(seen[k].contiguous())
-                k += 1
-        return maps
 
     def detect(self, images: list[np.ndarray], batch_size: int = 8, tta: str = "none", **extraction) -> list:
         """Detections (DataFrames of x, y, a, b, theta_deg, score) for grey uint8 images."""

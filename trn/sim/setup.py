@@ -120,8 +120,21 @@ def _without_listing(node: object) -> object:
     return out
 
 
+#: Detector settings that change how fast it runs, not what it finds: left out of the cache keys.
+SPEED_SETTINGS = ("batch_size",)
+
+
+def detector_key(detector_cfg) -> dict:
+    """A detector's config as the caches of its detections key it: without SPEED_SETTINGS (also in a wrapped
+    detector's), so a faster batch reuses what a slower one detected."""
+    det = _pick(detector_cfg)
+    if not isinstance(det, dict):
+        return det
+    return {k: detector_key(v) if k == "detector" else v for k, v in det.items() if k not in SPEED_SETTINGS}
+
+
 def _detections_key(cfg: DictConfig, truth: dict, phi: np.ndarray) -> dict:
-    det_cfg = _pick(cfg.detector)
+    det_cfg = detector_key(cfg.detector)
     key = {"detector": det_cfg, "truth": truth, "camera": _pick(cfg.camera), "map": render_key(cfg.map),
            "normalize": _pick(cfg.data.normalize), "pointing": hashlib.sha256(phi.tobytes()).hexdigest()[:16],
            "render": RENDER_VERSION}  # fmt: skip

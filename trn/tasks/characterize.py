@@ -11,7 +11,7 @@ from pathlib import Path
 import cv2
 import pandas as pd
 from hydra.utils import instantiate
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from tqdm import tqdm
 
 from trn.config import group_choice
@@ -20,7 +20,7 @@ from trn.data.dataset_folder import read_dataset
 from trn.data.splits import dataset_folder
 from trn.eval import characterize as ch
 from trn.geo.cameras import nadir_pose
-from trn.sim.setup import RENDER_VERSION
+from trn.sim.setup import RENDER_VERSION, detector_key
 from trn.workflow.publish import publish
 
 log = logging.getLogger(__name__)
@@ -29,7 +29,7 @@ PAPER = {"matches": 80293, "radial_mean_px": 0.8163, "radial_std_px": 0.4285}
 
 def _work_folder(cfg: DictConfig, dataset: Path, n_images: int) -> Path:
     c = cfg.characterize
-    det = OmegaConf.to_container(cfg.detector, resolve=True)
+    det = detector_key(cfg.detector)
     key = {"dataset": dataset.name, "detector": det, "tau_px": c.get("wide_tau_px") or c.tau_px,
            "chunk_size": c.chunk_size, "n": n_images, "render": RENDER_VERSION}  # fmt: skip
     if "checkpoint" in det:

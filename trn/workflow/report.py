@@ -17,6 +17,7 @@ from trn.workflow.report_notes import (  # the prose, apart from the tables
     EVAL_REAL_MOON_NOTES,
     FIELD_REALIZATION_NOTES,
     GUARDED_SESSION15_NOTES,
+    GUARDED_SWITCH_NOTES,
     KNOWN_FIELD_SWITCH_NOTES,
     MC_1KM_GUARDED_PREDECESSOR,
     MC_1KM_SWITCH_NOTES,
@@ -386,7 +387,7 @@ REPORTS = [
            "(world=moonlike, map=world_sensed) with the default detector (detector=cnn_moon), as mc_5km; until then "
            "world=synthetic's WAC-like mosaic with the synthetic-Moon network's int8 copy "
            "(conf/detector/cnn_int8.yaml; the float network until 2026-12-17). trn's guarded variant: "
-           "mc_1km_500_guarded (still on the old world).",
+           "mc_1km_500_guarded (on this world and these truths since session 30).",
            "make mc-1km    # = python -m trn.run +experiment=mc_1km_500",
            MC_1KM_ROWS,
            MC_FIGURES,
@@ -421,7 +422,7 @@ REPORTS = [
            TRUTH_NOTES + ERROR_MODEL_NOTES + MC_1KM_GUARDED_PREDECESSOR + SPREAD_NOTES + RADIAL_PULL_NOTES
            + GUARDED_SESSION15_NOTES + SESSION17_NOTES + SESSION18_NOTES + SESSION19_CATALOG_NOTES
            + SESSION19_GUARDED_NOTES + SESSION20_GUARDED_NOTES + SESSION21_GUARDED_NOTES
-           + SESSION22_GUARDED_NOTES + SESSION23_GUARDED_NOTES),
+           + SESSION22_GUARDED_NOTES + SESSION23_GUARDED_NOTES + GUARDED_SWITCH_NOTES),
     Report("mc_ortho_no_altimeter", "Orthographic patches without the altimeter (observability)",
            "mc_1km_500's set-up with the paper's orthographic camera: pixel positions depend only on the direction "
            "of r, so the altitude error is never corrected and grows through the orbit's dynamics. Since the truths "

@@ -540,6 +540,25 @@ SESSION23_GUARDED_NOTES = (
     "inside 3 sigma >= 0.99, RMS <= 2x the correlated bound) now hold."
 )
 
+#: mc_1km_500_guarded moved to the default world and detector (session 30).
+GUARDED_SWITCH_NOTES = (
+    " **The default switch (session 30).** Since session 30 this runs on the default world as a camera sees it with "
+    "the detector for both Moons (world=moonlike, detector=cnn_moon; the rows above), on the bare form's 50 "
+    "truths with 10 initial errors each (task.realizations: 50), whose 25,000 frames mc_1km_500 renders and "
+    "detects: a truth per trial (task.realizations=500, issue 17's independent realizations) is 250,000 frames "
+    "with this camera and detector, ~5 h on 2 cores, more than a session here. Final error 83.9 m (mean; RMS 89.6 "
+    "m), steady state 86.1 m (the paper: 50-100 m), steady-state velocity error 0.248 m/s, lock lost on none of "
+    "the 500 trials, 3.7 matches a frame, 0.988 right; steady-state NEES 5.67 (6 expected). The NEES band holds on "
+    "0.20 of the frames over all trials but 0.68 over one trial per truth: ten trials share each truth, and with "
+    "it the error that truth's frames share (a steady-state cross-track error of -35.3 +/- 7.8 m over the 50 "
+    "truths, the detector's sun lean: experiments/eval_detector), so the ensemble mean moves more than its band "
+    "allows for independent trials; the one-per-truth row is the one to read. On world=synthetic with the "
+    "synthetic-Moon int8 detector and 500 truths (published until session 30, git 0085068: `python -m trn.run "
+    "+experiment=mc_1km_500_guarded world=synthetic detector=cnn_int8 task.realizations=500 task.publish=false`): "
+    "final 81.2 m, steady state 83.4 m, 0.254 m/s, lock lost 0.004, NEES in band 0.88 (one per truth 0.88), "
+    "std between truths 36.6 m (here 30.3 m over 50). The trials ran in 285 s on the cached frames."
+)
+
 
 SESSION18_NOTES = (
     " **The camera's scale error (2026-12-18, session 18).** The along-track excess is not the CNN's. With the "
@@ -734,10 +753,12 @@ MC_1KM_SWITCH_NOTES = (
     "refuses such fixes, is still on the old world (mc_1km_500_guarded: 250,000 frames, ~4.5 h here with this "
     "detector); its first 50 truths are no longer this experiment's (another world). The 25,000 pinhole frames "
     "rendered and detected at 13.3 frames/s on 2 cores (31 min, with the test suite and benchmarks beside it for "
-    "part of the time); the 500 trials 182 s. **Not rerun since session 29's lighter rim-circle grids** (git "
-    "7ae7abc, RENDER_VERSION 2): these rows are session 28's detections; a fresh `make mc-1km` redoes them with "
-    "the new search (on the band's patches it moved eval_detector's rows by at most 0.001 and mc_5km's as its "
-    "README says) -- ~35 min on 2 cores, left for the next session."
+    "part of the time); the 500 trials 182 s. **Rerun in session 30** with session 29's lighter rim-circle grids "
+    "(git 7ae7abc, RENDER_VERSION 2; the rows above): lock lost 0.234 (session 28: 0.244), the converged runs' "
+    "final error 119.1 m (118.8), steady-state velocity error 2.72 m/s (2.75), steady-state NEES 172 (172), "
+    "2.02 matches a frame, 0.951 right (0.951): the same to within the trials' spread; render + detect 10.4 "
+    "frames/s (40 min, with other work beside it). Since session 30 the guarded variant flies these same 50 "
+    "truths on this world (experiments/mc_1km_500_guarded): lock lost 0.000, final 83.9 m."
 )
 
 WHITE_SWITCH_NOTES = (
