@@ -25,6 +25,7 @@ from trn.workflow.report_notes import (  # the prose, apart from the tables
     MC_5KM_PREDECESSOR,
     MC_5KM_SENSED_NOTES,
     MC_5KM_SWITCH_NOTES,
+    ORTHO_SWITCH_NOTES,
     RADIAL_PULL_NOTES,
     SESSION17_NOTES,
     SESSION18_NOTES,
@@ -432,7 +433,7 @@ REPORTS = [
            "horizontal error 6.3 m, altitude 731 m, 0.17 converged. Until 2026-12-18 (git d5709bd) 38 of the 100 "
            "trials stopped at frame 0 on a round-off asymmetry of the filter's prior (experiments/mc_1km_500 has "
            "it); they now fly on: lock lost 0.94 -> 0.92, and the means are over all 100 trials (final 3D error "
-           "1,771 m over the 62 flying then, 2,577 m over all now).",
+           "1,771 m over the 62 flying then, 2,577 m over all now)." + ORTHO_SWITCH_NOTES,
            "python -m trn.run +experiment=mc_ortho_no_altimeter",
            [Row("initial 3D position error (m, mean)", "initial_pos_mean_m"),
             Row("final horizontal error (m, mean)", "final_horiz_mean_m"),

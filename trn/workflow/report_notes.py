@@ -672,10 +672,10 @@ EVAL_DETECTOR_NOTES = (
     "map.source.sun_azimuth_deg=30,120,210,300`, session 30) the matched centres' bias is (+0.110, +0.025), "
     "(-0.120, -0.004), (-0.074, -0.045) and (+0.122, -0.009) px for the sun at 30, 120, 210 and 300 deg: opposite "
     "suns give opposite x biases, and the four average to (+0.010, -0.008) px. Session 29 had read the 120 and "
-    "210 deg pair alone as a fixed x offset, wrongly. The lean is not simply away from the sun: most of it is in "
-    "image x whatever the azimuth (fitted to the four runs' matches, x bias = -0.06 px x the sun's east part "
-    "-0.14 px x its south part, y bias within 0.04 px), a chiral lean that the half turn keeps and a left-right "
-    "mirror view would cancel: `detector.tta=hflip` in place of the half turn (same cost) takes the 120 deg "
+    "210 deg pair alone as a fixed x offset, wrongly. The lean is not simply away from the sun: at every azimuth "
+    "most of it is in image x (0.07-0.12 px against at most 0.045 in y), for suns from the north and south as "
+    "for those from the east and west -- a chiral part that the half turn keeps and a left-right mirror view "
+    "would cancel: `detector.tta=hflip` in place of the half turn (same cost) takes the 120 deg "
     "bias to (-0.032, -0.054) px but costs 0.012 F1 over the four suns (0.794 against 0.806), so it is not "
     "shipped. "
     "The images per second here (10.6; session 28: 23.2) fell with the machine, not the "
@@ -782,4 +782,18 @@ KNOWN_FIELD_SWITCH_NOTES = (
     "under-confident here, and its RMS lies below the bound, which a 50-trial RMS over strongly correlated frames "
     "can do by chance; not analysed further. On world=synthetic (git 21facdf): 4.8 m final, 5.8 m RMS, 1.11x the "
     "bound (5.2 m), NEES in band 0.994."
+)
+
+
+#: mc_ortho_no_altimeter moved to the default world and detector (session 30).
+ORTHO_SWITCH_NOTES = (
+    " **The default switch (session 30).** Since session 30 on the default world as a camera sees it with the "
+    "detector for both Moons (world=moonlike, detector=cnn_moon; the rows above; 25,000 orthographic frames "
+    "rendered and detected at 15.6 frames/s, the 100 trials 41 s): final horizontal error 827.8 m, altitude 1,460.8 "
+    "m, 3D 1,894.8 m (mean over all 100 trials); 0.12 converged (those end at 142.6 m), 2.04 matches a frame, "
+    "0.952 right. On world=synthetic with the synthetic-Moon int8 detector (published until then, git 0085068: "
+    "`python -m trn.run +experiment=mc_ortho_no_altimeter world=synthetic detector=cnn_int8 task.publish=false`): "
+    "horizontal 1,614.4 m, altitude 1,628.2 m, 3D 2,671.3 m. The finding stands on either Moon: the altitude "
+    "error stays near its start (1,460.8 m, and the white-error bound of the 3D position stays at 845 m), while "
+    "more trials hold the horizontal fix on the denser world."
 )
