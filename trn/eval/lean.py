@@ -1,0 +1,151 @@
+"""The detector's centre lean by crater size and sun, and what a correction for it would buy.
+
+A shaded crater's detected centre leans with the light: by an amount that depends on the crater's size (the
+network's heat peak and its rim-circle refinement lean apart) and turns with the sun's azimuth. A camera knows
+its sun, so such a lean could be subtracted -- but only a measurement says whether that helps the score.
+This fits, per detected-radius bin, x and y leans linear in (1, sin az, cos az) -- whatever the image's
+azimuth convention, the sun's image-frame direction is a linear mix of those -- on some images, subtracts
+them on the others, and reports the matched centres' bias, radial mean and radial std before and after.
+
+    python -m trn.eval.lean RUN_DIR [RUN_DIR ...]
+
+where each RUN_DIR is an `eval_detector` run (its `.hydra/config.yaml` and `detections.csv`), e.g. the four
+of `python -m trn.run -m +experiment=eval_detector task.split=train data.datasets.train.n=100
+data.datasets.train.seed=7 task.publish=false task.baseline=null '~task.also'
+map.source.sun_azimuth_deg=30,120,210,300` (places outside the held-out band).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from trn.eval.metrics import match
+
+#: detected-radius bin edges (px): the heat-peak sizes below ~10 px, the rim-circle sizes above
+RADIUS_EDGES_PX = (0.0, 6.0, 8.0, 10.0, 13.0, 17.0, 22.0, 30.0, 45.0, np.inf)
+#: pairs are taken within this wide gate so a correction can bring a detection inside the score's tau
+WIDE_GATE_PX = 3.0
+
+
+def matched_offsets(det: pd.DataFrame, truth: pd.DataFrame, size: tuple[int, int], min_diameter_px: float = 10.0,
+                    gate_px: float = WIDE_GATE_PX) -> pd.DataFrame:  # fmt: skip
+    """One image's matched pairs (one-to-one within `gate_px`) of craters >= min_diameter_px with the whole
+    rim in the frame: r (the detection's radius), dx, dy (detection - truth, px)."""
+    P, T = det[["x", "y"]].to_numpy(float), truth[["x", "y"]].to_numpy(float)
+    i, j = match(P, T, gate_px)
+    x, y, a = (truth[c].to_numpy(float)[j] for c in ("x", "y", "a"))
+    keep = (x - a >= 0) & (y - a >= 0) & (x + a <= size[0] - 1) & (y + a <= size[1] - 1) & (2 * a >= min_diameter_px)
+    i, j = i[keep], j[keep]
+    return pd.DataFrame({"r": det["a"].to_numpy(float)[i], "dx": P[i, 0] - T[j, 0], "dy": P[i, 1] - T[j, 1]})
+
+
+def _design(table: pd.DataFrame) -> np.ndarray:
+    az = np.radians(table["sun_azimuth_deg"].to_numpy(float))
+    return np.c_[np.ones(len(table)), np.sin(az), np.cos(az)]
+
+
+def _bins(table: pd.DataFrame, edges) -> np.ndarray:
+    return np.digitize(table["r"].to_numpy(float), np.asarray(edges)[1:-1])
+
+
+def fit_lean(table: pd.DataFrame, edges=RADIUS_EDGES_PX) -> dict[int, np.ndarray]:
+    """Per radius bin (index into `edges`), the least-squares (3, 2) coefficients of (dx, dy) on
+    (1, sin az, cos az). A bin with fewer distinct suns than terms gets the minimum-norm fit."""
+    coef, b = {}, _bins(table, edges)
+    for k in np.unique(b):
+        g = table[b == k]
+        coef[int(k)] = np.linalg.lstsq(_design(g), g[["dx", "dy"]].to_numpy(float), rcond=None)[0]
+    return coef
+
+
+def apply_lean(table: pd.DataFrame, coef: dict[int, np.ndarray], edges=RADIUS_EDGES_PX) -> pd.DataFrame:
+    """The table with its fitted lean subtracted from dx, dy (bins the fit never saw are left alone)."""
+    lean, b, A = np.zeros((len(table), 2)), _bins(table, edges), _design(table)
+    for k, c in coef.items():
+        lean[b == k] = A[b == k] @ c
+    return table.assign(dx=table["dx"] - lean[:, 0], dy=table["dy"] - lean[:, 1])
+
+
+def centre_stats(table: pd.DataFrame, tau_px: float = 2.0) -> dict[str, float]:
+    """The pairs within tau: how many, and their radial mean and std and x, y bias (eval_detector's rule)."""
+    r = np.hypot(table["dx"], table["dy"]).to_numpy()
+    m = r <= tau_px
+    return {"matches": int(m.sum()), "radial_mean_px": float(r[m].mean()), "radial_std_px": float(r[m].std()),
+            "dx_mean_px": float(table["dx"][m].mean()), "dy_mean_px": float(table["dy"][m].mean())}  # fmt: skip
+
+
+def cross_validated(table: pd.DataFrame, edges=RADIUS_EDGES_PX, tau_px: float = 2.0) -> pd.DataFrame:
+    """Two folds by image (even and odd frames): the lean fitted on one, subtracted on the other; a row per
+    (fold, sun) with the centre statistics before and after."""
+    rows = []
+    even = table["frame"].to_numpy() % 2 == 0
+    for fold, (fit_on, test_on) in {"even->odd": (even, ~even), "odd->even": (~even, even)}.items():
+        coef = fit_lean(table[fit_on], edges)
+        test = table[test_on]
+        for sun, g in test.groupby("sun_azimuth_deg"):
+            before, after = centre_stats(g, tau_px), centre_stats(apply_lean(g, coef, edges), tau_px)
+            rows.append({"fold": fold, "sun_azimuth_deg": sun, **{f"{k}_before": v for k, v in before.items()},
+                         **{f"{k}_after": v for k, v in after.items()}})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def offsets_from_run(run_dir: str | Path) -> pd.DataFrame:
+    """An eval_detector run's matched pairs (frame, sun_azimuth_deg, r, dx, dy) against its dataset's labels."""
+    import cv2
+    from omegaconf import OmegaConf
+
+    from trn.config import register_resolvers
+    from trn.data.dataset_folder import read_dataset
+    from trn.data.splits import dataset_folder
+
+    run_dir = Path(run_dir)
+    config, found = run_dir / ".hydra" / "config.yaml", run_dir / "detections.csv"
+    for need in (config, found):
+        if not need.is_file():
+            raise FileNotFoundError(f"{need}: not found -- expected an eval_detector run folder")
+    register_resolvers()
+    cfg = OmegaConf.load(config)
+    sun = OmegaConf.select(cfg, "map.source.sun_azimuth_deg")
+    if sun is None:
+        raise ValueError(f"{config}: no map.source.sun_azimuth_deg -- the run's map has no sun to fit a lean to")
+    folder, _ = dataset_folder(cfg, cfg.task.split)
+    frames, truth = read_dataset(folder)
+    det = pd.read_csv(found).rename(columns={"ellipseCenterX(px)": "x", "ellipseCenterY(px)": "y",
+                                             "ellipseSemimajor(px)": "a", "inputImage": "image"})  # fmt: skip
+    h, w = cv2.imread(str(folder / frames["image"].iloc[0]), cv2.IMREAD_GRAYSCALE).shape
+    frame_of = dict(zip(frames["image"], frames["frame"].astype(int), strict=True))
+    parts = []
+    for image, d in det.groupby("image"):
+        f = frame_of[image]
+        parts.append(matched_offsets(d, truth[truth["frame"] == f], (w, h)).assign(frame=f))
+    return pd.concat(parts, ignore_index=True).assign(sun_azimuth_deg=float(sun))
+
+
+def main(argv: list[str] | None = None) -> pd.DataFrame:
+    parser = argparse.ArgumentParser(prog="python -m trn.eval.lean", description=__doc__.split("\n\n")[0])
+    parser.add_argument("runs", nargs="+", help="eval_detector run folders, one sun each")
+    parser.add_argument("--tau-px", type=float, default=2.0, help="the score's match threshold (default 2)")
+    args = parser.parse_args(argv)
+    table = pd.concat([offsets_from_run(r) for r in args.runs], ignore_index=True)
+    b = pd.cut(table["r"], RADIUS_EDGES_PX)
+    print("mean lean (px) by sun and detected radius:")
+    print(table.groupby(["sun_azimuth_deg", b], observed=True)[["dx", "dy"]].agg(["mean", "count"]).round(3))
+    result = cross_validated(table, tau_px=args.tau_px)
+    print("\nfitted on one half of the images, subtracted on the other:")
+    print(result.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    avg = result.mean(numeric_only=True)
+    print(
+        "\nmean over folds and suns: "
+        + ", ".join(
+            f"{k} {avg[f'{k}_before']:.3f} -> {avg[f'{k}_after']:.3f}" for k in ("radial_mean_px", "radial_std_px")
+        )
+    )
+    return result
+
+
+if __name__ == "__main__":
+    main()
