@@ -47,3 +47,12 @@ def test_pairs_keep_only_framed_craters_of_the_scored_size():
 def test_a_folder_that_is_no_run_is_named(tmp_path):
     with pytest.raises(FileNotFoundError, match="config.yaml"):
         offsets_from_run(tmp_path)
+
+
+def test_the_figure_draws_a_line_per_sun(tmp_path):
+    from trn.eval.lean import lean_figure
+
+    fig = lean_figure(_pairs(0.3))
+    assert [len(ax.get_lines()) for ax in fig.axes] == [5, 5]  # four suns and the zero line, in x and in y
+    fig.savefig(tmp_path / "lean.png")
+    assert (tmp_path / "lean.png").stat().st_size > 0

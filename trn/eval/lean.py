@@ -7,7 +7,7 @@ This fits, per detected-radius bin, x and y leans linear in (1, sin az, cos az) 
 azimuth convention, the sun's image-frame direction is a linear mix of those -- on some images, subtracts
 them on the others, and reports the matched centres' bias, radial mean and radial std before and after.
 
-    python -m trn.eval.lean RUN_DIR [RUN_DIR ...]
+    python -m trn.eval.lean RUN_DIR [RUN_DIR ...] [--figure lean.png]
 
 where each RUN_DIR is an `eval_detector` run (its `.hydra/config.yaml` and `detections.csv`), e.g. the four
 of `python -m trn.run -m +experiment=eval_detector task.split=train data.datasets.train.n=100
@@ -125,12 +125,38 @@ def offsets_from_run(run_dir: str | Path) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True).assign(sun_azimuth_deg=float(sun))
 
 
+def lean_figure(table: pd.DataFrame, edges=RADIUS_EDGES_PX):
+    """The mean x and y lean against the detected radius, one line per sun (bins with >= 5 pairs)."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    b = _bins(table, edges)
+    for sun, g in table.groupby("sun_azimuth_deg"):
+        by = g.groupby(b[table["sun_azimuth_deg"] == sun])
+        mean, n, r = by[["dx", "dy"]].mean(), by.size(), by["r"].median()
+        ok = (n >= 5).to_numpy()
+        for ax, c in zip(axes, ("dx", "dy"), strict=True):
+            ax.plot(r[ok], mean[c][ok], "o-", label=f"sun {sun:g} deg")
+    for ax, c in zip(axes, ("x", "y"), strict=True):
+        ax.axhline(0, color="grey", lw=1)
+        ax.set(xscale="log", xlabel="detected radius (px)", title=f"matched centre lean in image {c}")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("detection - truth (px), mean")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 def main(argv: list[str] | None = None) -> pd.DataFrame:
     parser = argparse.ArgumentParser(prog="python -m trn.eval.lean", description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", help="eval_detector run folders, one sun each")
     parser.add_argument("--tau-px", type=float, default=2.0, help="the score's match threshold (default 2)")
+    parser.add_argument("--figure", type=Path, help="write the lean by radius and sun to this image file")
     args = parser.parse_args(argv)
     table = pd.concat([offsets_from_run(r) for r in args.runs], ignore_index=True)
+    if args.figure:
+        lean_figure(table).savefig(args.figure, dpi=120)
+        print(f"figure: {args.figure}")
     b = pd.cut(table["r"], RADIUS_EDGES_PX)
     print("mean lean (px) by sun and detected radius:")
     print(table.groupby(["sun_azimuth_deg", b], observed=True)[["dx", "dy"]].agg(["mean", "count"]).round(3))
