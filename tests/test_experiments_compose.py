@@ -57,13 +57,22 @@ SLOW_TO_BUILD = {"train_challenge"}
 FAST_WORLD = "world=synthetic_tiny"
 
 
+@pytest.fixture(scope="session")
+def world_cache(tmp_path_factory) -> Path:
+    """One cache folder for the slow suite's own-world builds (one per xdist worker): the first experiment on a
+    world draws its catalog from scratch (~3 min for the default world's, most of it the listing rule), the
+    rest on the same world find it under the same key -- 40 experiments x 3 min had made the slow suite ~1 h."""
+    return tmp_path_factory.mktemp("world_cache")
+
+
 @pytest.mark.parametrize(
     "name,own_world",
     [pytest.param(n, False, marks=pytest.mark.slow) if n in SLOW_TO_BUILD else (n, False) for n in EXPERIMENTS]
     + [pytest.param(n, True, marks=pytest.mark.slow) for n in EXPERIMENTS],
 )
-def test_experiment_composes_and_instantiates(name: str, own_world: bool, tmp_path: Path):
-    cfg = compose_experiment(name, tmp_path, *(() if own_world else (FAST_WORLD,)))
+def test_experiment_composes_and_instantiates(name: str, own_world: bool, tmp_path: Path, request):
+    world = f"paths.cache_dir={request.getfixturevalue('world_cache')}" if own_world else FAST_WORLD
+    cfg = compose_experiment(name, tmp_path, world)
     assert cfg.hydra.runtime.choices.experiment == name
     assert str(cfg.hydra.run.dir).startswith(str(tmp_path))
     job_cfg = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
