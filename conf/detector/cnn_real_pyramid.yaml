@@ -12,7 +12,7 @@ detector:
   checkpoint: ${paths.root_dir}/models/unetpp_real_cpu/detector.ckpt
   center_threshold: 0.4
   tta: flips
-  batch_size: 4  # as detector=cnn_real (1.25-1.6x the images/s of 16 on 2 cores)
+  batch_size: 4  # as detector=cnn_real (1.05-1.6x the images/s of 16 on 2 cores)
   extraction:
     min_radius_px: 2.0
     nms_radius_frac: 0.6
