@@ -13,3 +13,10 @@ defaults:
 checkpoint: ${paths.root_dir}/models/unetpp_moon_cpu/detector.ckpt
 center_threshold: 0.35
 tta: rot180
+extraction:
+  # Since session 31 the rim-circle refinement starts at 8 px of radius, not cnn_real's 10: the 8-10 px peaks
+  # were this detector's worst-centred (radial error 0.80 px mean, 0.49 std on 100 places outside the band).
+  # Chosen on those places under four suns before the band was scored (rim_refine_min_px 7 / 8 / 10: radial
+  # std 0.3650 / 0.3641 / 0.3691 px, F1 0.8069 / 0.8064 / 0.8053; models/unetpp_moon_cpu/MODEL_CARD.md).
+  # The Monte Carlo experiments and characterize_6500 were published at 10 (README: rerun pending).
+  rim_refine_min_px: 8.0
