@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from trn.eval.metrics import match
+from trn.eval.metrics import match, rim_in_frame
 
 #: detected-radius bin edges (px): the heat-peak sizes below ~10 px, the rim-circle sizes above
 RADIUS_EDGES_PX = (0.0, 6.0, 8.0, 10.0, 13.0, 17.0, 22.0, 30.0, 45.0, np.inf)
@@ -38,7 +38,7 @@ def matched_offsets(det: pd.DataFrame, truth: pd.DataFrame, size: tuple[int, int
     P, T = det[["x", "y"]].to_numpy(float), truth[["x", "y"]].to_numpy(float)
     i, j = match(P, T, gate_px)
     x, y, a = (truth[c].to_numpy(float)[j] for c in ("x", "y", "a"))
-    keep = (x - a >= 0) & (y - a >= 0) & (x + a <= size[0] - 1) & (y + a <= size[1] - 1) & (2 * a >= min_diameter_px)
+    keep = rim_in_frame(x, y, a, size) & (2 * a >= min_diameter_px)
     i, j = i[keep], j[keep]
     return pd.DataFrame({"r": det["a"].to_numpy(float)[i], "dx": P[i, 0] - T[j, 0], "dy": P[i, 1] - T[j, 1]})
 
@@ -99,6 +99,7 @@ def offsets_from_run(run_dir: str | Path) -> pd.DataFrame:
     from omegaconf import OmegaConf
 
     from trn.config import register_resolvers
+    from trn.data.catalog.loaders import read_nasa_csv
     from trn.data.dataset_folder import read_dataset
     from trn.data.splits import dataset_folder
 
@@ -114,8 +115,7 @@ def offsets_from_run(run_dir: str | Path) -> pd.DataFrame:
         raise ValueError(f"{config}: no map.source.sun_azimuth_deg -- the run's map has no sun to fit a lean to")
     folder, _ = dataset_folder(cfg, cfg.task.split)
     frames, truth = read_dataset(folder)
-    det = pd.read_csv(found).rename(columns={"ellipseCenterX(px)": "x", "ellipseCenterY(px)": "y",
-                                             "ellipseSemimajor(px)": "a", "inputImage": "image"})  # fmt: skip
+    det = read_nasa_csv(found)
     h, w = cv2.imread(str(folder / frames["image"].iloc[0]), cv2.IMREAD_GRAYSCALE).shape
     frame_of = dict(zip(frames["image"], frames["frame"].astype(int), strict=True))
     parts = []

@@ -46,8 +46,8 @@ def crater_table(detections: dict[int, pd.DataFrame], truth: pd.DataFrame, tau_p
         dy = np.full(len(tr), np.nan)
         dx[j] = det["x"].to_numpy(float)[i] - tr["x"].to_numpy()[j]
         dy[j] = det["y"].to_numpy(float)[i] - tr["y"].to_numpy()[j]
-        x, y, a = tr["x"].to_numpy(float), tr["y"].to_numpy(float), tr["a"].to_numpy(float)
-        in_frame = (x - a >= 0) & (y - a >= 0) & (x + a <= size[0] - 1) & (y + a <= size[1] - 1)
+        a = tr["a"].to_numpy(float)
+        in_frame = rim_in_frame(tr["x"].to_numpy(float), tr["y"].to_numpy(float), a, size)
         relief = tr["relief"].to_numpy(float) if "relief" in tr else np.full(len(tr), np.nan)
         rows.append(pd.DataFrame({"frame": int(frame), "diameter_px": 2.0 * a, "hit": hit, "dx": dx, "dy": dy,
                                   "relief": relief, "in_frame": in_frame}))  # fmt: skip
@@ -60,6 +60,11 @@ def crater_table(detections: dict[int, pd.DataFrame], truth: pd.DataFrame, tau_p
     table = pd.concat(rows, ignore_index=True) if rows else empty
     columns = ["frame", "detections", "false_alarms", "off_centre", "sized_detections", "sized_false_alarms"]
     return table, pd.DataFrame(counts, columns=columns)
+
+
+def rim_in_frame(x: np.ndarray, y: np.ndarray, a: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """Whether each circle (centre x, y, radius a) lies wholly inside the (width, height) image."""
+    return (x - a >= 0) & (y - a >= 0) & (x + a <= size[0] - 1) & (y + a <= size[1] - 1)
 
 
 def _sized(det: pd.DataFrame, min_diameter_px: float) -> np.ndarray:
