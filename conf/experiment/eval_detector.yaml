@@ -5,6 +5,8 @@
 # (detector=cnn_moon), beside the synthetic-Moon detector that was the default until then (cnn).
 defaults:
   - /detector@task.also.cnn: cnn
+  # a candidate, not the default: the shipped detector with its verifier (conf/detector/cnn_moon_verified.yaml)
+  - /detector@task.also.cnn_moon_verified: cnn_moon_verified
   - override /task: eval_detector
 
 name: eval_detector

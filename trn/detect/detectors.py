@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Sequence
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +29,7 @@ def _keywords(fn) -> set[str]:
 #: what each head's extractor takes besides its maps (and center_threshold / rim_threshold, set apart)
 EXTRACTION_KEYS = {
     "masks": _keywords(extract_craters) - {"rim_prob", "center_prob", "rim_threshold", "center_threshold"},
-    "centernet": _keywords(extract_peaks) - {"heat", "log_radius", "rim", "offset", "center_threshold"},
+    "centernet": _keywords(extract_peaks) - {"heat", "log_radius", "rim", "offset", "center_threshold", "verify"},
 }
 
 
@@ -48,7 +49,7 @@ class CnnDetector:
 
     def __init__(self, checkpoint: str | Path, rim_threshold: float = 0.5, center_threshold: float = 0.5,
                  batch_size: int = 8, extraction: dict | None = None, tta: str = "none",
-                 radius_scale: float = 1.0, precision: str = "fp32"):  # fmt: skip
+                 radius_scale: float = 1.0, precision: str = "fp32", verifier: dict | None = None):  # fmt: skip
         from trn.detect.model import check_tta  # torch: imported when a CNN detector is configured, not before
 
         check_tta(tta)
@@ -67,6 +68,13 @@ class CnnDetector:
             raise ValueError(f"detector.extraction: unknown key(s) {unknown}; expected some of "
                              f"{sorted(set().union(*EXTRACTION_KEYS.values()))}")  # fmt: skip
         self.batch_size = batch_size
+        # verifier: {path, min_ratio} -- a second look at each peak (trn.detect.verify), loaded with the network
+        self.verifier = dict(verifier) if verifier else None
+        if self.verifier is not None:
+            unknown = sorted(set(self.verifier) - {"path", "min_ratio"})
+            if unknown or "path" not in self.verifier:
+                raise ValueError(f"detector.verifier: expected keys path and min_ratio, got {sorted(self.verifier)}")
+        self._verifier = None
 
     @property
     def model(self):
@@ -84,15 +92,32 @@ class CnnDetector:
 
                 model.use_int8(load_int8(model.net, self.checkpoint))
             self._model = model
+            self._load_verifier()
         self._model.frozen_inference = bool(self.frozen_inference)
         return self._model
 
+    def _load_verifier(self) -> None:
+        if self.verifier is None:
+            return
+        from trn.detect.verify import load_verifier
+
+        if self._model.head != "centernet":
+            raise ValueError(f"detector.verifier: reads a centernet head's maps; {self.checkpoint} has the "
+                             f"{self._model.head!r} head")  # fmt: skip
+        verifier = load_verifier(self.verifier["path"])
+        if self.center_threshold < verifier.candidate_threshold - 1e-9:
+            raise ValueError(f"detector.center_threshold={self.center_threshold}: below the candidate threshold "
+                             f"{verifier.candidate_threshold} that {self.verifier['path']} was fitted on")  # fmt: skip
+        self._verifier = verifier
+
     @property
     def thresholds(self) -> dict:
-        """The extractor's keyword arguments for the loaded checkpoint's head."""
+        """The extractor's keyword arguments for the loaded checkpoint's head (with its verifier's `verify`)."""
         base = {"center_threshold": self.center_threshold}
         if self.model.head == "masks":
             base["rim_threshold"] = self.rim_threshold
+        if self._verifier is not None:
+            base["verify"] = partial(self._verifier.keep, min_ratio=float(self.verifier.get("min_ratio", 1.0)))
         return {**base, **self.extraction}
 
     def detect(self, images: Sequence[np.ndarray], truths=None, keys=None) -> list[pd.DataFrame]:

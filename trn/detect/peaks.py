@@ -21,6 +21,8 @@ neighbourhood (`offset_vote`, which replaces the parabola), before any rim refin
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import cv2
 import numpy as np
 import pandas as pd
@@ -43,7 +45,7 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
                   max_detections: int = 2000, rim: np.ndarray | None = None, rim_refine_min_px: float | None = None,
                   rim_threshold: float = 0.5, rim_refine_axes: bool = True,
                   rim_refine: str = "ellipse", rim_blend_px: float | None = None, offset: np.ndarray | None = None,
-                  center_offset: bool | None = None) -> pd.DataFrame:  # fmt: skip
+                  center_offset: bool | None = None, verify: Callable | None = None) -> pd.DataFrame:  # fmt: skip
     """Detections (x, y, a, b, theta_deg, score) from a heatmap in [0, 1] and a log-radius map (H, W).
     Circles: a = b = the radius at the peak, theta 0; score = the peak's heat. With `offset` (2, H, W: the
     head's predicted pixel-to-centre dx, dy) the centre is `offset_vote`'s, unless center_offset is false
@@ -51,7 +53,9 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
     probabilities) and `rim_refine_min_px`, peaks of at least that radius are refined on the rim map
     (rim_refine: "ellipse" -- `refine_on_rim`, rim_refine_axes: also take the fit's axes and angle, else the
     centre alone -- or "circle" -- `circle_on_rim`, the centre alone, blended with the peak's by
-    rim_blend_px)."""
+    rim_blend_px). With `verify` (a callable (detections, heat, log_radius, rim) -> which to keep, e.g.
+    `trn.detect.verify.CandidateVerifier.keep`), the peaks left by the suppression are kept or dropped by it
+    before any rim refinement (so only kept ones pay for it)."""
     if rim_refine not in RIM_REFINES:
         raise ValueError(f"detector.extraction.rim_refine={rim_refine!r}: expected one of {RIM_REFINES}")
     if rim_blend_px is not None and rim_refine != "circle":
@@ -88,6 +92,8 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
         kept[i + 1 :] &= ~close
     out = pd.DataFrame({"x": x[kept], "y": y[kept], "a": r[kept], "b": r[kept], "theta_deg": 0.0,
                         "score": score[kept]})[COLUMNS]  # fmt: skip
+    if verify is not None and len(out):
+        out = out[np.asarray(verify(out, heat, log_radius, rim), bool)].reset_index(drop=True)
     if rim is not None and rim_refine_min_px is not None:
         if rim_refine == "circle":
             out = circle_on_rim(out, rim, rim_refine_min_px, blend_px=rim_blend_px)

@@ -138,13 +138,27 @@ def _detections_key(cfg: DictConfig, truth: dict, phi: np.ndarray) -> dict:
     key = {"detector": det_cfg, "truth": truth, "camera": _pick(cfg.camera), "map": render_key(cfg.map),
            "normalize": _pick(cfg.data.normalize), "pointing": hashlib.sha256(phi.tobytes()).hexdigest()[:16],
            "render": RENDER_VERSION}  # fmt: skip
-    if "checkpoint" in det_cfg:
-        key["checkpoint_sha256"] = file_digest(Path(det_cfg["checkpoint"]))
-        if det_cfg.get("precision") == "int8":  # its int8 network is a file of its own (make quantize)
-            from trn.detect.quantize import int8_path
+    return {**key, **detector_files_key(det_cfg)}
 
-            int8 = int8_path(det_cfg["checkpoint"])
-            key["int8_sha256"] = file_digest(int8) if int8.is_file() else None  # absent: the load says so
+
+def detector_files_key(det_cfg: dict) -> dict:
+    """The content hashes of the files a detector's config names (its checkpoint, its int8 copy, its verifier), so
+    that detections cached with one file are not reused with another of the same name."""
+    key = {}
+    if isinstance(det_cfg, dict) and isinstance(det_cfg.get("detector"), dict):  # a pyramid: the one it wraps
+        key.update(detector_files_key(det_cfg["detector"]))
+    if not isinstance(det_cfg, dict) or "checkpoint" not in det_cfg:
+        return key
+    key["checkpoint_sha256"] = file_digest(Path(det_cfg["checkpoint"]))
+    if det_cfg.get("precision") == "int8":  # its int8 network is a file of its own (make quantize)
+        from trn.detect.quantize import int8_path
+
+        int8 = int8_path(det_cfg["checkpoint"])
+        key["int8_sha256"] = file_digest(int8) if int8.is_file() else None  # absent: the load says so
+    verifier = det_cfg.get("verifier") or {}
+    if verifier.get("path"):
+        path = Path(verifier["path"])
+        key["verifier_sha256"] = file_digest(path) if path.is_file() else None  # absent: the load says so
     return key
 
 

@@ -15,12 +15,12 @@ from omegaconf import DictConfig
 from tqdm import tqdm
 
 from trn.config import group_choice
-from trn.data.cache import config_hash, file_digest
+from trn.data.cache import config_hash
 from trn.data.dataset_folder import read_dataset
 from trn.data.splits import dataset_folder
 from trn.eval import characterize as ch
 from trn.geo.cameras import nadir_pose
-from trn.sim.setup import RENDER_VERSION, detector_key
+from trn.sim.setup import RENDER_VERSION, detector_files_key, detector_key
 from trn.workflow.publish import publish
 
 log = logging.getLogger(__name__)
@@ -32,8 +32,7 @@ def _work_folder(cfg: DictConfig, dataset: Path, n_images: int) -> Path:
     det = detector_key(cfg.detector)
     key = {"dataset": dataset.name, "detector": det, "tau_px": c.get("wide_tau_px") or c.tau_px,
            "chunk_size": c.chunk_size, "n": n_images, "render": RENDER_VERSION}  # fmt: skip
-    if "checkpoint" in det:
-        key["checkpoint_sha256"] = file_digest(Path(det["checkpoint"]))
+    key.update(detector_files_key(det))
     return Path(cfg.paths.cache_dir) / "characterize" / f"{cfg.get('name', 'characterize')}-{config_hash(key)}"
 
 

@@ -482,9 +482,32 @@ REPORTS = [
                 Row(f"at centre threshold {t}: precision, the same", f"cnn_moon_at{t}_catalog_in_frame_precision",
                     ">= 0.90 (issue 15)", "{:.3f}"))],
             *detector_rows("cnn", "synthetic-Moon detector (the default until 2026-12-24)", sized=True),
+            *detector_rows("cnn_moon_verified", "candidate: the default with its verifier (cnn_moon_verified)",
+                           sized=True),
             Row("Hough baseline: recall", "hough_recall", "", "{:.3f}"),
             Row("Hough baseline: precision", "hough_precision", "", "{:.3f}")],
            ["recall.png", "overlay.png"], notes=EVAL_DETECTOR_NOTES),
+    Report("fit_verifier", "A verifier for the detector's peaks (detector=cnn_moon_verified)",
+           "Not in the paper: a small classifier (trn.detect.verify) that reads the network's maps around each heat "
+           "peak of 0.12 and up -- its heat and radius, the rim probabilities along circles about it -- and says "
+           "whether it is a catalog crater >= 10 px, a smaller one or none (a match within 2 px after the rim "
+           "refinement, as the scorer's). Fitted on 400 places outside the held-out band, each under its own sun "
+           "and sensor (map=world_sensed_random), with detector=cnn_moon's network; 80 of them held out. Its "
+           "min_ratio (keep when p(crater >= 10 px) / p(none) >= it) is chosen elsewhere: experiments/eval_detector.",
+           "python -m trn.run +experiment=fit_verifier    # writes models/unetpp_moon_cpu/verifier.pt",
+           [Row("candidates: no crater", "candidates_false", "", "{:,.0f}"),
+            Row("candidates: a crater < 10 px", "candidates_small", "", "{:,.0f}"),
+            Row("candidates: a crater >= 10 px", "candidates_useful", "", "{:,.0f}"),
+            Row("cross-entropy, fitted frames (last epoch)", "fit_loss", "", "{:.4f}"),
+            Row("cross-entropy, held-out frames", "val_loss", "", "{:.4f}"),
+            *[r for t in ("0.3", "0.5", "0.7", "1") for r in (
+                Row(f"held out, min_ratio {t}: share of the no-crater candidates kept", f"at{t}_kept_false", "",
+                    "{:.3f}"),
+                Row(f"held out, min_ratio {t}: share of the >= 10 px crater candidates kept", f"at{t}_kept_useful",
+                    "", "{:.3f}"),
+                Row(f"held out, min_ratio {t}: share of the < 10 px crater candidates kept", f"at{t}_kept_small",
+                    "", "{:.3f}"))]],
+           ["loss.png"]),
     Report("eval_real", "The crater detector on real LRO NAC images",
            "Not in the paper (it scores on its own synthetic images): the shipped detector on 8 real LRO NAC images "
            "near the Chang'e-4 site (../shared/data/real/nac_dev, CraterDANet labels, 8,412 craters; GPL-3.0, read in "
