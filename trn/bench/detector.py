@@ -149,6 +149,15 @@ def run(batch: int = 8) -> dict[str, float]:
         print(f"    the same in batches of 16 (the setting until session 30) on the band patches: {big_band:7.1f} "
               f"img/s (batches of {default.batch_size}: {band / big_band:.2f}x that)")  # fmt: skip
         out["default_detect_band_batch16_img_s"] = big_band
+        # the candidate with a verifier on its peaks (detector=cnn_moon_verified, trn.detect.verify): more peaks
+        # drawn (from heat 0.12), each read by a small classifier before the refinement
+        verified = instantiate(_compose(["logger=none", "detector=cnn_moon_verified"]).detector)
+        checked = _rate(lambda: verified.detect(patches), 16, 2)
+        checked_scenes = _rate(lambda: verified.detect(scenes * 4), 16, 2)
+        print(f"    with its verifier (detector=cnn_moon_verified): {checked:7.1f} img/s on the band patches "
+              f"({checked / 20.0:.2f}x the target; {band / checked:.2f}x slower), {checked_scenes:7.1f} on the "
+              f"scenes ({rate / checked_scenes:.2f}x slower)")  # fmt: skip
+        out["verified_detect_band_img_s"], out["verified_detect_img_s"] = checked, checked_scenes
         # its parts' shares: without the rim-circle refinement of large peaks, and without the half turn as well
         peaks_only = {k: v for k, v in default.extraction.items() if not k.startswith("rim_")}
         plain = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta, extraction=peaks_only)
