@@ -12,7 +12,6 @@ from trn.detect.peaks import extract_peaks
 from trn.detect.verify import (
     CLASSES,
     FEATURES,
-    candidate_classes,
     candidate_features,
     fit_verifier,
     load_verifier,
@@ -55,6 +54,8 @@ def test_a_ringed_candidate_reads_its_ring_and_a_bare_one_does_not():
 
 
 def test_candidates_are_labelled_by_their_match_and_the_crater_size():
+    from trn.tasks.fit_verifier import candidate_classes
+
     truth = pd.DataFrame({"x": [10.0, 50.0], "y": [10.0, 50.0], "a": [3.0, 8.0]})
     det = pd.DataFrame({"x": [10.5, 51.0, 80.0, 50.0], "y": [10.0, 50.5, 80.0, 53.5], "a": 5.0})
     # the 4th is 3.5 px from the big crater: beyond tau (and the 2nd is nearer anyway)

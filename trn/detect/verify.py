@@ -148,19 +148,6 @@ def load_verifier(path: str | Path) -> CandidateVerifier:
     return model.eval()
 
 
-def candidate_classes(det: pd.DataFrame, truth: pd.DataFrame, tau_px: float, min_diameter_px: float) -> np.ndarray:
-    """Each detection's class index (CLASSES) against one frame's catalog craters (x, y, a): its one-to-one match
-    within tau_px (trn.eval.metrics.match, as the scorer's) and that crater's diameter."""
-    from trn.eval.metrics import match
-
-    cls = np.zeros(len(det), np.int64)
-    if not len(det) or not len(truth):
-        return cls
-    i, j = match(det[["x", "y"]].to_numpy(float), truth[["x", "y"]].to_numpy(float), tau_px)
-    cls[i] = np.where(2.0 * truth["a"].to_numpy(float)[j] >= min_diameter_px, 2, 1)
-    return cls
-
-
 def fit_verifier(features: np.ndarray, classes: np.ndarray, hidden: int = 32, epochs: int = 60, lr: float = 3e-3,
                  weight_decay: float = 1e-4, batch: int = 512, seed: int = 0, candidate_threshold: float = 0.12,
                  min_diameter_px: float = 10.0) -> tuple[CandidateVerifier, list[float]]:  # fmt: skip

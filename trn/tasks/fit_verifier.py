@@ -22,10 +22,22 @@ from tqdm import tqdm
 from trn.data.dataset_folder import read_dataset
 from trn.data.splits import dataset_folder
 from trn.detect.datamodule import holdout_split
-from trn.detect.verify import CLASSES, candidate_classes, candidate_features, fit_verifier
+from trn.detect.verify import CLASSES, candidate_features, fit_verifier
+from trn.eval.metrics import match
 from trn.workflow import publish as publishing
 
 log = logging.getLogger(__name__)
+
+
+def candidate_classes(det: pd.DataFrame, truth: pd.DataFrame, tau_px: float, min_diameter_px: float) -> np.ndarray:
+    """Each detection's class index (CLASSES) against one frame's catalog craters (x, y, a): its one-to-one match
+    within tau_px (trn.eval.metrics.match, as the scorer's) and that crater's diameter."""
+    cls = np.zeros(len(det), np.int64)
+    if not len(det) or not len(truth):
+        return cls
+    i, j = match(det[["x", "y"]].to_numpy(float), truth[["x", "y"]].to_numpy(float), tau_px)
+    cls[i] = np.where(2.0 * truth["a"].to_numpy(float)[j] >= min_diameter_px, 2, 1)
+    return cls
 
 
 def labelled_candidates(detector, images: list[np.ndarray], truths: list[pd.DataFrame], candidate_threshold: float,
