@@ -557,6 +557,10 @@ GUARDED_SWITCH_NOTES = (
     "+experiment=mc_1km_500_guarded world=synthetic detector=cnn_int8 task.realizations=500 task.publish=false`): "
     "final 81.2 m, steady state 83.4 m, 0.254 m/s, lock lost 0.004, NEES in band 0.88 (one per truth 0.88), "
     "std between truths 36.6 m (here 30.3 m over 50). The trials ran in 285 s on the cached frames."
+    " **Rerun in session 32** with the rim-circle refinement from 8 px (the rows above): final 83.9 -> 83.1 m, "
+    "steady state 86.1 -> 85.1 m, NEES in band 0.204 -> 0.252 (one per truth 0.678 -> 0.706), steady-state "
+    "NEES 5.67 -> 5.75, shared cross track -35.3 -> -33.4 +/- 7.6 m; before it: `python -m trn.run "
+    "+experiment=mc_1km_500_guarded detector.extraction.rim_refine_min_px=10` (git 15de334)."
 )
 
 
@@ -739,6 +743,10 @@ CHARACTERIZE_NOTES = (
     "most 0.001 px (87,155 matches, session 28: 87,145). The held-out rows (the "
     "images sharing no ground with the detector's training patches) are the honest ones for a Moon it has not "
     "seen: a wider sigma and a lower recall. Craters above 80 px are found 0.31 of the time (by_diameter.csv)."
+    " **Rerun in session 32** with the rim-circle refinement from 8 px (detector=cnn_moon since session 31; the "
+    "rows above): mean radial 0.600 -> 0.593 px, std 0.414 -> 0.411 px, x bias -0.102 -> -0.095 px, 87,155 -> "
+    "87,273 matches (`python -m trn.run +experiment=characterize_6500 detector.extraction.rim_refine_min_px=10` "
+    "reruns the one before, git 15de334)."
 )
 
 MC_5KM_SWITCH_NOTES = (
@@ -772,6 +780,11 @@ MC_5KM_SWITCH_NOTES = (
     "(19.9 img/s on band patches against 17.4-18.0). The machine, not the code: the synthetic-Moon detector, "
     "whose code did not change, ran at half its session-28 speed in the same evening's eval_detector (17.6 "
     "against 34.5 img/s), while make bench's short runs kept theirs -- a slowdown under sustained load."
+    " **Rerun in session 32** with the rim-circle refinement from 8 px (detector=cnn_moon since session 31; the "
+    "rows above): final 86.5 -> 85.5 m, steady state 87.8 -> 86.6 m, NEES in band 0.970 -> 0.972, cross track "
+    "-59.2 -> -57.4 +/- 7.3 m; the published run before it (git 15de334) is `python -m trn.run "
+    "+experiment=mc_5km detector.extraction.rim_refine_min_px=10`. Render + detect 12.4 frames/s (34 min, "
+    "other work beside it)."
 )
 
 MC_1KM_SWITCH_NOTES = (
@@ -796,6 +809,9 @@ MC_1KM_SWITCH_NOTES = (
     "2.02 matches a frame, 0.951 right (0.951): the same to within the trials' spread; render + detect 10.4 "
     "frames/s (40 min, with other work beside it). Since session 30 the guarded variant flies these same 50 "
     "truths on this world (experiments/mc_1km_500_guarded): lock lost 0.000, final 83.9 m."
+    " **Rerun in session 32** with the rim-circle refinement from 8 px (the rows above): lock lost 0.234 -> "
+    "0.230, converged final 119.1 -> 116.8 m, steady-state velocity 2.72 -> 2.64 m/s; the guarded variant 83.1 m "
+    "(`... detector.extraction.rim_refine_min_px=10` reruns the one before, git 15de334)."
 )
 
 WHITE_SWITCH_NOTES = (
