@@ -611,6 +611,9 @@ MC_5KM_MOON_NOTES = (
     "(0.43 px): the largest terms, and a position offset to the filter. So this detector is not yet better than "
     "cnn_real for navigation on this world (88.5 m against 78.1 m) although it finds 2.6x the craters; the next "
     "step is that residual bias (the x bias left on the band points away from its sun), not more matches."
+    " **Rerun in session 32** with the rim-circle refinement from 8 px (the rows above; these 20 truths' frames "
+    "are mc_5km's first 20, reused from its cache): final 88.5 -> 85.8 m, NEES in band 0.768 -> 0.786, cross track "
+    "-66.9 -> -64.6 m."
 )
 
 EVAL_DETECTOR_MOON_NOTES = (
@@ -849,4 +852,8 @@ ORTHO_SWITCH_NOTES = (
     "horizontal 1,614.4 m, altitude 1,628.2 m, 3D 2,671.3 m. The finding stands on either Moon: the altitude "
     "error stays near its start (1,460.8 m, and the white-error bound of the 3D position stays at 845 m), while "
     "more trials hold the horizontal fix on the denser world."
+    " **Rerun in session 32** with the rim-circle refinement from 8 px (the rows above): horizontal 827.8 -> "
+    "867.5 m, altitude 1,460.8 -> 1,487.4 m, 3D 1,894.8 -> 1,943.1 m, converged 0.12 -> 0.11 (one trial of the "
+    "100 lost its fix; those converged end at 146.3 m): the same within a trial, as the altitude error stays "
+    "unobserved (`... detector.extraction.rim_refine_min_px=10` reruns the one before, git 15de334)."
 )
