@@ -154,9 +154,10 @@ def run(batch: int = 8) -> dict[str, float]:
         verified = instantiate(_compose(["logger=none", "detector=cnn_moon_verified"]).detector)
         checked = _rate(lambda: verified.detect(patches), 16, 2)
         checked_scenes = _rate(lambda: verified.detect(scenes * 4), 16, 2)
+        # (it refines only the peaks it keeps: on the crowded scenes fewer circle searches than the default's)
         print(f"    with its verifier (detector=cnn_moon_verified): {checked:7.1f} img/s on the band patches "
-              f"({checked / 20.0:.2f}x the target; {band / checked:.2f}x slower), {checked_scenes:7.1f} on the "
-              f"scenes ({rate / checked_scenes:.2f}x slower)")  # fmt: skip
+              f"({checked / 20.0:.2f}x the target; {checked / band:.2f}x the default's rate), {checked_scenes:7.1f} "
+              f"on the scenes ({checked_scenes / rate:.2f}x the default's)")  # fmt: skip
         out["verified_detect_band_img_s"], out["verified_detect_img_s"] = checked, checked_scenes
         # its parts' shares: without the rim-circle refinement of large peaks, and without the half turn as well
         peaks_only = {k: v for k, v in default.extraction.items() if not k.startswith("rim_")}
