@@ -69,6 +69,11 @@ def candidate_features(det: pd.DataFrame, heat: np.ndarray, log_radius: np.ndarr
     return np.stack(columns, axis=1).astype(np.float32)
 
 
+def kept_by_ratio(probabilities: np.ndarray, min_ratio: float) -> np.ndarray:
+    """The verifier's rule on (n, 3) class probabilities: keep where p(useful) >= min_ratio x p(false)."""
+    return probabilities[:, 2] >= min_ratio * probabilities[:, 0]
+
+
 class CandidateVerifier(torch.nn.Module):
     """An MLP (two hidden layers) over standardised `candidate_features`, three classes (CLASSES). `mean`, `std`:
     the training features' moments; `candidate_threshold`: the heat its candidates were drawn from (a detector
@@ -113,8 +118,7 @@ class CandidateVerifier(torch.nn.Module):
     def keep(self, det: pd.DataFrame, heat: np.ndarray, log_radius: np.ndarray, rim: np.ndarray,
              min_ratio: float) -> np.ndarray:  # fmt: skip
         """Which detections to keep: p(useful) / p(false) >= min_ratio."""
-        p = self.probabilities(candidate_features(det, heat, log_radius, rim))
-        return p[:, 2] >= min_ratio * p[:, 0]
+        return kept_by_ratio(self.probabilities(candidate_features(det, heat, log_radius, rim)), min_ratio)
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)

@@ -15,6 +15,7 @@ import cv2
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 from tqdm import tqdm
@@ -22,7 +23,7 @@ from tqdm import tqdm
 from trn.data.dataset_folder import read_dataset
 from trn.data.splits import dataset_folder
 from trn.detect.datamodule import holdout_split
-from trn.detect.verify import CLASSES, candidate_features, fit_verifier
+from trn.detect.verify import CLASSES, candidate_features, fit_verifier, kept_by_ratio
 from trn.eval.metrics import match
 from trn.workflow import publish as publishing
 
@@ -73,7 +74,7 @@ def retention(model, features: np.ndarray, classes: np.ndarray, min_ratios: list
     p = model.probabilities(features)
     rows = {}
     for ratio in min_ratios:
-        kept = p[:, 2] >= ratio * p[:, 0]
+        kept = kept_by_ratio(p, ratio)
         rows[ratio] = {f"kept_{c}": float(kept[classes == i].mean()) if (classes == i).any() else float("nan")
                        for i, c in enumerate(CLASSES)}  # fmt: skip
     return pd.DataFrame.from_dict(rows, orient="index")
@@ -100,8 +101,6 @@ def run(cfg: DictConfig, tracker, output: str, split: str = "train", candidate_t
     model, losses = fit_verifier(X[fit_mask], y[fit_mask], hidden=hidden, epochs=epochs, lr=lr,
                                  weight_decay=weight_decay, seed=seed, candidate_threshold=candidate_threshold,
                                  min_diameter_px=min_diameter_px)  # fmt: skip
-    import torch
-
     with torch.no_grad():
         val_loss = float(torch.nn.functional.cross_entropy(model(torch.as_tensor(X[val_mask])),
                                                            torch.as_tensor(y[val_mask])))  # fmt: skip
