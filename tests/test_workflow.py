@@ -225,6 +225,11 @@ def test_eval_detector_scores_other_detectors_beside_on_the_sensed_world(tmp_pat
     assert "no crater relief in the labels" not in p.stderr  # the sensed map's DEM measured the relief
     assert metrics["exact_recall"] == 1.0 and metrics["exact_radial_mean_px"] < 1e-6
     assert metrics["simulated_recall"] < 1.0  # 1.5 px per axis: many fall outside the 2 px rule
+    # the misses' anatomy (trn.eval.anatomy) counts the same craters; the displaced ones are found off-centre
+    assert metrics["simulated_anatomy_craters"] == metrics["simulated_catalog_in_frame_truth"]
+    assert metrics["exact_anatomy_misses"] == 0 and metrics["simulated_anatomy_misses"] > 0
+    assert metrics["simulated_anatomy_misses_off_centre_fraction"] > 0.5
+    assert list(out.glob("runs/*/*/misses.csv")) and "of them nested in a larger one" in p.stdout
     p = run_trn(
         "+experiment=eval_detector",
         "world=synthetic_tiny",

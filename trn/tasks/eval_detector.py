@@ -4,7 +4,8 @@ an image can show -- >= 10 px, whole rim in the frame (the challenge's "fully ob
 paper supervises with) and keeping >= 20 % of a fresh crater's relief (the labels' `min_relief`) -- and,
 as `catalog_*`, the same for every catalog crater >= 10 px, seen or not, and as `catalog_in_frame_*` for every
 one whose whole rim is in the frame (any relief); with a catalog listing rule (`world.listing`), as
-`drawn_in_frame_*` against every crater the world drew, listed or not."""
+`drawn_in_frame_*` against every crater the world drew, listed or not. Where the misses of every catalog crater
+in the frame are -- nested in a larger crater, found off-centre, faint -- as `anatomy_*` (trn.eval.anatomy)."""
 
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ from trn.data.catalog import write_nasa_csv
 from trn.data.dataset_folder import read_dataset
 from trn.data.splits import dataset_folder
 from trn.detect.detectors import HoughDetector
+from trn.eval.anatomy import anatomy_bins, anatomy_metrics, crater_anatomy
 from trn.eval.metrics import DIAMETER_BINS_PX, crater_table, metrics_from_table, scored
 from trn.workflow import publish as publishing
 
@@ -58,10 +60,12 @@ def scores(by_frame: dict, truth: pd.DataFrame, tau_px: float, min_diameter_px: 
     return metrics, pd.concat([bins, catalog_bins], axis=1, keys=["scored", "catalog"]), table
 
 
-def recall_figure(tables: dict[str, pd.DataFrame], min_diameter_px: float, min_relief: float | None):
+def recall_figure(tables: dict[str, pd.DataFrame], min_diameter_px: float, min_relief: float | None,
+                  anatomy: dict[str, pd.DataFrame] | None = None):  # fmt: skip
     """Recall by crater size (craters whose rim is in the frame) and by surviving relief (those >= the
-    minimum size), one line per detector; the relief cut of the score marked."""
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    minimum size), one line per detector; the relief cut of the score marked. With `anatomy` (trn.eval.anatomy's
+    tables), a third panel: recall by relief of the catalog craters nested in a larger one and of the rest."""
+    fig, axes = plt.subplots(1, 3 if anatomy else 2, figsize=(15 if anatomy else 10, 3.8))
     edges = [min_diameter_px, *[b for b in DIAMETER_BINS_PX if b > min_diameter_px][:-1], 160.0]
     relief_edges = np.linspace(0.0, 1.0, 11)
     for name, t in tables.items():
@@ -77,6 +81,15 @@ def recall_figure(tables: dict[str, pd.DataFrame], min_diameter_px: float, min_r
                 title=f"craters >= {min_diameter_px:g} px, rim in the frame")  # fmt: skip
     if min_relief is not None:
         axes[1].axvline(min_relief, color="grey", ls="--", lw=1)
+    for line, (name, t) in zip(axes[1].get_lines(), (anatomy or {}).items(), strict=False):
+        for nested, style in ((False, "o-"), (True, "s--")):
+            part = t[t["nested"] == nested]
+            by_r = part.groupby(pd.cut(part["relief"], relief_edges), observed=False)["hit"].mean()
+            axes[2].plot([i.mid for i in by_r.index], by_r.to_numpy(), style, color=line.get_color(),
+                         label=f"{name}, {'nested' if nested else 'not nested'}")  # fmt: skip
+    if anatomy:
+        axes[2].set(xlabel="surviving relief (fraction of a fresh crater's)", ylabel="recall", ylim=(0, 1.02),
+                    title="the same, nested in a larger crater or not")  # fmt: skip
     for ax in axes:
         ax.axhline(0.9, color="grey", ls=":", lw=1)
         ax.grid(alpha=0.3)
@@ -161,6 +174,9 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
     for who, (by_frame, secs) in runs.items():
         results[who], by_size[who], tables[who] = scores(by_frame, truth, tau_px, min_diameter_px, rules, size)
         results[who]["images_per_s"] = len(images) / secs
+    anatomy = {who: crater_anatomy(found, truth, tau_px, size, min_diameter_px) for who, (found, _) in runs.items()}
+    for who, craters in anatomy.items():
+        results[who].update({f"anatomy_{k}": v for k, v in anatomy_metrics(craters).items()})
     below = [t for t in thresholds or [] if t < getattr(detector, "center_threshold", -np.inf)]
     if below:
         log.warning("task.thresholds %s: below detector.center_threshold=%s, whose peaks alone were kept", below,
@@ -195,6 +211,13 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
     print(f"paper: radial mean {PAPER['radial_mean_px']} px, std {PAPER['radial_std_px']} px; "
           "targets: recall >= 0.90, precision >= 0.90, std <= 0.43 px")  # fmt: skip
     print(f"\n{name} recall by diameter (px):\n" + by_size[name].to_string(float_format=lambda v: f"{v:.3f}"))
+    m = {k[8:]: v for k, v in ours.items() if k.startswith("anatomy_")}
+    print(
+        f"\n{name}, every catalog crater in the frame: {m['nested_fraction']:.3f} of them nested in a larger one "
+        f"(recall {m['recall_nested']:.3f}; the rest {m['recall_not_nested']:.3f}); of the {int(m['misses'])} misses "
+        f"{m['misses_nested_fraction']:.3f} nested, {m['misses_off_centre_fraction']:.3f} found off-centre (a free "
+        f"detection within half a radius), {m['misses_unseen_fraction']:.3f} with none that near (misses.csv)"
+    )
     if len(sweep):
         print(f"\n{name} at higher centre thresholds (its detections with a peak score >= t):\n"
               + sweep.to_string(float_format=fmt))  # fmt: skip
@@ -202,8 +225,9 @@ def run(cfg: DictConfig, tracker, split: str, tau_px: float, min_diameter_px: fl
     k = int(np.argmax(frames["n_craters"].to_numpy()))
     files = {"scores.csv": (table, {"index_label": "detector"}),
              "recall_by_size.csv": (pd.concat(by_size, names=["detector"]), {}),
+             "misses.csv": (pd.concat({w: anatomy_bins(t) for w, t in anatomy.items()}, names=["detector"]), {}),
              "overlay.png": overlay(images[k], truth[truth["frame"] == frames["frame"].iloc[k]], dets[k]),
-             "recall.png": recall_figure(tables, min_diameter_px, min_relief)}  # fmt: skip
+             "recall.png": recall_figure(tables, min_diameter_px, min_relief, anatomy)}  # fmt: skip
     if len(sweep):
         files["thresholds.csv"] = (sweep, {"index_label": "center_threshold"})
     out = publishing.publish(tracker, publish_dir, files, flag=publish)

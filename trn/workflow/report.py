@@ -476,6 +476,16 @@ REPORTS = [
             Row("of them off-centre: on a catalog crater, centre off by > 2 px (fraction)",
                 "cnn_moon_off_centre_fraction", "", "{:.3f}"),
             Row("images per second (this run, 2 cores)", "cnn_moon_images_per_s", "", "{:.1f}"),
+            # where the misses of every catalog crater in the frame are (trn.eval.anatomy; misses.csv by size, relief)
+            Row("every catalog crater in the frame: nested in a larger one (fraction; its centre inside a catalog "
+                "crater >= 1.5x its radius)", "cnn_moon_anatomy_nested_fraction", "", "{:.3f}"),
+            Row("  recall of the nested ones", "cnn_moon_anatomy_recall_nested", "", "{:.3f}"),
+            Row("  recall of the rest", "cnn_moon_anatomy_recall_not_nested", "", "{:.3f}"),
+            Row("of its misses: nested (fraction)", "cnn_moon_anatomy_misses_nested_fraction", "", "{:.3f}"),
+            Row("of its misses: found off-centre (a detection no crater took within half its radius)",
+                "cnn_moon_anatomy_misses_off_centre_fraction", "", "{:.3f}"),
+            Row("of its misses: no such detection within half its radius", "cnn_moon_anatomy_misses_unseen_fraction",
+                "", "{:.3f}"),
             *[r for t in ("0.40", "0.45", "0.50") for r in (  # the same run's detections with a peak >= t
                 Row(f"at centre threshold {t}: recall, every catalog crater >= 10 px, whole rim in the frame",
                     f"cnn_moon_at{t}_catalog_in_frame_recall", ">= 0.80 (issue 15)", "{:.3f}"),
