@@ -20,3 +20,7 @@ extraction:
   # std 0.3650 / 0.3641 / 0.3691 px, F1 0.8069 / 0.8064 / 0.8053; models/unetpp_moon_cpu/MODEL_CARD.md).
   # The Monte Carlo experiments and characterize_6500 were published at 10 (README: rerun pending).
   rim_refine_min_px: 8.0
+# Its centre lean by crater size and sun, measured on 150 places outside the band under eight suns
+# (`+experiment=fit_lean`, experiments/fit_lean): the Monte Carlo subtracts it at its map's sun from the
+# detections the filter is given. The detections themselves (eval_detector, characterize_6500) are the raw ones.
+lean: ${paths.root_dir}/models/unetpp_moon_cpu/lean.json

@@ -16,3 +16,6 @@ extraction:  # the rest of trn.detect.peaks.extract_peaks
   rim_refine: circle
   rim_refine_min_px: 10.0
   rim_blend_px: 12.0
+# The file of its measured centre lean by crater size and sun (trn.eval.lean, `+experiment=fit_lean`), which the
+# Monte Carlo subtracts at its map's sun from the detections the filter is given; null: none
+lean: null

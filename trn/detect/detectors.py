@@ -49,7 +49,8 @@ class CnnDetector:
 
     def __init__(self, checkpoint: str | Path, rim_threshold: float = 0.5, center_threshold: float = 0.5,
                  batch_size: int = 8, extraction: dict | None = None, tta: str = "none",
-                 radius_scale: float = 1.0, precision: str = "fp32", verifier: dict | None = None):  # fmt: skip
+                 radius_scale: float = 1.0, precision: str = "fp32", verifier: dict | None = None,
+                 lean: str | Path | None = None):  # fmt: skip
         from trn.detect.model import check_tta  # torch: imported when a CNN detector is configured, not before
 
         check_tta(tta)
@@ -75,6 +76,10 @@ class CnnDetector:
             if unknown or "path" not in self.verifier:
                 raise ValueError(f"detector.verifier: expected keys path and min_ratio, got {sorted(self.verifier)}")
         self._verifier = None
+        # lean: the file of this detector's measured centre lean by size and sun (trn.eval.lean.LeanCalibration,
+        # `+experiment=fit_lean`). Not applied here: the Monte Carlo subtracts it at its map's sun from the
+        # detections the filter is given (trn.sim.setup.lean_correction), after the detections' cache.
+        self.lean = None if lean is None else Path(lean)
 
     @property
     def model(self):

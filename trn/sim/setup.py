@@ -11,6 +11,7 @@ import logging
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -120,17 +121,18 @@ def _without_listing(node: object) -> object:
     return out
 
 
-#: Detector settings that change how fast it runs, not what it finds: left out of the cache keys.
-SPEED_SETTINGS = ("batch_size",)
+#: Detector settings that change how fast it runs, not what it finds, and its lean calibration (applied to the
+#: detections after their cache, `lean_correction`): left out of the cache keys.
+UNCACHED_SETTINGS = ("batch_size", "lean")
 
 
 def detector_key(detector_cfg) -> dict:
-    """A detector's config as the caches of its detections key it: without SPEED_SETTINGS (also in a wrapped
+    """A detector's config as the caches of its detections key it: without UNCACHED_SETTINGS (also in a wrapped
     detector's), so a faster batch reuses what a slower one detected."""
     det = _pick(detector_cfg)
     if not isinstance(det, dict):
         return det
-    return {k: detector_key(v) if k == "detector" else v for k, v in det.items() if k not in SPEED_SETTINGS}
+    return {k: detector_key(v) if k == "detector" else v for k, v in det.items() if k not in UNCACHED_SETTINGS}
 
 
 def _detections_key(cfg: DictConfig, truth: dict, phi: np.ndarray) -> dict:
@@ -160,6 +162,28 @@ def detector_files_key(det_cfg: dict) -> dict:
         path = Path(verifier["path"])
         key["verifier_sha256"] = file_digest(path) if path.is_file() else None  # absent: the load says so
     return key
+
+
+def lean_correction(cfg: DictConfig):
+    """The detector's lean calibration (`detector.lean`, trn.eval.lean.LeanCalibration) at the map's sun, as a
+    correction of one frame's detections; None when the detector has none. Refused, naming the file, for a map
+    with no sun to correct at, another detector's calibration or another sun elevation's."""
+    det = _pick(cfg.detector)
+    path = det.get("lean") if isinstance(det, dict) else None
+    if not path:
+        return None
+    from trn.eval.lean import detector_identity, load_lean
+
+    azimuth = OmegaConf.select(cfg, "map.source.sun_azimuth_deg")
+    elevation = OmegaConf.select(cfg, "map.source.sun_elevation_deg")
+    if azimuth is None or elevation is None:
+        raise ValueError(f"detector.lean={path}: the map ({OmegaConf.select(cfg, 'map._target_')}) has no "
+                         "map.source.sun_azimuth_deg and sun_elevation_deg to correct the lean at; fly without it "
+                         "(detector.lean=null)")  # fmt: skip
+    lean = load_lean(path)
+    lean.check(path, detector_identity(det), float(elevation))
+    log.info("detections corrected for the detector's lean at the sun's azimuth %g deg (%s)", float(azimuth), path)
+    return partial(lean.correct, sun_azimuth_deg=float(azimuth))
 
 
 def detections_path(cfg: DictConfig, job: tuple) -> Path:
@@ -359,6 +383,9 @@ def build_monte_carlo(
         jobs.append((truths[j], poses, phi))
         views.append((x_true, t, C_told, poses))
     detections = render_and_detect(cfg, camera, jobs, progress) if source.needs_images else [None] * K
+    lean = lean_correction(cfg) if source.needs_images else None
+    if lean is not None:
+        detections = [[lean(frame) for frame in dets] for dets in detections]
 
     sources = []
     for (x_true, _t, _C, poses), dets in zip(views, detections, strict=True):

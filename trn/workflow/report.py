@@ -16,6 +16,7 @@ from trn.workflow.report_notes import (  # the prose, apart from the tables
     EVAL_DETECTOR_SENSED_NOTES,
     EVAL_REAL_MOON_NOTES,
     FIELD_REALIZATION_NOTES,
+    FIT_LEAN_NOTES,
     GUARDED_SESSION15_NOTES,
     GUARDED_SWITCH_NOTES,
     KNOWN_FIELD_SWITCH_NOTES,
@@ -518,6 +519,35 @@ REPORTS = [
                 Row(f"held out, min_ratio {t}: share of the < 10 px crater candidates kept", f"at{t}_kept_small",
                     "", "{:.3f}"))]],
            ["loss.png"]),
+    Report("fit_lean", "The detector's centre lean, measured and subtracted (detector.lean)",
+           "Not in the paper: the default detector's matched centres lean with the light, by an amount that depends on "
+           "the crater's size (the heat peaks of small craters and the rim circles of large ones lean apart) and "
+           "turns with the sun's azimuth (experiments/eval_detector's notes). A camera knows its sun, so the lean is "
+           "calibrated like a sensor bias: measured on 150 places outside the held-out band (train split, seed 13) "
+           "as the default camera sees them (map=world_sensed, sun 15 deg up) under eight sun azimuths, fitted per "
+           "detected-radius bin as x and y leans linear in (1, sin az, cos az) (trn.eval.lean), and saved as "
+           "models/unetpp_moon_cpu/lean.json, which detector=cnn_moon names (detector.lean). The Monte Carlo "
+           "subtracts it, at its map's sun, from the detections the filter is given (trn.sim.setup.lean_correction; "
+           "after the detections' cache). The check below fits on half of the images and subtracts on the other.",
+           "python -m trn.run +experiment=fit_lean    # writes models/unetpp_moon_cpu/lean.json",
+           [Row("matched pairs (craters >= 8 px across, within 3 px)", "pairs", "", "{:,.0f}"),
+            Row("sun azimuths", "suns", "", "{:.0f}"),
+            Row("sun elevation (deg)", "sun_elevation_deg", "", "{:.0f}"),
+            Row("largest x or y bias of a sun's matched centres before (px; the halves' cross-check)",
+                "abs_bias_px_before", "", "{:.3f}"),
+            Row("the same after the lean is subtracted (px)", "abs_bias_px_after", "", "{:.3f}"),
+            Row("x bias at the Monte Carlo's sun (120 deg azimuth), before (px)", "sun120_dx_mean_px_before", "",
+                "{:+.3f}"),
+            Row("  after (px)", "sun120_dx_mean_px_after", "", "{:+.3f}"),
+            Row("y bias there, before (px)", "sun120_dy_mean_px_before", "", "{:+.3f}"),
+            Row("  after (px)", "sun120_dy_mean_px_after", "", "{:+.3f}"),
+            Row("radial error of the matches within 2 px, mean before (px)", "radial_mean_px_before", "", "{:.3f}"),
+            Row("  after (px)", "radial_mean_px_after", "", "{:.3f}"),
+            Row("radial error, std before (px)", "radial_std_px_before", "", "{:.3f}"),
+            Row("  after (px)", "radial_std_px_after", "", "{:.3f}"),
+            Row("matches within 2 px, mean per half and sun, before", "matches_before", "", "{:.1f}"),
+            Row("  after", "matches_after", "", "{:.1f}")],
+           ["lean.png"], notes=FIT_LEAN_NOTES),
     Report("eval_real", "The crater detector on real LRO NAC images",
            "Not in the paper (it scores on its own synthetic images): the shipped detector on 8 real LRO NAC images "
            "near the Chang'e-4 site (../shared/data/real/nac_dev, CraterDANet labels, 8,412 craters; GPL-3.0, read in "

@@ -614,6 +614,11 @@ MC_5KM_MOON_NOTES = (
     " **Rerun in session 32** with the rim-circle refinement from 8 px (the rows above; these 20 truths' frames "
     "are mc_5km's first 20, reused from its cache): final 88.5 -> 85.8 m, NEES in band 0.768 -> 0.786, cross track "
     "-66.9 -> -64.6 m."
+    " **The lean calibration (session 33; the rows above; experiments/mc_5km has what it is):** against the run "
+    "before it (`python -m trn.run +experiment=mc_5km_moon detector.lean=null`, git 2d5c4f1): final 85.8 -> 59.7 m, "
+    "steady state 86.7 -> 61.4 m, RMS 1.21x -> 1.05x the correlated bound, cross track -64.6 -> -17.6 +/- 10.8 m, "
+    "spread between truths 37.5 -> 31.3 m; NEES in band 0.786 -> 0.718 of the frames over every trial (the trials "
+    "share 20 truths), 0.95 -> 0.956 with one trial per truth, 1.00 of the steady state's."
 )
 
 EVAL_DETECTOR_MOON_NOTES = (
@@ -725,7 +730,21 @@ EVAL_DETECTOR_NOTES = (
     "mean for peaks under 0.35 against 0.49-0.55 above), so the centre std rises past issue 15's 0.40 px; "
     "refining them on the rim from 4-6 px instead of 8 did not help (std 0.374-0.382). It drops about half of the "
     "small (< 10 px) detections, most of them real craters the navigation filter could use from 8 px: not made "
-    "the default before the Monte Carlo is run with it."
+    "the default before the Monte Carlo is run with it. **Flown (session 33):** `python -m trn.run "
+    "+experiment=mc_5km detector=cnn_moon_verified detector.lean=null task.publish=false` (mc_5km as published "
+    "before the lean calibration, with the verifier): final 85.2 m (the default 85.5), steady state 86.9 (86.6), "
+    "NEES in band 0.964 (0.972), 29.9 matches a frame, 0.977 right -- the same navigation: the matcher's consensus "
+    "already refuses the false alarms it drops. It stays a candidate."
+    " **Where the misses are (session 33; the anatomy rows above, misses.csv, the third panel of recall.png).** "
+    "Each catalog crater in the frame is also marked nested (its centre inside a catalog crater at least 1.5x its "
+    "radius: on a larger one's wall or floor), found off-centre (a detection no crater took within half its "
+    "radius) or unseen (trn.eval.anatomy). On the band nearly a fifth are nested, and they are found far less "
+    "often than the rest, whatever their relief; most misses are unseen -- no peak near them at all, mostly the "
+    "smallest (10-14 px across) and the faintest -- and few are found off-centre except the largest (>= 40 px "
+    "across), where the broad heat peak and a weak rim map leave the centre more than 2 px off. A better detector "
+    "must see the small nested and faint craters; no extraction setting tried here does (a support gate on the "
+    "rim-circle refinement, looser suppression, cheaper circle searches: each within 0.004 F1 of the default or "
+    "below it on the seed-7 places, session 33's note)."
 )
 
 CHARACTERIZE_NOTES = (
@@ -789,6 +808,18 @@ MC_5KM_SWITCH_NOTES = (
     "-59.2 -> -57.4 +/- 7.3 m; the published run before it (git 15de334) is `python -m trn.run "
     "+experiment=mc_5km detector.extraction.rim_refine_min_px=10`. Render + detect 12.4 frames/s (34 min, "
     "other work beside it)."
+    " **The lean calibration (session 33; the rows above).** The gain named above is taken: the detector's lean by "
+    "crater size and sun is measured on 150 places outside the band under eight suns (`python -m trn.run "
+    "+experiment=fit_lean`, experiments/fit_lean) and subtracted at this map's sun (120 deg) from the detections "
+    "the filter is given (detector=cnn_moon's `lean`; the cached detections corrected, none re-detected). Against "
+    "the run before it (`python -m trn.run +experiment=mc_5km detector.lean=null`, published at git 2d5c4f1): final "
+    "error 85.5 -> 64.9 m (mean; RMS 71.7 m), steady state 86.6 -> 67.3 m, steady-state RMS 94.3 -> 74.2 m against "
+    "the correlated bound 79.0 -> 67.8 m (1.19x -> 1.09x), the truths' shared cross-track error -57.4 +/- 7.3 -> "
+    "-10.0 +/- 7.6 m, the detector's constant offset common to a frame's craters 0.049 -> 0.000 px, the spread "
+    "between truths 35.2 -> 29.6 m, steady-state NEES 5.51 -> 5.64, NEES in band 0.972 -> 0.946 of the frames "
+    "(1.000 of the steady state's, as before), 30.3 matches a frame, 0.978 right. A feasibility run first "
+    "subtracted the lean measured on the seed-7 selection places at 120 deg alone (a session patch, not in the "
+    "repo): 66.2 m -- the shipped calibration, measured on other places, does as well."
 )
 
 MC_1KM_SWITCH_NOTES = (
@@ -857,4 +888,24 @@ ORTHO_SWITCH_NOTES = (
     "867.5 m, altitude 1,460.8 -> 1,487.4 m, 3D 1,894.8 -> 1,943.1 m, converged 0.12 -> 0.11 (one trial of the "
     "100 lost its fix; those converged end at 146.3 m): the same within a trial, as the altitude error stays "
     "unobserved (`... detector.extraction.rim_refine_min_px=10` reruns the one before, git 15de334)."
+)
+
+FIT_LEAN_NOTES = (
+    "**Why a table, not a harmonic (session 33).** The probe of session 31 (`python -m trn.eval.lean`) fits, per "
+    "radius bin, x and y leans linear in (1, sin az, cos az). On these pairs that model leaves most of the lean "
+    "(`python -m trn.eval.lean <this run>/pairs.parquet`, the same halves): at 120 deg the x bias goes -0.102 -> "
+    "-0.045 and -0.130 -> -0.104 px, at 300 deg +0.094 -> +0.090, and at 165 deg it makes one, -0.004 -> +0.078 -- "
+    "over eight suns the lean is not one harmonic of the azimuth (+0.06 at 30 and 75 deg, -0.10 at 120, 0 at 165, "
+    "-0.08 at 210 and 255, +0.09 at 300, 0 at 345). The calibration is therefore the table of the measured means "
+    "per radius bin and sun, interpolated between the suns; the rows above are its halves' check, every sun's "
+    "bias within 0.036 px after. **On other places** (the 100 seed-7 places outside the band that extraction "
+    "settings are chosen on, four suns; `python -m trn.run -m +experiment=eval_detector task.split=train "
+    "data.datasets.train.n=100 data.datasets.train.seed=7 task.publish=false task.baseline=null '~task.also' "
+    "map.source.sun_azimuth_deg=30,120,210,300`, then `python -m trn.eval.lean RUN_0 RUN_1 RUN_2 RUN_3 "
+    "--calibration models/unetpp_moon_cpu/lean.json`; craters >= 10 px, the scorer's pairs): at the Monte Carlo's "
+    "sun, 120 deg, the x bias goes -0.115 -> -0.009 px and the radial mean 0.522 -> 0.490 px, the radial std "
+    "0.362 -> 0.366 px; at 30, 210 and 300 deg +0.111 -> +0.051, -0.078 -> +0.023 and +0.118 -> +0.048 px (the "
+    "lean differs a little from place to place). The spread of the errors (their std) is not the lean's, so "
+    "issue 15's centre-std target does not move; what moves is the error every crater of a frame shares, which a "
+    "filter cannot tell from a position error: experiments/mc_5km."
 )
