@@ -84,8 +84,9 @@ def run(cfg: DictConfig, tracker, output: str, split: str = "train", sun_azimuth
         for axis in ("dx", "dy"):
             metrics[f"sun{a:g}_{axis}_mean_px_before"] = float(row[f"{axis}_mean_px_before"])
             metrics[f"sun{a:g}_{axis}_mean_px_after"] = float(row[f"{axis}_mean_px_after"])
-    metrics["abs_bias_px_before"] = float(by_sun[["dx_mean_px_before", "dy_mean_px_before"]].abs().to_numpy().max())
-    metrics["abs_bias_px_after"] = float(by_sun[["dx_mean_px_after", "dy_mean_px_after"]].abs().to_numpy().max())
+    # the largest over every sun and half (not of the halves' mean, in which their opposite errors cancel)
+    metrics["abs_bias_px_before"] = float(checked[["dx_mean_px_before", "dy_mean_px_before"]].abs().to_numpy().max())
+    metrics["abs_bias_px_after"] = float(checked[["dx_mean_px_after", "dy_mean_px_after"]].abs().to_numpy().max())
     overall = centre_stats(table, tau_px)
     metrics.update({f"all_{k}": float(v) for k, v in overall.items()})
     out = publishing.publish(tracker, publish_dir, {"cross_checked.csv": (checked, {"index": False}),

@@ -561,6 +561,19 @@ GUARDED_SWITCH_NOTES = (
     "steady state 86.1 -> 85.1 m, NEES in band 0.204 -> 0.252 (one per truth 0.678 -> 0.706), steady-state "
     "NEES 5.67 -> 5.75, shared cross track -35.3 -> -33.4 +/- 7.6 m; before it: `python -m trn.run "
     "+experiment=mc_1km_500_guarded detector.extraction.rim_refine_min_px=10` (git 15de334)."
+    " **The lean calibration (session 33; the rows above; experiments/mc_5km has what it is):** against the run "
+    "before it (`python -m trn.run +experiment=mc_1km_500_guarded detector.lean=null`, git 2d5c4f1): final 83.1 -> "
+    "74.7 m, steady state 85.1 -> 79.1 m, shared cross track -33.4 -> +6.4 +/- 7.9 m, lock lost 0.000; but the "
+    "filter is now a little overconfident where it was a little under: steady-state NEES 5.75 -> 6.19 (velocity "
+    "along track 1.27 -> 1.29, across 0.82 -> 1.14), NEES in band 0.252 -> 0.194 over every trial and 0.706 -> "
+    "0.508 with one trial per truth, RMS 1.21x -> 1.23x the correlated bound. With the lean subtracted the fitted "
+    "constant offset common to a frame's craters is zero, so the filter carries none, while the calibration leaves "
+    "a residual that differs from place to place (up to 0.05 px on the seed-7 places: experiments/fit_lean). "
+    "Giving the filter that residual as its constant-offset prior (`python -m trn.run "
+    "+experiment=mc_1km_500_guarded filter.common_offset_sigma_px=0.03 task.publish=false`, tried once, after the "
+    "rows above were seen, so not adopted) takes back part of it: NEES in band 0.292 (one per truth 0.588), "
+    "steady-state NEES 6.05, the errors the same. The next step: carry the calibration's measured residual as that "
+    "prior by rule, and rerun."
 )
 
 
@@ -847,6 +860,10 @@ MC_1KM_SWITCH_NOTES = (
     " **Rerun in session 32** with the rim-circle refinement from 8 px (the rows above): lock lost 0.234 -> "
     "0.230, converged final 119.1 -> 116.8 m, steady-state velocity 2.72 -> 2.64 m/s; the guarded variant 83.1 m "
     "(`... detector.extraction.rim_refine_min_px=10` reruns the one before, git 15de334)."
+    " **The lean calibration (session 33; the rows above; experiments/mc_5km has what it is):** lock lost 0.230 -> "
+    "0.232, converged final 116.8 -> 112.7 m, steady-state velocity 2.64 -> 2.66 m/s, steady-state NEES 172 -> 161: "
+    "this set-up's loss is its matcher's (two matches a frame, 0.951 right), not the detector's lean; "
+    "`python -m trn.run +experiment=mc_1km_500 detector.lean=null` reruns the one before (git 2d5c4f1)."
 )
 
 WHITE_SWITCH_NOTES = (
