@@ -84,12 +84,11 @@ def test_a_saved_calibration_corrects_detections_at_its_sun_and_refuses_another_
     assert out["score"] == det["score"] and det["x"][0] == 100.0  # the rest kept; the input left alone
     empty = {"x": np.zeros(0), "y": np.zeros(0), "a": np.zeros(0)}
     assert len(back.correct(empty, 90.0)["x"]) == 0
-    back.check(path, dict(cal.detector), 16.0)  # within the elevation tolerance
+    back.check(path, dict(cal.detector))
+    assert back.holds_at(16.0) and not back.holds_at(30.0)  # within the elevation tolerance, and not
     other = {**cal.detector, "tta": "none"}
     with pytest.raises(ValueError, match=r"lean.json: measured on another detector \(differs in \['tta'\]\)"):
-        back.check(path, other, 15.0)
-    with pytest.raises(ValueError, match="15 deg elevation, the map's is 30"):
-        back.check(path, dict(cal.detector), 30.0)
+        back.check(path, other)
 
 
 def test_the_lean_is_interpolated_between_the_measured_suns_all_round_and_sparse_cells_are_left_alone():
@@ -119,7 +118,7 @@ def test_a_missing_or_foreign_calibration_file_is_named(tmp_path):
         load_lean(tmp_path / "broken.json")
 
 
-def test_the_monte_carlo_corrects_at_its_maps_sun_and_refuses_a_map_without_one(tmp_path):
+def test_the_monte_carlo_corrects_at_its_maps_sun_and_flies_without_it_where_it_does_not_hold(tmp_path, caplog):
     from omegaconf import OmegaConf
 
     from trn.sim.setup import detector_key, lean_correction
@@ -135,9 +134,11 @@ def test_the_monte_carlo_corrects_at_its_maps_sun_and_refuses_a_map_without_one(
     # the lean is not part of the detections' cache key: the cached detections are corrected, not redetected
     assert "lean" not in detector_key(cfg.detector)
     assert lean_correction(OmegaConf.merge(cfg, {"detector": {"lean": None}})) is None
+    # the WAC-like mosaic (no sun to correct at) and another sun elevation: flown without it, and said so
     flat = OmegaConf.merge(cfg, {"map": {"source": {"sun_azimuth_deg": None}}})
-    with pytest.raises(ValueError, match="has no map.source.sun_azimuth_deg"):
-        lean_correction(flat)
+    assert lean_correction(flat) is None and "has no map.source.sun_azimuth_deg" in caplog.text
+    high = OmegaConf.merge(cfg, {"map": {"source": {"sun_elevation_deg": 40.0}}})
+    assert lean_correction(high) is None and "measured with the sun at 15 deg elevation, the map's is 40" in caplog.text
     with pytest.raises(ValueError, match="measured on another detector"):
         lean_correction(OmegaConf.merge(cfg, {"detector": {"extraction": {"rim_refine_min_px": 10.0}}}))
 

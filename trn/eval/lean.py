@@ -151,16 +151,16 @@ class LeanCalibration:
         lean = self.lean_at(table["r"].to_numpy(float), table["sun_azimuth_deg"].to_numpy(float))
         return table.assign(dx=table["dx"] - lean[:, 0], dy=table["dy"] - lean[:, 1])
 
-    def check(self, path: str | Path, detector: dict, sun_elevation_deg: float, tolerance_deg: float = 2.5) -> None:
-        """Refuse a calibration measured on another detector or under another sun elevation, naming the file."""
+    def check(self, path: str | Path, detector: dict) -> None:
+        """Refuse a calibration measured on another detector (a stale file), naming the file."""
         if self.detector != detector:
             diff = sorted(k for k in set(self.detector) | set(detector) if self.detector.get(k) != detector.get(k))
             raise ValueError(f"detector.lean={path}: measured on another detector (differs in {diff}); refit "
                              f"it ({REFIT}) or fly without it (detector.lean=null)")  # fmt: skip
-        if abs(float(sun_elevation_deg) - self.sun_elevation_deg) > tolerance_deg:
-            raise ValueError(f"detector.lean={path}: measured with the sun at {self.sun_elevation_deg:g} deg "
-                             f"elevation, the map's is {float(sun_elevation_deg):g} (map.source.sun_elevation_deg); "
-                             "refit it there or fly without it (detector.lean=null)")  # fmt: skip
+
+    def holds_at(self, sun_elevation_deg: float, tolerance_deg: float = 2.5) -> bool:
+        """Whether it was measured at that sun elevation (within the tolerance): the lean grows as the sun sinks."""
+        return abs(float(sun_elevation_deg) - self.sun_elevation_deg) <= tolerance_deg
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)

@@ -166,22 +166,29 @@ def detector_files_key(det_cfg: dict) -> dict:
 
 def lean_correction(cfg: DictConfig):
     """The detector's lean calibration (`detector.lean`, trn.eval.lean.LeanCalibration) at the map's sun, as a
-    correction of one frame's detections; None when the detector has none. Refused, naming the file, for a map
-    with no sun to correct at, another detector's calibration or another sun elevation's."""
+    correction of one frame's detections; None when the detector has none -- or, with a warning, when it does not
+    hold here: a map with no sun direction to correct at (the WAC-like mosaic's baked-in light), or a sun
+    elevation other than the one it was measured at. Another detector's calibration is refused, naming the file."""
     det = _pick(cfg.detector)
     path = det.get("lean") if isinstance(det, dict) else None
     if not path:
         return None
     from trn.eval.lean import detector_identity, load_lean
 
+    lean = load_lean(path)
+    lean.check(path, detector_identity(det))
     azimuth = OmegaConf.select(cfg, "map.source.sun_azimuth_deg")
     elevation = OmegaConf.select(cfg, "map.source.sun_elevation_deg")
     if azimuth is None or elevation is None:
-        raise ValueError(f"detector.lean={path}: the map ({OmegaConf.select(cfg, 'map._target_')}) has no "
-                         "map.source.sun_azimuth_deg and sun_elevation_deg to correct the lean at; fly without it "
-                         "(detector.lean=null)")  # fmt: skip
-    lean = load_lean(path)
-    lean.check(path, detector_identity(det), float(elevation))
+        where = OmegaConf.select(cfg, "map._target_")
+        log.warning("detector.lean=%s not applied: the map (%s) has no map.source.sun_azimuth_deg and "
+                    "sun_elevation_deg to correct the lean at", path, where)  # fmt: skip
+        return None
+    if not lean.holds_at(float(elevation)):
+        log.warning("detector.lean=%s not applied: measured with the sun at %g deg elevation, the map's is %g "
+                    "(refit it there: `python -m trn.run +experiment=fit_lean map.source.sun_elevation_deg=%g`)",
+                    path, lean.sun_elevation_deg, float(elevation), float(elevation))  # fmt: skip
+        return None
     log.info("detections corrected for the detector's lean at the sun's azimuth %g deg (%s)", float(azimuth), path)
     return partial(lean.correct, sun_azimuth_deg=float(azimuth))
 

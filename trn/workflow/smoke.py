@@ -42,6 +42,9 @@ def command(name: str) -> list[str]:
     extra = OVERRIDES.get(name, [])
     if name == "build_world":  # never overwrite the committed figure of the default world
         extra = ["task.tiles=none", f"task.figure={tempfile.gettempdir()}/trn-smoke-world.png"]
+    if name == "fit_lean":  # a map with a sun to turn; never overwrite the shipped calibration
+        extra = ["map=world_sensed", "data.datasets.train.n=3", "task.sun_azimuths_deg=[30,150,270]",
+                 f"task.output={tempfile.gettempdir()}/trn-smoke-lean.json", "task.publish_dir=null"]  # fmt: skip
     return [sys.executable, "-m", "trn.run", f"+experiment={name}", *TINY, *extra]
 
 
