@@ -23,6 +23,7 @@ OVERRIDES = {
     "make_datasets": ["data.datasets.train.n=8", "data.datasets.test.n=4", "data.datasets.trajectory.n=8",
                       "data.datasets.characterization.n=8"],
     "mc_1km_500": MC,
+    "mc_1km_500_guarded": [*MC, "task.realizations=2"],  # its 50 truths' frames otherwise: minutes on the tiny world
     "mc_5km": MC,
     "mc_ortho_no_altimeter": MC,
     "train_challenge": ["data.datasets.train.n=6", "trainer.max_epochs=1", "+trainer.limit_train_batches=1",
