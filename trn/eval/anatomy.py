@@ -58,7 +58,8 @@ def crater_anatomy(detections: dict[int, pd.DataFrame], truth: pd.DataFrame, tau
 
 def anatomy_metrics(table: pd.DataFrame) -> dict[str, float]:
     """The shares a recall hides: recall of the nested craters and of the rest, the nested share of the craters
-    and of the misses, and the misses with a detection within half a radius (off-centre) or none nearer."""
+    and of the misses, and the misses with a detection within half a radius (off-centre) or none nearer (the
+    rest of the misses: unseen)."""
     nan = float("nan")
     miss = table[~table["hit"]]
 
@@ -73,7 +74,7 @@ def anatomy_metrics(table: pd.DataFrame) -> dict[str, float]:
             "recall_nested": recall(table[table["nested"]]), "recall_not_nested": recall(table[~table["nested"]]),
             "misses_nested_fraction": share(miss["nested"], miss),
             "misses_off_centre_fraction": share(miss["off_centre"], miss),
-            "misses_unseen_fraction": share(miss["nearest_radii"] > 0.5, miss)}  # fmt: skip
+            "misses_unseen_fraction": share(~miss["off_centre"], miss)}  # fmt: skip
 
 
 def anatomy_bins(table: pd.DataFrame) -> pd.DataFrame:
@@ -85,7 +86,7 @@ def anatomy_bins(table: pd.DataFrame) -> pd.DataFrame:
         miss = g[~g["hit"]]
         return pd.Series({"craters": len(g), "recall": g["hit"].mean() if len(g) else np.nan,
                           "off_centre": miss["off_centre"].mean() if len(miss) else np.nan,
-                          "unseen": (miss["nearest_radii"] > 0.5).mean() if len(miss) else np.nan})  # fmt: skip
+                          "unseen": (~miss["off_centre"]).mean() if len(miss) else np.nan})  # fmt: skip
 
     parts = {}
     for name, column, edges in (("radius_px", "radius_px", RADIUS_EDGES_PX), ("relief", "relief", RELIEF_EDGES)):

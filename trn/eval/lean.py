@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -201,34 +202,38 @@ def centre_stats(table: pd.DataFrame, tau_px: float = 2.0) -> dict[str, float]:
             "dx_mean_px": float(table["dx"][m].mean()), "dy_mean_px": float(table["dy"][m].mean())}  # fmt: skip
 
 
+def _per_sun(table: pd.DataFrame, subtract, tau_px: float, **label) -> list[dict]:
+    """A row per sun of `table`'s pairs: the centre statistics before and after `subtract` (pairs -> pairs)."""
+    rows = []
+    for sun, g in table.groupby("sun_azimuth_deg"):
+        before, after = centre_stats(g, tau_px), centre_stats(subtract(g), tau_px)
+        rows.append({**label, "sun_azimuth_deg": sun, **{f"{k}_before": v for k, v in before.items()},
+                     **{f"{k}_after": v for k, v in after.items()}})  # fmt: skip
+    return rows
+
+
+def _halves(table: pd.DataFrame, measure, tau_px: float) -> pd.DataFrame:
+    """Two folds by image (even and odd frames): `measure` (pairs -> a subtract function) on one, its subtraction
+    on the other; a row per (fold, sun) with the centre statistics before and after."""
+    even = table["frame"].to_numpy() % 2 == 0
+    rows = []
+    for fold, (fit_on, test_on) in {"even->odd": (even, ~even), "odd->even": (~even, even)}.items():
+        rows += _per_sun(table[test_on], measure(table[fit_on]), tau_px, fold=fold)
+    return pd.DataFrame(rows)
+
+
 def cross_validated(table: pd.DataFrame, edges=RADIUS_EDGES_PX, tau_px: float = 2.0) -> pd.DataFrame:
     """Two folds by image (even and odd frames): the lean fitted on one, subtracted on the other; a row per
     (fold, sun) with the centre statistics before and after."""
-    rows = []
-    even = table["frame"].to_numpy() % 2 == 0
-    for fold, (fit_on, test_on) in {"even->odd": (even, ~even), "odd->even": (~even, even)}.items():
-        coef = fit_lean(table[fit_on], edges)
-        test = table[test_on]
-        for sun, g in test.groupby("sun_azimuth_deg"):
-            before, after = centre_stats(g, tau_px), centre_stats(apply_lean(g, coef, edges), tau_px)
-            rows.append({"fold": fold, "sun_azimuth_deg": sun, **{f"{k}_before": v for k, v in before.items()},
-                         **{f"{k}_after": v for k, v in after.items()}})  # fmt: skip
-    return pd.DataFrame(rows)
+    return _halves(table, lambda fit_on: partial(apply_lean, coef=fit_lean(fit_on, edges), edges=edges), tau_px)
 
 
 def calibration_cross_check(table: pd.DataFrame, tau_px: float = 2.0, min_pairs: int = MIN_PAIRS) -> pd.DataFrame:
     """`cross_validated` for the calibration table (`LeanCalibration.from_pairs`): measured on the even frames,
     subtracted on the odd ones, and the other way; a row per (fold, sun) with the centre statistics before and
     after."""
-    rows = []
-    even = table["frame"].to_numpy() % 2 == 0
-    for fold, (fit_on, test_on) in {"even->odd": (even, ~even), "odd->even": (~even, even)}.items():
-        lean = LeanCalibration.from_pairs(table[fit_on], 0.0, {}, min_pairs=min_pairs)
-        for sun, g in table[test_on].groupby("sun_azimuth_deg"):
-            before, after = centre_stats(g, tau_px), centre_stats(lean.subtract(g), tau_px)
-            rows.append({"fold": fold, "sun_azimuth_deg": sun, **{f"{k}_before": v for k, v in before.items()},
-                         **{f"{k}_after": v for k, v in after.items()}})  # fmt: skip
-    return pd.DataFrame(rows)
+    return _halves(table, lambda fit_on: LeanCalibration.from_pairs(fit_on, 0.0, {}, min_pairs=min_pairs).subtract,
+                   tau_px)  # fmt: skip
 
 
 def offsets_from_run(run_dir: str | Path) -> pd.DataFrame:
@@ -266,12 +271,7 @@ def offsets_from_run(run_dir: str | Path) -> pd.DataFrame:
 def calibration_check(table: pd.DataFrame, lean: LeanCalibration, tau_px: float = 2.0) -> pd.DataFrame:
     """A saved lean subtracted from pairs it was not fitted on: a row per sun with the centre statistics before
     and after (printed, and returned)."""
-    rows = []
-    for sun, g in table.groupby("sun_azimuth_deg"):
-        before, after = centre_stats(g, tau_px), centre_stats(lean.subtract(g), tau_px)
-        rows.append({"sun_azimuth_deg": sun, **{f"{k}_before": v for k, v in before.items()},
-                     **{f"{k}_after": v for k, v in after.items()}})  # fmt: skip
-    result = pd.DataFrame(rows)
+    result = pd.DataFrame(_per_sun(table, lean.subtract, tau_px))
     print("the saved lean subtracted, per sun:")
     print(result.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     return result

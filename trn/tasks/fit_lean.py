@@ -11,7 +11,6 @@ trn.sim.setup.lean_correction)."""
 
 from __future__ import annotations
 
-import logging
 from pathlib import Path
 
 import cv2
@@ -34,8 +33,6 @@ from trn.eval.lean import (
 from trn.sim.setup import detector_key
 from trn.workflow import publish as publishing
 
-log = logging.getLogger(__name__)
-
 
 def lean_pairs(cfg: DictConfig, detector, split: str, sun_azimuth_deg: float, min_diameter_px: float,
                gate_px: float) -> pd.DataFrame:  # fmt: skip
@@ -56,8 +53,8 @@ def run(cfg: DictConfig, tracker, output: str, split: str = "train", sun_azimuth
         publish_dir: str | None = None, publish: bool | None = None) -> dict[str, float]:  # fmt: skip
     azimuths = [float(a) for a in (sun_azimuths_deg or [])]
     if len(azimuths) < 3:
-        raise ValueError(f"task.sun_azimuths_deg={azimuths}: expected >= 3 azimuths (the lean is fitted on 1, sin "
-                         "and cos of the azimuth)")  # fmt: skip
+        raise ValueError(f"task.sun_azimuths_deg={azimuths}: expected >= 3 azimuths (the lean is interpolated "
+                         "between them, all round)")  # fmt: skip
     elevation = OmegaConf.select(cfg, "map.source.sun_elevation_deg")
     if OmegaConf.select(cfg, "map.source.sun_azimuth_deg") is None or elevation is None:
         raise ValueError(f"task=fit_lean: the map ({OmegaConf.select(cfg, 'map._target_')}) has no "
