@@ -89,6 +89,11 @@ def test_a_saved_calibration_corrects_detections_at_its_sun_and_refuses_another_
     other = {**cal.detector, "tta": "none"}
     with pytest.raises(ValueError, match=r"lean.json: measured on another detector \(differs in \['tta'\]\)"):
         back.check(path, other)
+    from trn.eval.lean import detector_identity
+
+    assert detector_identity({**det_cfg, "precision": "fp32"}) == cal.detector  # float32: as measured
+    with pytest.raises(ValueError, match=r"differs in \['precision'\]"):  # its bf16 copy's peaks move a little
+        back.check(path, detector_identity({**det_cfg, "precision": "bf16"}))
 
 
 def test_the_lean_is_interpolated_between_the_measured_suns_all_round_and_sparse_cells_are_left_alone():

@@ -1,6 +1,6 @@
 """The int8 network (trn.detect.quantize): calibrated, saved and loaded to the same network; close to the
-float one; refused by name when absent or made from another checkpoint. And the render's bilinear sampler
-against scipy's."""
+float one; refused by name when absent or made from another checkpoint. The bf16 copy (detector.precision=bf16):
+the float network's peaks. And the render's bilinear sampler against scipy's."""
 
 from __future__ import annotations
 
@@ -124,3 +124,20 @@ def test_a_centernet_checkpoint_quantizes_and_its_int8_peaks_stay_the_float_ones
         assert abs(len(a) - len(b)) <= max(2, 0.2 * len(a))
         d = np.hypot(a.x.to_numpy()[:, None] - b.x.to_numpy()[None], a.y.to_numpy()[:, None] - b.y.to_numpy()[None])
         assert np.median(d.min(axis=1)) < 1.0  # the same peaks, within a pixel
+
+
+def test_the_bf16_detector_finds_the_float_ones_peaks_and_leaves_its_weights_alone():
+    images = [crater_scene(s) for s in (40, 41)]
+    fp32, bf16 = (CnnDetector(REAL, center_threshold=0.3, precision=p) for p in ("fp32", "bf16"))
+    a, b = fp32.detect(images), bf16.detect(images)
+    maps32, maps16 = (np.stack(list(d.model.probabilities(images))) for d in (fp32, bf16))
+    assert maps16.dtype == np.float32 and not np.array_equal(maps32, maps16)  # the bf16 copy ran
+    assert np.abs(maps32[:, 1] - maps16[:, 1]).max() < 0.05  # centre heat: bf16's 8-bit mantissa, not a wrong scale
+    assert all(p.dtype == torch.float32 for p in bf16.model.net.parameters())  # training's weights stay float32
+    assert sum(map(len, a)) >= 10
+    for da, db in zip(a, b, strict=True):
+        assert abs(len(da) - len(db)) <= max(2, 0.1 * len(da))
+        d = np.hypot(da.x.to_numpy()[:, None] - db.x.to_numpy()[None], da.y.to_numpy()[:, None] - db.y.to_numpy()[None])
+        assert np.median(d.min(axis=1)) < 0.1  # the same peaks, to a tenth of a pixel
+    with pytest.raises(ValueError, match="detector.precision='fp16'"):
+        CnnDetector(REAL, precision="fp16")

@@ -98,6 +98,7 @@ def run(batch: int = 8) -> dict[str, float]:
 
         from trn.bench.navigation import _compose
         from trn.data.maps import normalize_percentile
+        from trn.detect.datasets import to_tensors
         from trn.detect.detectors import CnnDetector, MultiScaleDetector
         from trn.geo.cameras import nadir_pose
         from trn.geo.frames import latlonalt_to_xyz
@@ -116,6 +117,21 @@ def run(batch: int = 8) -> dict[str, float]:
         print(f"  default detector ({DEFAULT.parent.name}, detector=cnn_moon: one scale + half turn + rim-circle "
               f"refinement): {rate:7.1f} img/s (target >= 20 img/s on 2 cores; {rate / 20.0:.2f}x)")  # fmt: skip
         out["default_detect_img_s"] = rate
+        # the same on a bfloat16 copy of its weights (detector.precision=bf16, the CPU's bf16 units): an option,
+        # not the default (models/unetpp_moon_cpu/MODEL_CARD.md, Limits)
+        b16 = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta, precision="bf16",
+                          extraction=dict(default.extraction), batch_size=default.batch_size)  # fmt: skip
+        b16_rate = _rate(lambda: b16.detect(scenes * 4), 16, 2)
+        print(f"    the same with a bf16 copy of its network (detector.precision=bf16): {b16_rate:7.1f} img/s "
+              f"({b16_rate / rate:.2f}x the float32 default's; {b16_rate / 20.0:.2f}x the target)")  # fmt: skip
+        out["default_detect_bf16_img_s"] = b16_rate
+        # the forward pass alone (a batch of 4 bench scenes, one view), float32 against the bf16 copy
+        batch4 = torch.stack([to_tensors(im)["image"] for im in scenes])
+        with torch.no_grad():
+            net32 = _rate(lambda: default.model._maps(batch4), 4, 4)
+            net16 = _rate(lambda: b16.model._maps(batch4), 4, 4)
+        print(f"    its forward pass alone: float32 {net32:7.1f} img/s, bf16 {net16:7.1f} img/s ({net16 / net32:.2f}x)")
+        out["default_net_fp32_img_s"], out["default_net_bf16_img_s"] = net32, net16
         # the same on what it navigates over: 16 patches of the default world's held-out band as its camera renders
         # them (a fresh clone draws the world's catalog and these tiles first, ~2 min). The scenes above are
         # NAC-like: many more craters of >= 10 px per image, each a rim-circle search; these are the target's.
@@ -144,7 +160,8 @@ def run(batch: int = 8) -> dict[str, float]:
         # the forward pass's batch: detector=cnn_moon runs 4 images at a time (16 until session 30: on 2 cores the
         # larger batch's activations outgrow the caches)
         big = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta,
-                          extraction=dict(default.extraction), batch_size=16)  # fmt: skip
+                          extraction=dict(default.extraction), batch_size=16,
+                         precision=default.precision)  # fmt: skip
         big_band = _rate(lambda: big.detect(patches), 16, 2)
         print(f"    the same in batches of 16 (the setting until session 30) on the band patches: {big_band:7.1f} "
               f"img/s (batches of {default.batch_size}: {band / big_band:.2f}x that)")  # fmt: skip
@@ -161,11 +178,13 @@ def run(batch: int = 8) -> dict[str, float]:
         out["verified_detect_band_img_s"], out["verified_detect_img_s"] = checked, checked_scenes
         # its parts' shares: without the rim-circle refinement of large peaks, and without the half turn as well
         peaks_only = {k: v for k, v in default.extraction.items() if not k.startswith("rim_")}
-        plain = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta, extraction=peaks_only)
+        plain = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta, extraction=peaks_only,
+                            precision=default.precision)  # fmt: skip
         bare = _rate(lambda: plain.detect(scenes * 4), 16, 2)
         print(f"    the same without the rim-circle refinement: {bare:7.1f} img/s ({bare / rate:.1f}x)")
         out["default_no_rim_refine_img_s"] = bare
-        once = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta="none", extraction=peaks_only)
+        once = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta="none", extraction=peaks_only,
+                           precision=default.precision)  # fmt: skip
         single = _rate(lambda: once.detect(scenes * 4), 16, 2)
         print(f"    ... and without the half turn (one pass of the network): {single:7.1f} img/s "
               f"({single / rate:.1f}x)")  # fmt: skip

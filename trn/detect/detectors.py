@@ -33,8 +33,9 @@ EXTRACTION_KEYS = {
 }
 
 
-#: detector.precision of a CNN detector: its float network, or its int8 copy (trn.detect.quantize)
-PRECISIONS = ("fp32", "int8")
+#: detector.precision of a CNN detector: its float network, its int8 copy (trn.detect.quantize), or a bfloat16
+#: copy of its weights (`CraterDetector.use_bf16`)
+PRECISIONS = ("fp32", "int8", "bf16")
 
 
 class CnnDetector:
@@ -96,6 +97,8 @@ class CnnDetector:
                 from trn.detect.quantize import load_int8
 
                 model.use_int8(load_int8(model.net, self.checkpoint))
+            elif self.precision == "bf16":
+                model.use_bf16()
             self._model = model
             self._load_verifier()
         self._model.frozen_inference = bool(self.frozen_inference)

@@ -218,6 +218,7 @@ class CraterDetector(pl.LightningModule):
         state = dict(state)
         state.pop("_inference_cache", None)
         state.pop("_int8", None)
+        state.pop("_bf16", None)
         return state
 
     #: Trace and freeze the network for inference (`inference_net`): ~5 s per input shape, so it pays off
@@ -237,6 +238,9 @@ class CraterDetector(pl.LightningModule):
             batch = batch.contiguous()
             return self._frozen(int8, batch, "int8"), batch
         batch = batch.contiguous(memory_format=torch.channels_last)
+        bf16 = self.__dict__.get("_bf16")
+        if bf16 is not None:  # a bfloat16 copy of the weights (`use_bf16`): the CPU's bf16 units, ~2x the speed
+            return bf16, batch.to(torch.bfloat16)
         net = self.net
         if not self.__dict__.get("_channels_last"):  # converted once, not every batch
             net.to(memory_format=torch.channels_last)
@@ -250,6 +254,18 @@ class CraterDetector(pl.LightningModule):
         back on the float network (None)."""
         self.__dict__["_int8"] = qnet
         self.__dict__.pop("_inference_cache", None)
+
+    def use_bf16(self, on: bool = True) -> None:
+        """Run inference on the CPU through a bfloat16 copy of the network (its weights rounded to 8 bits of
+        mantissa; activations in bf16, the maps returned as float32), or back on the float network. A copy,
+        so that training and the float network keep their weights; rebuilt by calling this again."""
+        if on:
+            import copy
+
+            net = copy.deepcopy(self.net).eval().to(torch.bfloat16).to(memory_format=torch.channels_last)
+            self.__dict__["_bf16"] = net
+        else:
+            self.__dict__.pop("_bf16", None)
 
     def _frozen(self, net, batch: torch.Tensor, kind: str):
         """`net` traced on `batch`'s shape and frozen, once per shape and weight version (with
@@ -274,7 +290,7 @@ class CraterDetector(pl.LightningModule):
 
     def _maps(self, batch: torch.Tensor) -> torch.Tensor:
         net, batch = self.inference_net(batch)
-        out = net(batch)
+        out = net(batch).float()
         if self.head == "centernet":
             return torch.cat([torch.sigmoid(out[:, :2]), out[:, 2:]], dim=1)
         return torch.sigmoid(out)

@@ -81,10 +81,15 @@ def apply_lean(table: pd.DataFrame, coef: dict[int, np.ndarray], edges=RADIUS_ED
 
 
 def detector_identity(detector_cfg: dict) -> dict:
-    """What a detector's lean depends on: its network's bytes, its test-time views and its extraction (a
-    verifier, which keeps or drops peaks without moving them, and the speed settings do not count)."""
-    return {"checkpoint_sha256": file_digest(Path(detector_cfg["checkpoint"])), "tta": detector_cfg.get("tta", "none"),
-            "extraction": dict(sorted((detector_cfg.get("extraction") or {}).items()))}  # fmt: skip
+    """What a detector's lean depends on: its network's bytes, its test-time views, its extraction and, when
+    not float32, its arithmetic (`precision`: bf16 moves peaks by hundredths of a pixel). A verifier, which keeps
+    or drops peaks without moving them, and the speed settings do not count."""
+    identity = {"checkpoint_sha256": file_digest(Path(detector_cfg["checkpoint"])),
+                "tta": detector_cfg.get("tta", "none"),
+                "extraction": dict(sorted((detector_cfg.get("extraction") or {}).items()))}  # fmt: skip
+    if detector_cfg.get("precision", "fp32") != "fp32":  # a float32 calibration's identity has no such key
+        identity["precision"] = detector_cfg["precision"]
+    return identity
 
 
 #: a (radius bin, sun) cell of the calibration with fewer pairs than this is not corrected (its mean is noise)
