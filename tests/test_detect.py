@@ -259,6 +259,29 @@ def test_ring_refinement_stops_only_at_a_fixed_point():
     np.testing.assert_allclose(np.hstack([longer[0], longer[1], longer[2]]), np.hstack([fit[0], fit[1], fit[2]]))
 
 
+def test_a_lower_relief_floor_makes_a_faint_crater_a_target_the_labels_rule_ignores(tmp_path):
+    """task.patch_min_relief: a crater keeping 0.12 of a fresh one's relief is ignored (loss weight 0) under the
+    labels' floor of 0.2 and is a target (a heat peak) from 0.05; a floor outside [0, 1] is named."""
+    import cv2
+
+    from trn.detect.catalog_targets import CatalogTargetsDataset
+    from trn.tasks.train_detector import checked_relief
+
+    (tmp_path / "images").mkdir()
+    cv2.imwrite(str(tmp_path / "images" / "0.png"), np.full((64, 64), 120, np.uint8))
+    pd.DataFrame({"frame": [0], "image": ["images/0.png"]}).to_parquet(tmp_path / "frames.parquet")
+    craters = pd.DataFrame({"frame": [0, 0], "x": [20.0, 44.0], "y": [20.0, 44.0], "a": [6.0, 6.0],
+                            "relief": [0.12, 0.6]})  # fmt: skip
+    craters.to_parquet(tmp_path / "craters.parquet")
+    labels, faint = (CatalogTargetsDataset(tmp_path, min_relief=m)[0]["mask"].numpy() for m in (0.2, 0.05))
+    assert labels[1, 20, 20] == 0.0 and labels[3, 20, 20] == 0.0  # no peak, and no loss there either
+    assert faint[1, 20, 20] > 0.9 and faint[3, 20, 20] == 1.0
+    assert labels[1, 44, 44] > 0.9 and faint[1, 44, 44] > 0.9  # the fresh one is a target under both
+    assert checked_relief(0.05) == 0.05
+    with pytest.raises(ValueError, match=r"task.patch_min_relief=1.5: expected a number in \[0, 1\]"):
+        checked_relief(1.5)
+
+
 def test_catalog_targets_put_each_craters_peak_and_radius_where_the_labels_say(tiny_dataset, tmp_path):
     """The centernet targets of a dataset folder (task.data_source=scenes+dataset): a heat peak of 1 at every
     labelled crater's centre, its log-radius there; mixed with a scene bank, the folder's hold-out joins the

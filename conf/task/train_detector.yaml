@@ -12,6 +12,8 @@ resume_from: null  # a previous run's folder (or a .ckpt): continue from its las
 data_source: dataset  # dataset: the `train` dataset folder (masks head); scenes: a scene bank (centernet head);
 # scenes+dataset: the scene bank and the `train` folder's patches, centernet targets from its catalog
 dataset_patches: null  # with scenes+dataset: train on this many of the folder's patches (a seeded choice; null: all)
+patch_min_relief: null  # with scenes+dataset: the patches' craters are targets from this relief (a fraction of a fresh
+                        # crater's; the loss ignores them from half of it up); null: data.labels.min_relief (0.2)
 scene_bank: {}  # with data_source=scenes: n, seed, size, workers, folder (null: cached by content)
 select_on_images: null  # a folder of labelled images: checkpoint on their F1 (real_f1) instead of val_loss
 select_every_n_epochs: 1

@@ -23,6 +23,19 @@ from trn.eval.callbacks import LabelledImageScore
 log = logging.getLogger(__name__)
 
 
+def checked_relief(value) -> float:
+    """A relief floor (a fraction of a fresh crater's rim-to-floor relief) as a float in [0, 1], else an error
+    naming `task.patch_min_relief`."""
+    problem = f"task.patch_min_relief={value!r}: expected a number in [0, 1] (null: data.labels.min_relief)"
+    try:
+        floor = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(problem) from None
+    if not 0.0 <= floor <= 1.0:
+        raise ValueError(problem)
+    return floor
+
+
 def _logger(tracker):
     if tracker.run_id is None:
         return False
@@ -38,10 +51,14 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         early_stopping_patience: int | None = None, resume_from: str | None = None, data_source: str = "dataset",
         scene_bank: dict | None = None, select_on_images: str | None = None, select_every_n_epochs: int = 1,
         select_extraction: dict | None = None, scene_render: dict | None = None, scene_targets: dict | None = None,
-        keep_epochs: bool = False, dataset_patches: int | None = None) -> dict[str, float]:  # fmt: skip
+        keep_epochs: bool = False, dataset_patches: int | None = None,
+        patch_min_relief: float | None = None) -> dict[str, float]:  # fmt: skip
     if threads:
         torch.set_num_threads(int(threads))
     model = instantiate(cfg.model)
+    # the world patches' targets from the labels' relief rule, or from `patch_min_relief` (faint craters too);
+    # checked before any data is built
+    floor = checked_relief(cfg.data.labels.min_relief if patch_min_relief is None else patch_min_relief)
     if data_source in ("scenes", "scenes+dataset"):  # domain-randomised local scenes (trn.detect.scenes)
         if model.head != "centernet":
             raise ValueError(f"task.data_source={data_source} trains the centernet head; model.head={model.head!r}")
@@ -51,8 +68,7 @@ def run(cfg: DictConfig, tracker, batch_size: int = 8, crop: int | None = None, 
         data = SceneDataModule(bank, val_fraction, batch_size, num_workers, render=render, targets=targets)
         if data_source == "scenes+dataset":  # and the world's `train` patches, centernet targets from its catalog
             folder, _ = dataset_folder(cfg, "train")
-            data = MixedDataModule(data, folder, val_fraction, min_relief=float(cfg.data.labels.min_relief),
-                                   max_patches=dataset_patches)  # fmt: skip
+            data = MixedDataModule(data, folder, val_fraction, min_relief=floor, max_patches=dataset_patches)
     elif data_source == "dataset":
         folder, _ = dataset_folder(cfg, "train")
         data = CraterDataModule(folder, val_fraction, batch_size, crop, num_workers, seed=0,
