@@ -33,10 +33,12 @@ OVERRIDES = {
                        "+trainer.limit_val_batches=1", "task.batch_size=4"],
     "tune_extraction": ["data.datasets.train.n=20"],
 }  # fmt: skip
-# the faint-crater fine-tune and its control: a few scenes and patches, two steps
+# the faint-crater fine-tunes and their control: a few scenes and patches, two steps
 FINE_TUNE = ["data.datasets.train.n=12", "task.scene_bank.n=6", "task.dataset_patches=4", "trainer.max_epochs=1",
              "+trainer.limit_train_batches=2", "+trainer.limit_val_batches=1", "task.batch_size=4"]  # fmt: skip
-OVERRIDES.update({"train_detector_faint": FINE_TUNE, "train_detector_faint_control": FINE_TUNE})
+OVERRIDES.update(
+    {name: FINE_TUNE for name in ("train_detector_faint", "train_detector_faint_control", "train_detector_faint_long")}
+)
 
 
 def experiments() -> list[str]:
