@@ -24,15 +24,11 @@ log = logging.getLogger(__name__)
 
 
 def checked_relief(value) -> float:
-    """A relief floor (a fraction of a fresh crater's rim-to-floor relief) as a float in [0, 1], else an error
-    naming `task.patch_min_relief`."""
-    problem = f"task.patch_min_relief={value!r}: expected a number in [0, 1] (null: data.labels.min_relief)"
-    try:
-        floor = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(problem) from None
+    """A relief floor (a fraction of a fresh crater's rim-to-floor relief) in [0, 1], else an error naming
+    `task.patch_min_relief` (its type is checked at start-up, trn.config_check)."""
+    floor = float(value)
     if not 0.0 <= floor <= 1.0:
-        raise ValueError(problem)
+        raise ValueError(f"task.patch_min_relief={value!r}: expected a number in [0, 1] (null: data.labels.min_relief)")
     return floor
 
 
