@@ -36,6 +36,9 @@ EXTRACTION_KEYS = {
 #: detector.precision of a CNN detector: its float network, its int8 copy (trn.detect.quantize), or a bfloat16
 #: copy of its weights (`CraterDetector.use_bf16`)
 PRECISIONS = ("fp32", "int8", "bf16")
+#: the precision of a config without the key: the detections' caches and the lean calibrations leave it out of
+#: their keys, so those made before the key existed still serve
+DEFAULT_PRECISION = "fp32"
 
 
 class CnnDetector:
@@ -50,7 +53,7 @@ class CnnDetector:
 
     def __init__(self, checkpoint: str | Path, rim_threshold: float = 0.5, center_threshold: float = 0.5,
                  batch_size: int = 8, extraction: dict | None = None, tta: str = "none",
-                 radius_scale: float = 1.0, precision: str = "fp32", verifier: dict | None = None,
+                 radius_scale: float = 1.0, precision: str = DEFAULT_PRECISION, verifier: dict | None = None,
                  lean: str | Path | None = None):  # fmt: skip
         from trn.detect.model import check_tta  # torch: imported when a CNN detector is configured, not before
 

@@ -230,7 +230,8 @@ class CraterDetector(pl.LightningModule):
         convolutions of this net run ~1.8x faster so) and, with `frozen_inference`, a frozen TorchScript trace
         (batch norms folded into the convolutions, convolution + activation fused: ~1.4x more), traced once
         per input shape and weight version -- a training step's in-place update invalidates it. Same outputs
-        to ~1e-5; `python -m trn.bench frames` measures it. Elsewhere, or if tracing fails: the module."""
+        to ~1e-5; `python -m trn.bench frames` measures it. Elsewhere, or if tracing fails: the module. With
+        `use_int8` or `use_bf16`, that copy instead (a bf16 copy is not traced)."""
         if batch.device.type != "cpu":
             return self.net, batch
         int8 = self.__dict__.get("_int8")
@@ -239,7 +240,7 @@ class CraterDetector(pl.LightningModule):
             return self._frozen(int8, batch, "int8"), batch
         batch = batch.contiguous(memory_format=torch.channels_last)
         bf16 = self.__dict__.get("_bf16")
-        if bf16 is not None:  # a bfloat16 copy of the weights (`use_bf16`): the CPU's bf16 units, ~2x the speed
+        if bf16 is not None:  # a bfloat16 copy of the weights (`use_bf16`): the CPU's bf16 units
             return bf16, batch.to(torch.bfloat16)
         net = self.net
         if not self.__dict__.get("_channels_last"):  # converted once, not every batch

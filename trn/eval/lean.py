@@ -87,7 +87,9 @@ def detector_identity(detector_cfg: dict) -> dict:
     identity = {"checkpoint_sha256": file_digest(Path(detector_cfg["checkpoint"])),
                 "tta": detector_cfg.get("tta", "none"),
                 "extraction": dict(sorted((detector_cfg.get("extraction") or {}).items()))}  # fmt: skip
-    if detector_cfg.get("precision", "fp32") != "fp32":  # a float32 calibration's identity has no such key
+    from trn.detect.detectors import DEFAULT_PRECISION
+
+    if detector_cfg.get("precision", DEFAULT_PRECISION) != DEFAULT_PRECISION:  # a float32 one's has no such key
         identity["precision"] = detector_cfg["precision"]
     return identity
 

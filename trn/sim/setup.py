@@ -128,13 +128,15 @@ UNCACHED_SETTINGS = ("batch_size", "lean")
 
 def detector_key(detector_cfg) -> dict:
     """A detector's config as the caches of its detections key it: without UNCACHED_SETTINGS (also in a wrapped
-    detector's), so a faster batch reuses what a slower one detected, nor a float32 `precision` (the default: what
-    a config without the key detected)."""
+    detector's), so a faster batch reuses what a slower one detected, nor the default `precision` (what a config
+    without the key detected)."""
+    from trn.detect.detectors import DEFAULT_PRECISION
+
     det = _pick(detector_cfg)
     if not isinstance(det, dict):
         return det
     return {k: detector_key(v) if k == "detector" else v for k, v in det.items()
-            if k not in UNCACHED_SETTINGS and not (k == "precision" and v == "fp32")}  # fmt: skip
+            if k not in UNCACHED_SETTINGS and not (k == "precision" and v == DEFAULT_PRECISION)}  # fmt: skip
 
 
 def _detections_key(cfg: DictConfig, truth: dict, phi: np.ndarray) -> dict:
