@@ -43,19 +43,16 @@ def selection_table(multirun: str | Path, detector: str = "cnn_moon") -> pd.Data
     """Per centre threshold (rows, ascending): the mean over the multirun's jobs of COLUMNS, and how many jobs
     had it. An error naming the detector when no job has its threshold metrics."""
     rows = []
-    for job, metrics in enumerate(job_metrics(multirun)):
-        for key, value in metrics.items():
-            m = re.fullmatch(rf"{re.escape(detector)}_at([0-9.]+)_(.+)", key)
-            if m and m.group(2) in dict((v, k) for k, v in COLUMNS):
-                rows.append({"job": job, "threshold": float(m.group(1)), "metric": m.group(2), "value": value})
+    for metrics in job_metrics(multirun):
+        thresholds = {m.group(1) for k in metrics
+                      if (m := re.fullmatch(rf"{re.escape(detector)}_at([0-9.]+)_catalog_in_frame_f1", k))}  # fmt: skip
+        rows += [{"threshold": float(t), **{c: metrics.get(f"{detector}_at{t}_{key}") for c, key in COLUMNS}}
+                 for t in thresholds]  # fmt: skip
     if not rows:
         raise ValueError(f"{multirun}: no '{detector}_at<t>_...' metrics in its jobs (another detector name, or "
                          f"no task.thresholds?)")  # fmt: skip
-    long = pd.DataFrame(rows)
-    wide = long.pivot_table(index=["threshold", "job"], columns="metric", values="value").reset_index()
-    names = {v: k for k, v in COLUMNS}
-    table = wide.groupby("threshold").agg({**{v: "mean" for _, v in COLUMNS if v in wide}, "job": "count"})
-    return table.rename(columns={**names, "job": "jobs"}).reset_index()
+    by_threshold = pd.DataFrame(rows).groupby("threshold")
+    return by_threshold.mean().assign(jobs=by_threshold.size()).reset_index()
 
 
 def main(argv: list[str] | None = None) -> list[pd.DataFrame]:
