@@ -80,6 +80,41 @@ def test_the_circle_search_centres_a_faint_broken_rim_the_thresholded_fit_cannot
         extract_peaks(heat, logr, rim=rim, rim_refine_min_px=10.0, rim_blend_px=12.0)
 
 
+def test_a_one_pixel_first_grid_finds_the_same_circles_from_fewer_searches_and_leaves_large_ones_alone(monkeypatch):
+    # Faint soft rims (probability 0.4, 1.5 px wide, over a floor of false rim) at sub-pixel centres, each
+    # searched from a peak 0.2 r off: with rim_grid_px=1 the search lands on the drawn circle as the r/15 grid
+    # does (within the floor's 0.15 px), from ~half its circles at 8-12 px; from 15 px it is the same search.
+    import trn.detect.peaks as peaks
+
+    circles = {None: 0, 1.0: 0}
+    mean_rim_along = peaks._mean_rim_along
+
+    def counted(rim, cx, cy, R, angles):
+        if r < 15.0:
+            circles[grid] += len(cx)
+        return mean_rim_along(rim, cx, cy, R, angles)
+
+    monkeypatch.setattr(peaks, "_mean_rim_along", counted)
+    rng = np.random.default_rng(3)
+    v, u = np.mgrid[0:128, 0:128]
+    for r in (8.0, 9.5, 11.3, 17.0, 40.0):
+        x0, y0 = 64.0 + rng.uniform(-1, 1, 2)
+        rim = (0.4 * np.exp(-0.5 * ((np.hypot(u - x0, v - y0) - r) / 1.5) ** 2)).astype(np.float32)
+        rim += rng.uniform(0.0, 0.05, rim.shape).astype(np.float32)
+        found = {}
+        for grid in (None, 1.0):
+            found[grid] = peaks.circle_fit_on_rim(rim, x0 + 0.12 * r, y0 - 0.16 * r, 1.1 * r, grid_px=grid)
+            np.testing.assert_allclose(found[grid][:3], [x0, y0, r], atol=0.15)
+        if r > 15.0:
+            assert found[1.0] == found[None]
+    assert circles[1.0] < 0.6 * circles[None]  # 2,515 circles against 4,755 at 8, 9.5 and 11.3 px
+    heat, logr = _heatmap([(60.0, 64.0, 30.0)])
+    with pytest.raises(ValueError, match=r"rim_grid_px=3.0: expected a spacing in \(0, 2\] px"):
+        extract_peaks(heat, logr, rim=heat, rim_refine_min_px=10.0, rim_refine="circle", rim_grid_px=3.0)
+    with pytest.raises(ValueError, match="rim_grid_px=1.0: applies to rim_refine=circle only"):
+        extract_peaks(heat, logr, rim=heat, rim_refine_min_px=10.0, rim_grid_px=1.0)
+
+
 def test_the_rim_mean_along_circles_inside_and_cut_by_the_frame_matches_its_definition():
     # the fast path (every circle inside the image) and the masked one (some cut by the edge) against the
     # definition: the mean of the bilinear samples inside the image, -1 with less than half of them inside

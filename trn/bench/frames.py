@@ -101,7 +101,10 @@ def run(n_frames: int = 64, path_frames: int = 1500, short_frames: int = 300) ->
     if "network_fp32" in rates:
         fp32 = rates["network_fp32"]
         print(f"  network alone, 1 core, fp32        {fp32:7.1f} frames/s   (channels-last, frozen trace)")
-    how = "int8 (trn.detect.quantize), frozen trace" if precision == "int8" else "channels-last, frozen trace"
+    how = {
+        "int8": "int8 (trn.detect.quantize), frozen trace",
+        "bf16": "a bfloat16 copy, channels-last, not traced",
+    }.get(precision, "channels-last, frozen trace")
     vs = f", {rates['network'] / rates['network_fp32']:.2f}x fp32" if "network_fp32" in rates else ""
     print(f"  network alone, 1 core, {precision}        {rates['network']:7.1f} frames/s   ({how}{vs})")
     ratio = rates["extract"] / rates["extract_rim_only"]

@@ -44,8 +44,9 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
                   min_radius_px: float = 2.0, nms_radius_frac: float = 0.6, drop_border: bool = False,
                   max_detections: int = 2000, rim: np.ndarray | None = None, rim_refine_min_px: float | None = None,
                   rim_threshold: float = 0.5, rim_refine_axes: bool = True,
-                  rim_refine: str = "ellipse", rim_blend_px: float | None = None, offset: np.ndarray | None = None,
-                  center_offset: bool | None = None, verify: Callable | None = None) -> pd.DataFrame:  # fmt: skip
+                  rim_refine: str = "ellipse", rim_blend_px: float | None = None, rim_grid_px: float | None = None,
+                  offset: np.ndarray | None = None, center_offset: bool | None = None,
+                  verify: Callable | None = None) -> pd.DataFrame:  # fmt: skip
     """Detections (x, y, a, b, theta_deg, score) from a heatmap in [0, 1] and a log-radius map (H, W).
     Circles: a = b = the radius at the peak, theta 0; score = the peak's heat. With `offset` (2, H, W: the
     head's predicted pixel-to-centre dx, dy) the centre is `offset_vote`'s, unless center_offset is false
@@ -53,13 +54,19 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
     probabilities) and `rim_refine_min_px`, peaks of at least that radius are refined on the rim map
     (rim_refine: "ellipse" -- `refine_on_rim`, rim_refine_axes: also take the fit's axes and angle, else the
     centre alone -- or "circle" -- `circle_on_rim`, the centre alone, blended with the peak's by
-    rim_blend_px). With `verify` (a callable (detections, heat, log_radius, rim) -> which to keep, e.g.
-    `trn.detect.verify.CandidateVerifier.keep`), the peaks left by the suppression are kept or dropped by it
-    before any rim refinement (so only kept ones pay for it)."""
+    rim_blend_px, its first grid no finer than rim_grid_px: `circle_fit_on_rim`'s grid_px). With `verify` (a
+    callable (detections, heat, log_radius, rim) -> which to keep, e.g. `trn.detect.verify.CandidateVerifier.keep`),
+    the peaks left by the suppression are kept or dropped by it before any rim refinement (so only kept ones pay
+    for it)."""
     if rim_refine not in RIM_REFINES:
         raise ValueError(f"detector.extraction.rim_refine={rim_refine!r}: expected one of {RIM_REFINES}")
     if rim_blend_px is not None and rim_refine != "circle":
         raise ValueError(f"detector.extraction.rim_blend_px={rim_blend_px}: applies to rim_refine=circle only")
+    if rim_grid_px is not None and rim_refine != "circle":
+        raise ValueError(f"detector.extraction.rim_grid_px={rim_grid_px}: applies to rim_refine=circle only")
+    if rim_grid_px is not None and not 0.0 < rim_grid_px <= 2.0:
+        raise ValueError(f"detector.extraction.rim_grid_px={rim_grid_px}: expected a spacing in (0, 2] px (a ring "
+                         "of rim probability is 2-3 px wide) or null")  # fmt: skip
     if center_offset and offset is None:
         raise ValueError("detector.extraction.center_offset=true: this detector has no centre-offset outputs "
                          "(a net trained with model.center_offset=true has)")  # fmt: skip
@@ -96,7 +103,7 @@ def extract_peaks(heat: np.ndarray, log_radius: np.ndarray, center_threshold: fl
         out = out[np.asarray(verify(out, heat, log_radius, rim), bool)].reset_index(drop=True)
     if rim is not None and rim_refine_min_px is not None:
         if rim_refine == "circle":
-            out = circle_on_rim(out, rim, rim_refine_min_px, blend_px=rim_blend_px)
+            out = circle_on_rim(out, rim, rim_refine_min_px, blend_px=rim_blend_px, grid_px=rim_grid_px)
         else:
             out = refine_on_rim(out, rim, rim_refine_min_px, rim_threshold, axes=rim_refine_axes)
     return out
@@ -183,17 +190,27 @@ def _mean_rim_along(rim: np.ndarray, cx: np.ndarray, cy: np.ndarray, R: np.ndarr
     return np.where(inside.mean(axis=1) >= 0.5, mean, -1.0)
 
 
+#: the refinement grids' 5 x 5 x 5 offsets in units of their spacing (x, y, radius), drawn once
+_GRID5 = tuple(g.ravel() for g in np.meshgrid(*[np.arange(-2.0, 2.0 + 1e-9)] * 3, indexing="ij"))
+
+
 def circle_fit_on_rim(rim: np.ndarray, x: float, y: float, r: float, search: float = 0.35,
-                      radii: tuple[float, float] = (0.7, 1.3), n_angles: int = 64) -> tuple[float, ...]:  # fmt: skip
+                      radii: tuple[float, float] = (0.7, 1.3), n_angles: int = 64,
+                      grid_px: float | None = None) -> tuple[float, ...]:  # fmt: skip
     """The circle (cx, cy, R) within `search` x r of (x, y) and radii x r along which the mean rim probability
-    is highest, and that mean: a grid of step max(0.5, r/15) px, then three 5 x 5 x 5 grids around the best so
-    far, each a quarter as fine as the one before (from half the step: +-1 step, then +-1/4, +-1/16) -- a
-    sixth of the circles two 9 x 9 x 9 grids took, which were over half of the search's."""
+    is highest, and that mean: a grid of spacing max(0.5, r/15) px -- or, with grid_px, of at least grid_px --
+    then three 5 x 5 x 5 grids around the best so far, each a quarter as fine as the one before (from half the
+    first grid's spacing: +-1 of its spacings, then +-1/4, +-1/16) -- a sixth of the circles two 9 x 9 x 9
+    grids took, which were over half of the search's. The first grid is 11 x 11 x 10 circles at r/15; at a
+    spacing of 1 px (grid_px=1) a peak of 8 px has 6 x 6 x 5, one of 12 px 9 x 9 x 8, and from 15 px it is
+    r/15 again: the search is cheaper where most peaks are. Not coarser: a first grid of 2 r/15 at every
+    radius (tried in session 35) lost large craters on the band (recall at >= 80 px across 0.48 -> 0.43)."""
     angles = np.linspace(0.0, 2.0 * np.pi, n_angles, endpoint=False)
     rim = np.ascontiguousarray(rim, np.float32)  # cv2.remap's input
     step = max(0.5, r / 15.0)
-    offsets = np.arange(-search * r, search * r + 1e-9, step)
-    sizes = np.arange(radii[0] * r, radii[1] * r + 1e-9, step)
+    first = step if grid_px is None else max(step, float(grid_px))
+    offsets = np.arange(-search * r, search * r + 1e-9, first)
+    sizes = np.arange(radii[0] * r, radii[1] * r + 1e-9, first)
 
     def best_of(cx: np.ndarray, cy: np.ndarray, R: np.ndarray) -> tuple[float, float, float, float]:
         support = _mean_rim_along(rim, cx, cy, R, angles)
@@ -203,14 +220,13 @@ def circle_fit_on_rim(rim: np.ndarray, x: float, y: float, r: float, search: flo
     dx, dy, R = (g.ravel() for g in np.meshgrid(offsets, offsets, sizes, indexing="ij"))
     best = best_of(x + dx, y + dy, R)
     for scale in (0.5, 0.125, 0.03125):  # a quarter as fine each time, around the best so far
-        d = np.arange(-2.0, 2.0 + 1e-9) * scale * step
-        dx, dy, dr = (g.ravel() for g in np.meshgrid(d, d, d, indexing="ij"))
+        dx, dy, dr = (g * scale * first for g in _GRID5)
         best = best_of(best[0] + dx, best[1] + dy, np.maximum(best[2] + dr, 1.0))
     return best
 
 
 def circle_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, max_shift: float = 0.25,
-                  blend_px: float | None = None) -> pd.DataFrame:  # fmt: skip
+                  blend_px: float | None = None, grid_px: float | None = None) -> pd.DataFrame:  # fmt: skip
     """Detections of radius >= min_radius_px moved to the centre of `circle_fit_on_rim`'s circle, unless it lies
     more than `max_shift` x the radius from the peak (another crater's rim) or no circle is in the image.
     With `blend_px`, to the mean of the circle's centre and the peak's weighted w = r^2 / (r^2 + blend_px^2)
@@ -222,11 +238,11 @@ def circle_on_rim(det: pd.DataFrame, rim: np.ndarray, min_radius_px: float, max_
     big = np.flatnonzero(det["a"].to_numpy(float) >= min_radius_px)
     if not len(big):
         return det
-    rim = np.asarray(rim, np.float32)
+    rim = np.ascontiguousarray(rim, np.float32)  # once, not per circle search
     out = det.to_dict("list")
     for i in big:
         x, y, r = out["x"][i], out["y"][i], out["a"][i]
-        cx, cy, _, support = circle_fit_on_rim(rim, x, y, r)
+        cx, cy, _, support = circle_fit_on_rim(rim, x, y, r, grid_px=grid_px)
         if support < 0 or np.hypot(cx - x, cy - y) > max_shift * r:
             continue
         w = 1.0 if blend_px is None else r * r / (r * r + float(blend_px) ** 2)
