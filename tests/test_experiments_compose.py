@@ -133,8 +133,10 @@ def test_a_detectors_batch_size_changes_no_cache_key_its_threshold_does(tmp_path
     assert _detections_key(cfg, *job) != _detections_key(threshold, *job)
     wrapped = {"_target_": "MultiScaleDetector", "zoom": 2.0, "detector": {"checkpoint": "x", "batch_size": 16}}
     assert detector_key(wrapped) == {"_target_": "MultiScaleDetector", "zoom": 2.0, "detector": {"checkpoint": "x"}}
-    # a float32 precision is the default a config without the key detected with; bf16 is another detector
-    assert "precision" not in detector_key(cfg.detector) and cfg.detector.precision == "fp32"
-    bf16 = cfg.copy()
-    bf16.detector.precision = "bf16"
-    assert _detections_key(cfg, *job) != _detections_key(bf16, *job)
+    # a float32 precision is the default a config without the key detected with; bf16 (detector=cnn_moon's since
+    # session 35) is another detector
+    assert cfg.detector.precision == "bf16" and detector_key(cfg.detector)["precision"] == "bf16"
+    fp32 = cfg.copy()
+    fp32.detector.precision = "fp32"
+    assert "precision" not in detector_key(fp32.detector)
+    assert _detections_key(cfg, *job) != _detections_key(fp32, *job)

@@ -117,19 +117,29 @@ def run(batch: int = 8) -> dict[str, float]:
         print(f"  default detector ({DEFAULT.parent.name}, detector=cnn_moon: one scale + half turn + rim-circle "
               f"refinement): {rate:7.1f} img/s (target >= 20 img/s on 2 cores; {rate / 20.0:.2f}x)")  # fmt: skip
         out["default_detect_img_s"] = rate
-        # the same on a bfloat16 copy of its weights (detector.precision=bf16, the CPU's bf16 units): an option,
-        # not the default (models/unetpp_moon_cpu/MODEL_CARD.md, Limits)
-        b16 = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta, precision="bf16",
-                          extraction=dict(default.extraction), batch_size=default.batch_size)  # fmt: skip
-        b16_rate = _rate(lambda: b16.detect(scenes * 4), 16, 2)
-        print(f"    the same with a bf16 copy of its network (detector.precision=bf16): {b16_rate:7.1f} img/s "
-              f"({b16_rate / rate:.2f}x the float32 default's; {b16_rate / 20.0:.2f}x the target)")  # fmt: skip
-        out["default_detect_bf16_img_s"] = b16_rate
+
+        # the default as published until session 34 -- a float32 network and the circle search's first grid at
+        # r/15 at every radius -- and each of the two changes alone, in the same run
+        def variant(precision: str, grid: float | None) -> CnnDetector:
+            return CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta,
+                               precision=precision, extraction={**default.extraction, "rim_grid_px": grid},
+                               batch_size=default.batch_size)  # fmt: skip
+
+        published, alone = variant("fp32", None), {}
+        was = _rate(lambda: published.detect(scenes * 4), 16, 2)
+        for name, (precision, grid) in {"bf16": ("bf16", None), "1 px grid": ("fp32", 1.0)}.items():
+            other = variant(precision, grid)
+            alone[name] = _rate(lambda d=other: d.detect(scenes * 4), 16, 2)
+        print(f"    as published until session 34 (detector.precision=fp32 detector.extraction.rim_grid_px=null): "
+              f"{was:7.1f} img/s (the default {rate / was:.2f}x that); with bf16 alone {alone['bf16']:7.1f}, "
+              f"the 1 px first grid alone {alone['1 px grid']:7.1f} img/s")  # fmt: skip
+        out["published_fp32_detect_img_s"] = was
+        out["fp32_grid1_detect_img_s"], out["bf16_fine_grid_detect_img_s"] = alone["1 px grid"], alone["bf16"]
         # the forward pass alone (a batch of 4 bench scenes, one view), float32 against the bf16 copy
         batch4 = torch.stack([to_tensors(im)["image"] for im in scenes])
         with torch.no_grad():
-            net32 = _rate(lambda: default.model._maps(batch4), 4, 4)
-            net16 = _rate(lambda: b16.model._maps(batch4), 4, 4)
+            net32 = _rate(lambda: published.model._maps(batch4), 4, 4)
+            net16 = _rate(lambda: default.model._maps(batch4), 4, 4)
         print(f"    its forward pass alone: float32 {net32:7.1f} img/s, bf16 {net16:7.1f} img/s ({net16 / net32:.2f}x)")
         out["default_net_fp32_img_s"], out["default_net_bf16_img_s"] = net32, net16
         # the same on what it navigates over: 16 patches of the default world's held-out band as its camera renders
@@ -147,16 +157,16 @@ def run(batch: int = 8) -> dict[str, float]:
         print(f"    the same on 16 patches of the default world's held-out band as flown (world=moonlike, "
               f"map=world_sensed): {band:7.1f} img/s ({band / 20.0:.2f}x the target)")  # fmt: skip
         out["default_detect_band_img_s"] = band
-        # as the Monte Carlo's render + detect path runs it (trn.sim.setup): the network traced and frozen once
-        # (batch norms folded, convolution + activation fused), for thousands of frames of one size
-        default.frozen_inference = True
-        frozen = _rate(lambda: default.detect(scenes * 4), 16, 2)
-        frozen_band = _rate(lambda: default.detect(patches), 16, 2)
-        default.frozen_inference = False
-        print(f"    the same frozen, as the Monte Carlo runs it: {frozen:7.1f} img/s on the scenes "
-              f"({frozen / 20.0:.2f}x the target), {frozen_band:7.1f} img/s on the band patches "
-              f"({frozen_band / 20.0:.2f}x)")  # fmt: skip
-        out["default_detect_frozen_img_s"], out["default_detect_band_frozen_img_s"] = frozen, frozen_band
+        # the Monte Carlo's render + detect path (trn.sim.setup) traces and freezes a float32 network once (batch
+        # norms folded, convolution + activation fused); the default's bf16 copy runs as it is (not traced), so
+        # here the detector as published, frozen, as the Monte Carlo ran it until session 34
+        published.frozen_inference = True
+        frozen = _rate(lambda: published.detect(scenes * 4), 16, 2)
+        frozen_band = _rate(lambda: published.detect(patches), 16, 2)
+        print(f"    as published until session 34, frozen, as the Monte Carlo ran it: {frozen:7.1f} img/s on the "
+              f"scenes, {frozen_band:7.1f} img/s on the band patches (the default {rate / frozen:.2f}x, "
+              f"{band / frozen_band:.2f}x that)")  # fmt: skip
+        out["published_frozen_detect_img_s"], out["published_frozen_detect_band_img_s"] = frozen, frozen_band
         # the forward pass's batch: detector=cnn_moon runs 4 images at a time (16 until session 30: on 2 cores the
         # larger batch's activations outgrow the caches)
         big = CnnDetector(DEFAULT, center_threshold=default.center_threshold, tta=default.tta,

@@ -347,9 +347,10 @@ REPORTS = [
            "direction, velocity 10 m/s per axis. Since 2026-12-24 on the default world (world=moonlike: the highlands "
            "saturated to Trask's equilibrium from 1 km) as a camera sees it (map=world_sensed: the sun 120 deg in "
            "azimuth, 15 deg up; blur, noise, gamma, 8 bits) with the detector for both Moons (detector=cnn_moon, "
-           "models/unetpp_moon_cpu: float, each frame's maps averaged with its half-turned copy's, centres refined "
-           "on the rim map); until then on world=synthetic's WAC-like mosaic with the synthetic-Moon detector's int8 "
-           "copy (`python -m trn.run +experiment=mc_5km world=synthetic detector=cnn_int8 task.publish=false`; its "
+           "models/unetpp_moon_cpu: since session 35 on a bfloat16 copy of its weights, float32 before; each frame's "
+           "maps averaged with its half-turned copy's, centres refined on the rim map); until then on "
+           "world=synthetic's WAC-like mosaic with the synthetic-Moon detector's int8 copy (`python -m trn.run "
+           "+experiment=mc_5km world=synthetic detector=cnn_int8 task.publish=false`; its "
            "numbers in the notes). The int8 copy of the new detector was measured and refused (a tenth of the "
            "recall: experiments/quantize has the synthetic one's), so these 25,000 frames take ~16 frames/s on 2 "
            "cores. The filter's detector error model below is measured on its own detections.",
