@@ -65,11 +65,18 @@ def run(n_frames: int = 64, path_frames: int = 1500, short_frames: int = 300) ->
         model.use_int8(int8)
     list(model.probabilities(images[: detector.batch_size], detector.batch_size))  # trace + warm-up
     probs = timed("network", lambda: list(model.probabilities(images, detector.batch_size)), n_frames)
-    timed("extract", lambda: [extract_craters(p[0], p[1], **detector.thresholds) for p in probs], n_frames)
-    # beside it, the extraction with the rim-only circle search that mc_5km's detector leaves out: detector=cnn's
-    full = _compose(["+experiment=mc_5km", "detector=cnn", "logger=none"]).detector.extraction
-    with_rim = {**detector.thresholds, "rim_only_min_px": full.rim_only_min_px, "rim_only_max_px": full.rim_only_max_px}
-    timed("extract_rim_only", lambda: [extract_craters(p[0], p[1], **with_rim) for p in probs], n_frames)
+    # the detector's own extractor for its head (the centernet default's peaks, or the masks head's ellipses)
+    timed("extract", lambda: [model.extract(p, **detector.thresholds) for p in probs], n_frames)
+    if model.head == "masks":  # beside it, the rim-only circle search that such a detector leaves out: detector=cnn's
+        full = _compose(["+experiment=mc_5km", "detector=cnn", "logger=none"]).detector.extraction
+        other = {**detector.thresholds, "rim_only_min_px": full.rim_only_min_px,
+                 "rim_only_max_px": full.rim_only_max_px}  # fmt: skip
+        other_name, other_label = "extract_rim_only", "the same with the rim-only search, detector=cnn's"
+        timed(other_name, lambda: [extract_craters(p[0], p[1], **other) for p in probs], n_frames)
+    else:  # beside it, the same peaks without the rim-circle refinement of the large ones
+        other = {k: v for k, v in detector.thresholds.items() if not k.startswith("rim_")}
+        other_name, other_label = "extract_no_rim_refine", "the same without the rim-circle refinement"
+        timed(other_name, lambda: [model.extract(p, **other) for p in probs], n_frames)
     torch.set_num_threads(threads)
 
     # The whole path: two truths of `path_frames` frames rendered and detected by render_and_detect into a
@@ -107,9 +114,9 @@ def run(n_frames: int = 64, path_frames: int = 1500, short_frames: int = 300) ->
     }.get(precision, "channels-last, frozen trace")
     vs = f", {rates['network'] / rates['network_fp32']:.2f}x fp32" if "network_fp32" in rates else ""
     print(f"  network alone, 1 core, {precision}        {rates['network']:7.1f} frames/s   ({how}{vs})")
-    ratio = rates["extract"] / rates["extract_rim_only"]
-    print(f"  extraction alone, 1 core           {rates['extract']:7.1f} frames/s   ({ratio:.2f}x the same with the "
-          f"rim-only search, detector=cnn's: {rates['extract_rim_only']:.1f})")  # fmt: skip
+    ratio = rates["extract"] / rates[other_name]
+    print(f"  extraction alone, 1 core           {rates['extract']:7.1f} frames/s   ({ratio:.2f}x {other_label}: "
+          f"{rates[other_name]:.1f})")  # fmt: skip
     print(f"  render + detect, {threads} processes      {rates['path']:7.1f} frames/s   (2 x {path_frames} frames, "
           f"worker start-up included; 2 x {short_frames}: {seconds[short_frames]:.0f} s)")  # fmt: skip
     vs_net, vs_target = rates["path_steady"] / rates["network_before"], rates["path_steady"] / TARGET_FRAMES_S
